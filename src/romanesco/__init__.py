@@ -1,0 +1,21 @@
+"""romanesco: provably optimal decision-tree policies for continuous control.
+
+The package finds optimal decision trees with the Broccoli search, and
+exports them as code that is proved to compute exactly the tree's function.
+Importing it registers the gymnasium versions of the environments gymnasium
+does not have (``romanesco/CartPoleContinuous-v1``, ``romanesco/broccoli-*-v0``).
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from romanesco.envs import register_gymnasium
+from romanesco.errors import RomanescoError, SpecError, TreeFormatError
+
+try:
+    __version__ = version("romanesco")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+register_gymnasium()
+
+__all__ = ["RomanescoError", "SpecError", "TreeFormatError", "__version__"]

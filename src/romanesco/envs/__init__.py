@@ -1,0 +1,48 @@
+"""Environments: deterministic batched kernels and their specifications.
+
+Six built-in environments, three faithful to gymnasium bit for bit and three
+reproducing the paper's code:
+
+========================== ===================================================
+ID                         what it is
+========================== ===================================================
+``MountainCarContinuous-v0`` gymnasium's, float32 storage included
+``Pendulum-v1``            gymnasium's
+``CartPoleContinuous-v1``  CartPole-v1 physics with force ``10 clip(a, -1, 1)``
+``broccoli/mcc``           the paper's mountain car
+``broccoli/penc``          the paper's pendulum
+``broccoli/cpc``           the paper's cart-pole
+========================== ===================================================
+
+Examples
+--------
+>>> import numpy as np
+>>> from romanesco.envs import make
+>>> env = make("broccoli/mcc")
+>>> states = env.initial_states("list:-0.5,0")
+>>> result = env.step(states, np.array([1.0]))
+>>> result.states.shape, bool(result.terminated[0])
+((1, 2), False)
+"""
+
+from romanesco.envs._base import EnvSpec, Environment, KernelEnvironment, Kernels, StepResult
+from romanesco.envs._gym_adapter import GymnasiumEnvironment, from_gymnasium
+from romanesco.envs._gym_register import GYMNASIUM_IDS, KernelGymEnv, register_gymnasium
+from romanesco.envs._initial import parse_initial_states
+from romanesco.envs._registry import ENVIRONMENTS, make
+
+__all__ = [
+    "ENVIRONMENTS",
+    "GYMNASIUM_IDS",
+    "EnvSpec",
+    "Environment",
+    "GymnasiumEnvironment",
+    "KernelEnvironment",
+    "KernelGymEnv",
+    "Kernels",
+    "StepResult",
+    "from_gymnasium",
+    "make",
+    "parse_initial_states",
+    "register_gymnasium",
+]

@@ -1,0 +1,260 @@
+"""The environment abstraction: a deterministic, batched black box.
+
+The search only ever steps an environment; it never looks inside. An
+environment is its :class:`EnvSpec` plus three batched operations:
+
+- ``step(states, actions) -> StepResult`` advances every row by one action;
+- ``observe(states) -> obs`` gives what a policy sees of each state;
+- ``start(states) -> (returns, terminated)`` gives the return an episode
+  starts with and whether an initial state already ends it.
+
+States and observations are float64 arrays. Where the environment being
+reproduced stores float32 values, the float64 array holds those float32
+values exactly.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+from numba import njit
+
+from romanesco.envs import _kernel
+from romanesco.errors import SpecError
+
+__all__ = ["EnvSpec", "Environment", "KernelEnvironment", "Kernels", "StepResult"]
+
+
+@dataclass(frozen=True, slots=True)
+class EnvSpec:
+    """What the search needs to know about an environment, and nothing more.
+
+    Attributes
+    ----------
+    id : str
+        Registry name, for example ``"MountainCarContinuous-v0"``.
+    features : tuple of str
+        Names of the observation features a tree may split on.
+    ranges : tuple of (float, float)
+        A typical ``(low, high)`` per feature; ``increment:`` grids use it.
+    action_low, action_high : float
+        Bounds of the one-dimensional action.
+    horizon : int
+        Default maximum number of actions in one rollout.
+    goal : bool
+        Whether terminating is reaching a goal (True) or failing (False).
+    state_variables : tuple of str
+        The values a user gives for one initial state (``list:`` specs).
+    default_initial_states : str
+        The initial-state spec used when none is given.
+    """
+
+    id: str
+    features: tuple[str, ...]
+    ranges: tuple[tuple[float, float], ...]
+    action_low: float
+    action_high: float
+    horizon: int
+    goal: bool
+    state_variables: tuple[str, ...]
+    default_initial_states: str
+
+    def to_json(self) -> dict[str, Any]:
+        """The spec as the JSON object ``romanesco envs --json`` prints."""
+        return {
+            "id": self.id,
+            "features": list(self.features),
+            "ranges": [list(r) for r in self.ranges],
+            "action_low": self.action_low,
+            "action_high": self.action_high,
+            "horizon": self.horizon,
+            "goal": self.goal,
+            "state_variables": list(self.state_variables),
+            "default_initial_states": self.default_initial_states,
+        }
+
+
+class StepResult(NamedTuple):
+    """The outcome of one batched step."""
+
+    states: np.ndarray
+    rewards: np.ndarray
+    terminated: np.ndarray
+
+
+class Environment(abc.ABC):
+    """A deterministic environment that can be stepped in batches."""
+
+    spec: EnvSpec
+
+    @property
+    @abc.abstractmethod
+    def state_size(self) -> int:
+        """Number of float64 columns in one state row."""
+
+    @abc.abstractmethod
+    def step(self, states: np.ndarray, actions: np.ndarray) -> StepResult:
+        """Advance each state row by the action in the same row."""
+
+    @abc.abstractmethod
+    def observe(self, states: np.ndarray) -> np.ndarray:
+        """Observations ``obs[n, len(spec.features)]`` of the state rows."""
+
+    @abc.abstractmethod
+    def start(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Initial returns and "episode already over" flags of initial states."""
+
+    @abc.abstractmethod
+    def make_state(self, values: tuple[float, ...]) -> np.ndarray:
+        """The state row for user-given values of ``spec.state_variables``."""
+
+    @abc.abstractmethod
+    def reset_state(self, seed: int) -> np.ndarray:
+        """The state that ``reset(seed=seed)`` of the gymnasium version gives."""
+
+    def initial_states(self, spec: str | None = None) -> np.ndarray:
+        """Parse an initial-state spec (default: the environment's own)."""
+        from romanesco.envs._initial import parse_initial_states
+
+        return parse_initial_states(self, self.spec.default_initial_states if spec is None else spec)
+
+    def _check_batch(self, states: np.ndarray, actions: np.ndarray | None = None) -> np.ndarray:
+        states = np.asarray(states, dtype=np.float64)
+        if states.ndim != 2 or states.shape[1] != self.state_size:
+            raise SpecError(
+                f"states must have shape (n, {self.state_size}) for {self.spec.id}, "
+                f"got {states.shape}"
+            )
+        if actions is not None and np.shape(actions) != (states.shape[0],):
+            raise SpecError(
+                f"actions must have shape ({states.shape[0]},), got {np.shape(actions)}"
+            )
+        return states
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.spec.id}>"
+
+
+@dataclass(frozen=True, slots=True)
+class Kernels:
+    """The scalar kernels of an environment, plain or compiled.
+
+    ``step_one(state, action, params, out_state) -> (reward, terminated)``,
+    ``observe_one(state, params, out_obs)`` and
+    ``start_one(state, params) -> (initial_return, terminated)``. Compiled
+    kernels can be passed into other numba functions (the search does).
+    """
+
+    step_one: Callable[..., tuple[float, bool]]
+    observe_one: Callable[..., None]
+    start_one: Callable[..., tuple[float, bool]]
+    compiled: bool
+
+
+# Compiled kernels per environment class, built on first use.
+_COMPILED: dict[type, Kernels] = {}
+
+
+class KernelEnvironment(Environment):
+    """An environment defined by scalar kernels and a params record.
+
+    Subclasses set ``spec``, ``params`` (a ``NamedTuple``, which numba
+    compiles attribute access on), ``state_columns`` and the three kernel
+    functions, and implement :meth:`make_state` and :meth:`sample_state`.
+
+    Parameters
+    ----------
+    compiled : bool, default True
+        Run the numba-compiled kernels (fast) or the plain Python source
+        (the reference; slow). Both give bit-identical results.
+    """
+
+    params: Any
+    state_columns: tuple[str, ...]
+    step_one: Callable[..., tuple[float, bool]]
+    observe_one: Callable[..., None]
+    start_one: Callable[..., tuple[float, bool]]
+
+    def __init__(self, *, compiled: bool = True) -> None:
+        self.compiled = compiled
+
+    @property
+    def state_size(self) -> int:
+        return len(self.state_columns)
+
+    def kernels(self, compiled: bool | None = None) -> Kernels:
+        """The scalar kernels, compiled with numba (cached) or plain."""
+        if not (self.compiled if compiled is None else compiled):
+            cls = type(self)
+            return Kernels(cls.step_one, cls.observe_one, cls.start_one, compiled=False)
+        cached = _COMPILED.get(type(self))
+        if cached is None:
+            cls = type(self)
+            cached = Kernels(
+                njit(cache=True)(cls.step_one),
+                njit(cache=True)(cls.observe_one),
+                njit(cache=True)(cls.start_one),
+                compiled=True,
+            )
+            _COMPILED[type(self)] = cached
+        return cached
+
+    def step(self, states: np.ndarray, actions: np.ndarray) -> StepResult:
+        states = self._check_batch(states, actions)
+        actions = np.ascontiguousarray(actions, dtype=np.float64)
+        n = states.shape[0]
+        out = np.empty_like(states)
+        rewards = np.empty(n, dtype=np.float64)
+        terminated = np.empty(n, dtype=np.bool_)
+        kernels = self.kernels()
+        run = _kernel.step_batch_compiled if kernels.compiled else _kernel.step_batch
+        run(kernels.step_one, states, actions, self.params, out, rewards, terminated)
+        return StepResult(out, rewards, terminated)
+
+    def observe(self, states: np.ndarray) -> np.ndarray:
+        states = self._check_batch(states)
+        out = np.empty((states.shape[0], len(self.spec.features)), dtype=np.float64)
+        kernels = self.kernels()
+        run = _kernel.observe_batch_compiled if kernels.compiled else _kernel.observe_batch
+        run(kernels.observe_one, states, self.params, out)
+        return out
+
+    def start(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        states = self._check_batch(states)
+        n = states.shape[0]
+        returns = np.empty(n, dtype=np.float64)
+        terminated = np.empty(n, dtype=np.bool_)
+        kernels = self.kernels()
+        run = _kernel.start_batch_compiled if kernels.compiled else _kernel.start_batch
+        run(kernels.start_one, states, self.params, returns, terminated)
+        return returns, terminated
+
+    def make_state(self, values: tuple[float, ...]) -> np.ndarray:
+        names = self.spec.state_variables
+        if len(values) != len(names):
+            raise SpecError(
+                f"an initial state of {self.spec.id} has {len(names)} values "
+                f"({', '.join(names)}), got {len(values)}"
+            )
+        state = np.array([float(v) for v in values], dtype=np.float64)
+        if not np.all(np.isfinite(state)):
+            raise SpecError(f"initial state values must be finite, got {tuple(values)}")
+        return self._complete_state(state)
+
+    def _complete_state(self, values: np.ndarray) -> np.ndarray:
+        """Extend user-given values to a full state row (default: as given)."""
+        return values
+
+    def reset_state(self, seed: int) -> np.ndarray:
+        from gymnasium.utils import seeding
+
+        rng, _ = seeding.np_random(seed)
+        return self.sample_state(rng)
+
+    @abc.abstractmethod
+    def sample_state(self, rng: np.random.Generator) -> np.ndarray:
+        """Draw one initial state exactly as the gymnasium ``reset`` does."""

@@ -1,0 +1,85 @@
+"""gymnasium versions of the environments gymnasium does not have.
+
+``romanesco/CartPoleContinuous-v1`` and the three paper variants
+(``romanesco/broccoli-mcc-v0``, ``-penc-v0``, ``-cpc-v0``) are registered on
+import of :mod:`romanesco`, built on the same kernels, so that teachers can be
+trained on them with stable-baselines3.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from romanesco.envs._base import KernelEnvironment
+from romanesco.envs._registry import make
+
+__all__ = ["GYMNASIUM_IDS", "KernelGymEnv", "register_gymnasium"]
+
+# romanesco ID -> gymnasium ID, for the environments gymnasium lacks.
+GYMNASIUM_IDS = {
+    "CartPoleContinuous-v1": "romanesco/CartPoleContinuous-v1",
+    "broccoli/mcc": "romanesco/broccoli-mcc-v0",
+    "broccoli/penc": "romanesco/broccoli-penc-v0",
+    "broccoli/cpc": "romanesco/broccoli-cpc-v0",
+}
+
+
+class KernelGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+    """A :class:`KernelEnvironment` as a single-episode ``gymnasium.Env``.
+
+    Observations and actions use float32 for the gymnasium-faithful
+    environments and float64 for the paper variants, which compute in float64.
+    ``reset(seed=s)`` gives the state that ``gym-seeds:s`` names.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012  (gymnasium's API)
+
+    def __init__(self, env_id: str, render_mode: str | None = None) -> None:
+        self.environment: KernelEnvironment = make(env_id)
+        self.render_mode = render_mode
+        spec = self.environment.spec
+        dtype = np.float64 if env_id.startswith("broccoli/") else np.float32
+        d = len(spec.features)
+        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(d,), dtype=dtype)
+        self.action_space = gymnasium.spaces.Box(
+            spec.action_low, spec.action_high, shape=(1,), dtype=dtype
+        )
+        self._kernels = self.environment.kernels()
+        self._state = np.zeros(self.environment.state_size)
+        self._next = np.zeros(self.environment.state_size)
+        self._obs = np.zeros(d)
+
+    def _observation(self) -> np.ndarray:
+        self._kernels.observe_one(self._state, self.environment.params, self._obs)
+        return self._obs.astype(self.observation_space.dtype)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._state = self.environment.sample_state(self.np_random)
+        return self._observation(), {}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        value = float(np.asarray(action, dtype=self.action_space.dtype).reshape(-1)[0])
+        reward, terminated = self._kernels.step_one(
+            self._state, value, self.environment.params, self._next
+        )
+        self._state, self._next = self._next, self._state
+        return self._observation(), float(reward), bool(terminated), False, {}
+
+
+def register_gymnasium() -> None:
+    """Register the four gymnasium IDs (idempotent)."""
+    for env_id, gym_id in GYMNASIUM_IDS.items():
+        if gym_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=gym_id,
+            entry_point=KernelGymEnv,
+            max_episode_steps=make(env_id).spec.horizon,
+            kwargs={"env_id": env_id},
+        )

@@ -1,0 +1,115 @@
+"""Scalar helpers and batch drivers shared by every environment kernel.
+
+A kernel is written once, in plain Python over float64 scalars, and marked
+``register_jitable``: called from Python it runs as written (the reference the
+tests read), called from a numba-compiled function it is compiled in place.
+Kernels hold only float64 values; :func:`f32` rounds a value to float32 and
+back, so "computed in float32" is written out explicitly at every place the
+reference implementation rounds. Rounding the exact float64 result of one
+``+ - * /`` to float32 equals the float32 operation itself, because float64
+carries more than 2 * 24 + 2 bits.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numba import njit
+from numba.extending import register_jitable
+
+__all__ = [
+    "BROCCOLI_TOLERANCE",
+    "POW_TWO",
+    "f32",
+    "pow32",
+    "pow64",
+    "observe_batch",
+    "start_batch",
+    "step_batch",
+    "within",
+]
+
+# Broccoli compares with this absolute tolerance (x >= t passes if |x - t| < 1e-6).
+BROCCOLI_TOLERANCE = 1e-6
+
+
+@register_jitable
+def f32(x: float) -> float:
+    """Round ``x`` to the nearest float32 and return it as a float64."""
+    return np.float64(np.float32(x))
+
+
+# NumPy and Python square a scalar with libm's pow (x ** 2), which is not
+# always the correctly rounded x * x. Kernels pass this exponent in their
+# params, a run-time value, so that numba keeps the pow call instead of
+# folding pow(x, 2.0) into x * x.
+POW_TWO = 2.0
+
+
+@register_jitable
+def pow64(x: float, exponent: float) -> float:
+    """libm ``pow`` in float64, as NumPy's float64 scalar ``**``."""
+    return math.pow(x, exponent)
+
+
+@register_jitable
+def pow32(x: float, exponent: float) -> float:
+    """libm ``powf`` in float32, as NumPy's float32 scalar ``**``."""
+    return np.float64(np.float32(x) ** np.float32(exponent))
+
+
+@register_jitable
+def within(x: float, low: float, high: float) -> bool:
+    """Broccoli's interval test: ``low <= x <= high``, each side with 1e-6 slack."""
+    above = x > low or abs(x - low) < BROCCOLI_TOLERANCE
+    below = x < high or abs(x - high) < BROCCOLI_TOLERANCE
+    return above and below
+
+
+def step_batch(
+    step_one: Callable[..., tuple[float, bool]],
+    states: np.ndarray,
+    actions: np.ndarray,
+    params: Any,
+    out_states: np.ndarray,
+    rewards: np.ndarray,
+    terminated: np.ndarray,
+) -> None:
+    """Apply ``step_one`` to every row; outputs are written in place."""
+    for i in range(states.shape[0]):
+        reward, done = step_one(states[i], actions[i], params, out_states[i])
+        rewards[i] = reward
+        terminated[i] = done
+
+
+def observe_batch(
+    observe_one: Callable[..., None],
+    states: np.ndarray,
+    params: Any,
+    out: np.ndarray,
+) -> None:
+    """Write the observation of every state row into ``out``."""
+    for i in range(states.shape[0]):
+        observe_one(states[i], params, out[i])
+
+
+def start_batch(
+    start_one: Callable[..., tuple[float, bool]],
+    states: np.ndarray,
+    params: Any,
+    returns: np.ndarray,
+    terminated: np.ndarray,
+) -> None:
+    """Initial return and "already over" flag of every initial state."""
+    for i in range(states.shape[0]):
+        initial_return, done = start_one(states[i], params)
+        returns[i] = initial_return
+        terminated[i] = done
+
+
+step_batch_compiled = njit(cache=True)(step_batch)
+observe_batch_compiled = njit(cache=True)(observe_batch)
+start_batch_compiled = njit(cache=True)(start_batch)

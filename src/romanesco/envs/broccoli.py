@@ -1,0 +1,332 @@
+"""The paper's environments (``broccoli/mcc``, ``broccoli/penc``, ``broccoli/cpc``).
+
+They reproduce the code the paper's numbers came from, quirks included, in
+float64 throughout. Their horizon counts actions: the paper's
+``--num-iters 1000`` (states, the initial one included) is horizon 999.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba.extending import register_jitable
+
+from romanesco.envs._base import EnvSpec, KernelEnvironment
+from romanesco.envs._kernel import within
+from romanesco.envs.cartpole import CartPoleParams, cartpole_dynamics
+
+__all__ = [
+    "BroccoliCartPole",
+    "BroccoliMountainCar",
+    "BroccoliMountainCarParams",
+    "BroccoliPendulum",
+    "BroccoliPendulumParams",
+]
+
+
+# --- broccoli/mcc -----------------------------------------------------------
+
+
+class BroccoliMountainCarParams(NamedTuple):
+    """Constants of the paper's mountain car."""
+
+    power: float = 0.001
+    gravity: float = 0.0025
+    max_speed: float = 0.7  # the paper's code clamps at 0.7, not gymnasium's 0.07
+    min_position: float = -1.2
+    max_position: float = 0.6
+    goal_position: float = 0.45
+    goal_reward: float = 100.0
+    action_cost: float = 0.1
+
+
+@register_jitable
+def mcc_step_one(
+    state: np.ndarray, action: float, p: BroccoliMountainCarParams, out: np.ndarray
+) -> tuple[float, bool]:
+    """One step of the paper's mountain car."""
+    x = state[0]
+    v = state[1] + p.power * action - p.gravity * math.cos(3.0 * x)
+    v = min(max(v, -p.max_speed), p.max_speed)
+    x = x + v
+    x = min(max(x, p.min_position), p.max_position)
+    if x <= p.min_position and v < 0.0:
+        v = 0.0
+    reached = x >= p.goal_position
+    reward = -p.action_cost * (action * action)
+    if reached:
+        reward += p.goal_reward
+    out[0] = x
+    out[1] = v
+    return reward, reached
+
+
+@register_jitable
+def mcc_start_one(state: np.ndarray, p: BroccoliMountainCarParams) -> tuple[float, bool]:
+    """An initial state already at the goal returns the goal reward."""
+    if state[0] >= p.goal_position:
+        return p.goal_reward, True
+    return 0.0, False
+
+
+@register_jitable
+def identity_observe_one(state: np.ndarray, p: object, out: np.ndarray) -> None:
+    """The observation is the state itself."""
+    for i in range(out.shape[0]):
+        out[i] = state[i]
+
+
+class BroccoliMountainCar(KernelEnvironment):
+    """The paper's mountain car: weaker engine, looser speed limit, float64.
+
+    ## Action Space
+
+    One float in ``[-1, 1]``, used as given (no clipping).
+
+    ## Observation Space
+
+    | Num | Feature    | Range used by grids |
+    |-----|------------|---------------------|
+    | 0   | `position` | [-1.2, 0.6]         |
+    | 1   | `velocity` | [-0.07, 0.07]       |
+
+    ## Transition
+
+    ``v <- v + 0.001 a - 0.0025 cos(3 x)``, clamped to ``[-0.7, 0.7]`` (the
+    paper's code has 0.7, not gymnasium's 0.07); ``x <- x + v``, clamped to
+    ``[-1.2, 0.6]``; if ``x <= -1.2`` and ``v < 0`` then ``v <- 0``.
+
+    ## Rewards
+
+    ``-0.1 a^2`` per action, plus 100 on the action that reaches the goal.
+    An initial state already at the goal returns 100.
+
+    ## Starting State
+
+    Searches use explicit states (the paper's is ``(-0.5, 0)``); the gymnasium
+    version draws ``x ~ U(-0.6, -0.4)``, ``v = 0``.
+
+    ## Episode End
+
+    Terminates (goal) when ``x >= 0.45`` (a plain comparison). A tree that
+    does not reach the goal within the horizon is infeasible. Horizon: 999
+    actions (the paper's 1000 states).
+    """
+
+    spec = EnvSpec(
+        id="broccoli/mcc",
+        features=("position", "velocity"),
+        ranges=((-1.2, 0.6), (-0.07, 0.07)),
+        action_low=-1.0,
+        action_high=1.0,
+        horizon=999,
+        goal=True,
+        state_variables=("position", "velocity"),
+        default_initial_states="list:-0.5,0",
+    )
+    params = BroccoliMountainCarParams()
+    state_columns = ("position", "velocity")
+    step_one = staticmethod(mcc_step_one)
+    observe_one = staticmethod(identity_observe_one)
+    start_one = staticmethod(mcc_start_one)
+
+    def sample_state(self, rng: np.random.Generator) -> np.ndarray:
+        return np.array([rng.uniform(low=-0.6, high=-0.4), 0.0])
+
+
+# --- broccoli/penc ----------------------------------------------------------
+
+
+class BroccoliPendulumParams(NamedTuple):
+    """Constants of the paper's pendulum."""
+
+    gravity_term: float = 15.0
+    torque_term: float = 3.0
+    dt: float = 0.05
+    max_speed: float = 8.0
+    goal_angle: float = 0.1
+    goal_speed: float = 0.1
+    initial_return: float = 10000.0
+    speed_cost: float = 0.1
+    torque_cost: float = 0.01
+
+
+@register_jitable
+def _penc_at_goal(theta: float, w: float, p: BroccoliPendulumParams) -> bool:
+    return within(theta, -p.goal_angle, p.goal_angle) and within(w, -p.goal_speed, p.goal_speed)
+
+
+@register_jitable
+def penc_step_one(
+    state: np.ndarray, action: float, p: BroccoliPendulumParams, out: np.ndarray
+) -> tuple[float, bool]:
+    """One step of the paper's pendulum."""
+    theta = state[0]
+    w_next = state[1] + (p.gravity_term * math.sin(theta) + p.torque_term * action) * p.dt
+    w = min(max(w_next, -p.max_speed), p.max_speed)
+    # The angle moves with the unclamped velocity, then wraps with C's fmod
+    # (the remainder takes the sign of the dividend; fmod is exact, so NumPy's equals C's).
+    theta_next = theta + p.dt * w_next
+    theta_next = np.fmod(theta_next + math.pi, 2.0 * math.pi) - math.pi
+    change = theta_next - theta
+    cost = theta_next * theta_next + p.speed_cost * (change * change) + p.torque_cost * action
+    out[0] = theta_next
+    out[1] = w
+    return -cost, _penc_at_goal(theta_next, w, p)
+
+
+@register_jitable
+def penc_start_one(state: np.ndarray, p: BroccoliPendulumParams) -> tuple[float, bool]:
+    """Every episode starts with 10000; an initial state may already be the goal."""
+    return p.initial_return, _penc_at_goal(state[0], state[1], p)
+
+
+class BroccoliPendulum(KernelEnvironment):
+    """The paper's pendulum: reach the upright position and stop there.
+
+    ## Action Space
+
+    One float in ``[-2, 2]``, used as given (no clipping).
+
+    ## Observation Space
+
+    | Num | Feature     | Range used by grids |
+    |-----|-------------|---------------------|
+    | 0   | `theta`     | [-1, 1]             |
+    | 1   | `theta_dot` | [-8, 8]             |
+
+    ## Transition
+
+    ``w' = w + (15 sin(theta) + 3 u) * 0.05``; ``w <- clamp(w', -8, 8)``;
+    ``theta <- theta + 0.05 w'`` (the unclamped ``w'``);
+    ``theta <- fmod(theta + pi, 2 pi) - pi`` with C's ``fmod``, whose result
+    has the sign of the dividend, so angles below ``-pi`` are not wrapped
+    into ``[-pi, pi)``.
+
+    ## Rewards
+
+    The return starts at 10000 and each action subtracts
+    ``theta'^2 + 0.1 (theta' - theta)^2 + 0.01 u``: ``u`` itself, not ``u^2``.
+
+    ## Starting State
+
+    Searches use explicit states (the paper's is ``(0.5, 0)``); the gymnasium
+    version draws ``theta ~ U(-pi, pi)``, ``theta_dot ~ U(-1, 1)``.
+
+    ## Episode End
+
+    Terminates (goal) when ``-0.1 <= theta <= 0.1`` and ``-0.1 <= w <= 0.1``,
+    each side with Broccoli's 1e-6 tolerance. Horizon: 99 actions (the
+    paper's 100 states).
+    """
+
+    spec = EnvSpec(
+        id="broccoli/penc",
+        features=("theta", "theta_dot"),
+        ranges=((-1.0, 1.0), (-8.0, 8.0)),
+        action_low=-2.0,
+        action_high=2.0,
+        horizon=99,
+        goal=True,
+        state_variables=("theta", "theta_dot"),
+        default_initial_states="list:0.5,0",
+    )
+    params = BroccoliPendulumParams()
+    state_columns = ("theta", "theta_dot")
+    step_one = staticmethod(penc_step_one)
+    observe_one = staticmethod(identity_observe_one)
+    start_one = staticmethod(penc_start_one)
+
+    def sample_state(self, rng: np.random.Generator) -> np.ndarray:
+        high = np.array([np.pi, 1.0])
+        return np.asarray(rng.uniform(low=-high, high=high), dtype=np.float64)
+
+
+# --- broccoli/cpc -----------------------------------------------------------
+
+
+@register_jitable
+def _cpc_inside(state: np.ndarray, p: CartPoleParams) -> bool:
+    return within(state[0], -p.x_threshold, p.x_threshold) and within(
+        state[2], -p.theta_threshold_radians, p.theta_threshold_radians
+    )
+
+
+@register_jitable
+def cpc_step_one(
+    state: np.ndarray, action: float, p: CartPoleParams, out: np.ndarray
+) -> tuple[float, bool]:
+    """One step of the paper's cart-pole; a reward of 1 per surviving state."""
+    cartpole_dynamics(state, p.force_mag * action, p, out)
+    if _cpc_inside(out, p):
+        return 1.0, False
+    return 0.0, True
+
+
+@register_jitable
+def cpc_start_one(state: np.ndarray, p: CartPoleParams) -> tuple[float, bool]:
+    """The initial state counts as a visited state unless it is already outside."""
+    if _cpc_inside(state, p):
+        return 1.0, False
+    return 0.0, True
+
+
+class BroccoliCartPole(KernelEnvironment):
+    """The paper's cart-pole: keep the pole up as long as the horizon allows.
+
+    ## Action Space
+
+    One float in ``[-1, 1]``; the force is ``10 a``, without clipping.
+
+    ## Observation Space
+
+    | Num | Feature                 | Range used by grids |
+    |-----|-------------------------|---------------------|
+    | 0   | `cart_position`         | [-2.4, 2.4]         |
+    | 1   | `cart_velocity`         | [-1, 1]             |
+    | 2   | `pole_angle`            | [-0.418, 0.418]     |
+    | 3   | `pole_angular_velocity` | [-1, 1]             |
+
+    ## Transition
+
+    The cart-pole physics of ``CartPoleContinuous-v1`` (Euler, float64).
+
+    ## Rewards
+
+    The score is the number of states visited before termination, the
+    initial one included: 1 for a valid initial state and 1 for each action
+    that leads to a valid state. At most horizon + 1.
+
+    ## Starting State
+
+    Searches use explicit states (the paper's is ``(-0.05, 0.05, 0.05, 0.05)``);
+    the gymnasium version draws each variable ``~ U(-0.05, 0.05)``.
+
+    ## Episode End
+
+    Terminates (failure) when ``x`` leaves ``[-2.4, 2.4]`` or ``theta`` leaves
+    ``[-12, 12]`` degrees, each bound with Broccoli's 1e-6 tolerance. Horizon:
+    9999 actions (the paper's 10000 states).
+    """
+
+    spec = EnvSpec(
+        id="broccoli/cpc",
+        features=("cart_position", "cart_velocity", "pole_angle", "pole_angular_velocity"),
+        ranges=((-2.4, 2.4), (-1.0, 1.0), (-0.418, 0.418), (-1.0, 1.0)),
+        action_low=-1.0,
+        action_high=1.0,
+        horizon=9999,
+        goal=False,
+        state_variables=("x", "x_dot", "theta", "theta_dot"),
+        default_initial_states="list:-0.05,0.05,0.05,0.05",
+    )
+    params = CartPoleParams()
+    state_columns = ("x", "x_dot", "theta", "theta_dot")
+    step_one = staticmethod(cpc_step_one)
+    observe_one = staticmethod(identity_observe_one)
+    start_one = staticmethod(cpc_start_one)
+
+    def sample_state(self, rng: np.random.Generator) -> np.ndarray:
+        return np.asarray(rng.uniform(low=-0.05, high=0.05, size=(4,)), dtype=np.float64)

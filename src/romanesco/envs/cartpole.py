@@ -1,0 +1,150 @@
+"""``CartPoleContinuous-v1``: CartPole-v1's physics with a continuous force."""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba.extending import register_jitable
+
+from romanesco.envs._base import EnvSpec, KernelEnvironment
+from romanesco.envs._kernel import f32
+
+__all__ = ["CartPoleContinuous", "CartPoleParams", "cartpole_dynamics"]
+
+
+class CartPoleParams(NamedTuple):
+    """Constants of gymnasium's ``CartPoleEnv``."""
+
+    gravity: float = 9.8
+    masscart: float = 1.0
+    masspole: float = 0.1
+    length: float = 0.5  # half the pole's length
+    force_mag: float = 10.0
+    tau: float = 0.02
+    x_threshold: float = 2.4
+    theta_threshold_radians: float = 12 * 2 * math.pi / 360
+
+
+@register_jitable
+def cartpole_dynamics(
+    state: np.ndarray, force: float, p: CartPoleParams, out: np.ndarray
+) -> None:
+    """gymnasium's Euler step of the cart-pole, written to ``out``."""
+    x = state[0]
+    x_dot = state[1]
+    theta = state[2]
+    theta_dot = state[3]
+    total_mass = p.masspole + p.masscart
+    polemass_length = p.masspole * p.length
+    costheta = math.cos(theta)
+    sintheta = math.sin(theta)
+    temp = (force + polemass_length * (theta_dot * theta_dot) * sintheta) / total_mass
+    thetaacc = (p.gravity * sintheta - costheta * temp) / (
+        p.length * (4.0 / 3.0 - p.masspole * (costheta * costheta) / total_mass)
+    )
+    xacc = temp - polemass_length * thetaacc * costheta / total_mass
+    out[0] = x + p.tau * x_dot
+    out[1] = x_dot + p.tau * xacc
+    out[2] = theta + p.tau * theta_dot
+    out[3] = theta_dot + p.tau * thetaacc
+
+
+@register_jitable
+def step_one(
+    state: np.ndarray, action: float, p: CartPoleParams, out: np.ndarray
+) -> tuple[float, bool]:
+    """One step with force ``10 * clip(action, -1, 1)`` (action as float32)."""
+    force = p.force_mag * min(max(f32(action), -1.0), 1.0)
+    cartpole_dynamics(state, force, p, out)
+    terminated = (
+        out[0] < -p.x_threshold
+        or out[0] > p.x_threshold
+        or out[2] < -p.theta_threshold_radians
+        or out[2] > p.theta_threshold_radians
+    )
+    return 1.0, terminated
+
+
+@register_jitable
+def observe_one(state: np.ndarray, p: CartPoleParams, out: np.ndarray) -> None:
+    """The observation is the state as float32."""
+    for i in range(4):
+        out[i] = f32(state[i])
+
+
+@register_jitable
+def start_one(state: np.ndarray, p: CartPoleParams) -> tuple[float, bool]:
+    """gymnasium never inspects the initial state."""
+    return 0.0, False
+
+
+class CartPoleContinuous(KernelEnvironment):
+    """Balance a pole on a cart by pushing the cart with a continuous force.
+
+    gymnasium's ``CartPole-v1`` physics with the force ``10 * clip(a, -1, 1)``
+    instead of ``+-10``; with ``a = +1`` and ``a = -1`` it equals CartPole-v1's
+    actions 1 and 0 bit for bit.
+
+    ## Action Space
+
+    One float in ``[-1, 1]``, passed as float32 and clipped.
+
+    ## Observation Space
+
+    | Num | Feature                 | Range used by grids |
+    |-----|-------------------------|---------------------|
+    | 0   | `cart_position`         | [-2.4, 2.4]         |
+    | 1   | `cart_velocity`         | [-1, 1]             |
+    | 2   | `pole_angle`            | [-0.418, 0.418]     |
+    | 3   | `pole_angular_velocity` | [-1, 1]             |
+
+    All four are float32 values of the float64 state.
+
+    ## Transition
+
+    Euler integration with ``tau = 0.02`` of the classic cart-pole equations
+    (gravity 9.8, cart mass 1, pole mass 0.1, half-length 0.5).
+
+    ## State
+
+    ``(x, x_dot, theta, theta_dot)`` in float64, as gymnasium stores it.
+
+    ## Rewards
+
+    1 for every step, the terminating one included.
+
+    ## Starting State
+
+    Each variable ``~ U(-0.05, 0.05)``, as ``reset(seed=s)`` draws it.
+
+    ## Episode End
+
+    Terminates (failure) when ``|x| > 2.4`` or ``|theta| > 12`` degrees.
+    Horizon: 500 actions.
+
+    ## Version History
+
+    - v1 (romanesco 0.1): first version, matching gymnasium's CartPole-v1.
+    """
+
+    spec = EnvSpec(
+        id="CartPoleContinuous-v1",
+        features=("cart_position", "cart_velocity", "pole_angle", "pole_angular_velocity"),
+        ranges=((-2.4, 2.4), (-1.0, 1.0), (-0.418, 0.418), (-1.0, 1.0)),
+        action_low=-1.0,
+        action_high=1.0,
+        horizon=500,
+        goal=False,
+        state_variables=("x", "x_dot", "theta", "theta_dot"),
+        default_initial_states="gym-seeds:0-2",
+    )
+    params = CartPoleParams()
+    state_columns = ("x", "x_dot", "theta", "theta_dot")
+    step_one = staticmethod(step_one)
+    observe_one = staticmethod(observe_one)
+    start_one = staticmethod(start_one)
+
+    def sample_state(self, rng: np.random.Generator) -> np.ndarray:
+        return np.asarray(rng.uniform(low=-0.05, high=0.05, size=(4,)), dtype=np.float64)
