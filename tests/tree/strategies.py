@@ -21,9 +21,7 @@ def trees(n_features: int = 3, max_depth: int = 5) -> st.SearchStrategy[Node]:
     if max_depth == 0:
         return leaves
     subtrees = trees(n_features, max_depth - 1)
-    splits = st.builds(
-        Split, st.integers(0, n_features - 1), finite_floats, subtrees, subtrees
-    )
+    splits = st.builds(Split, st.integers(0, n_features - 1), finite_floats, subtrees, subtrees)
     return st.one_of(leaves, splits)
 
 

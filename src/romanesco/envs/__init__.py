@@ -25,7 +25,7 @@ Examples
 ((1, 2), False)
 """
 
-from romanesco.envs._base import EnvSpec, Environment, KernelEnvironment, Kernels, StepResult
+from romanesco.envs._base import Environment, EnvSpec, KernelEnvironment, Kernels, StepResult
 from romanesco.envs._gym_adapter import GymnasiumEnvironment, from_gymnasium
 from romanesco.envs._gym_register import GYMNASIUM_IDS, KernelGymEnv, register_gymnasium
 from romanesco.envs._initial import parse_initial_states

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from romanesco.envs import _kernel
+from romanesco.envs._initial import parse_initial_states
 from romanesco.errors import SpecError
 
 __all__ = ["EnvSpec", "Environment", "KernelEnvironment", "Kernels", "StepResult"]
@@ -118,9 +119,9 @@ class Environment(abc.ABC):
 
     def initial_states(self, spec: str | None = None) -> np.ndarray:
         """Parse an initial-state spec (default: the environment's own)."""
-        from romanesco.envs._initial import parse_initial_states
-
-        return parse_initial_states(self, self.spec.default_initial_states if spec is None else spec)
+        return parse_initial_states(
+            self, self.spec.default_initial_states if spec is None else spec
+        )
 
     def _check_batch(self, states: np.ndarray, actions: np.ndarray | None = None) -> np.ndarray:
         states = np.asarray(states, dtype=np.float64)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from romanesco.envs._base import EnvSpec, Environment, StepResult
+from romanesco.envs._base import Environment, EnvSpec, StepResult
 from romanesco.errors import SpecError
 
 __all__ = ["GymnasiumEnvironment", "from_gymnasium"]
@@ -56,9 +56,10 @@ class GymnasiumEnvironment(Environment):
         self._state_len = int(state.size)
         observation_space = env.observation_space
         action_space = env.action_space
-        if not isinstance(observation_space, gymnasium.spaces.Box) or len(
-            observation_space.shape
-        ) != 1:
+        if (
+            not isinstance(observation_space, gymnasium.spaces.Box)
+            or len(observation_space.shape) != 1
+        ):
             raise SpecError(
                 f"env {env_id!r} cannot be adapted: observations must be a 1-D Box, "
                 f"got {observation_space}"

@@ -79,7 +79,7 @@ def register_gymnasium() -> None:
             continue
         gymnasium.register(
             id=gym_id,
-            entry_point=KernelGymEnv,
+            entry_point="romanesco.envs._gym_register:KernelGymEnv",
             max_episode_steps=make(env_id).spec.horizon,
             kwargs={"env_id": env_id},
         )

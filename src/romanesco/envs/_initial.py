@@ -49,9 +49,7 @@ def parse_initial_states(env: Environment, spec: str) -> np.ndarray:
         return _parse_list(env, spec, body)
     if kind == "gym-seeds":
         return _parse_seeds(env, spec, body)
-    raise SpecError(
-        f"initial_states kind must be 'list' or 'gym-seeds', got {kind!r} in {spec!r}"
-    )
+    raise SpecError(f"initial_states kind must be 'list' or 'gym-seeds', got {kind!r} in {spec!r}")
 
 
 def _parse_list(env: Environment, spec: str, body: str) -> np.ndarray:

@@ -28,9 +28,7 @@ class CartPoleParams(NamedTuple):
 
 
 @register_jitable
-def cartpole_dynamics(
-    state: np.ndarray, force: float, p: CartPoleParams, out: np.ndarray
-) -> None:
+def cartpole_dynamics(state: np.ndarray, force: float, p: CartPoleParams, out: np.ndarray) -> None:
     """gymnasium's Euler step of the cart-pole, written to ``out``."""
     x = state[0]
     x_dot = state[1]

@@ -33,10 +33,8 @@ def _velocity_change(a: float, position: float, p: MountainCarParams, stored32: 
     # gymnasium: force * power - 0.0025 * cos(3 * position). An unclipped force
     # is a float32 scalar, so NumPy 2 evaluates the product and the difference
     # in float32; a clipped force is a Python float and both stay float64.
-    if stored32:
-        c = 0.0025 * math.cos(f32(3.0 * position))
-    else:
-        c = 0.0025 * math.cos(3.0 * position)
+    angle = f32(3.0 * position) if stored32 else 3.0 * position
+    c = 0.0025 * math.cos(angle)
     if a > p.max_action:
         return p.max_action * p.power - c
     if a < p.min_action:

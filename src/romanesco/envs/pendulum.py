@@ -50,10 +50,7 @@ def step_one(
     # u is a float32 scalar: u ** 2, 0.001 * u ** 2 and 3.0 * u are float32 in NumPy 2.
     torque_cost = f32(f32(0.001) * pow32(u, p.pow_two))
     costs = pow64(angle_normalize(th), p.pow_two) + 0.1 * pow64(thdot, p.pow_two) + torque_cost
-    newthdot = (
-        thdot
-        + (3 * p.g / (2 * p.l) * math.sin(th) + f32(3.0 / (p.m * p.l**2) * u)) * p.dt
-    )
+    newthdot = thdot + (3 * p.g / (2 * p.l) * math.sin(th) + f32(3.0 / (p.m * p.l**2) * u)) * p.dt
     newthdot = min(max(newthdot, -p.max_speed), p.max_speed)
     out[0] = th + newthdot * p.dt
     out[1] = newthdot

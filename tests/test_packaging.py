@@ -1,0 +1,106 @@
+"""The build maps exporters/ and verify/ into the romanesco package."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import sysconfig
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+import romanesco.exporters
+import romanesco.verify
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("dist")
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "build",
+            "--wheel",
+            "--no-isolation",
+            "--outdir",
+            str(out),
+            str(ROOT),
+        ],
+        check=True,
+        capture_output=True,
+        cwd=out,
+    )
+    (path,) = out.glob("romanesco-*.whl")
+    return path
+
+
+def test_wheel_contains_the_mapped_subpackages(wheel: Path) -> None:
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for module in ("exporters", "verify", "tree", "envs"):
+        assert f"romanesco/{module}/__init__.py" in names
+    assert "romanesco/py.typed" in names
+    # Nothing is shipped under the source folder names themselves.
+    assert not any(name.startswith(("exporters/", "verify/", "src/")) for name in names)
+
+
+def test_plain_install_of_the_wheel_imports_both(wheel: Path, tmp_path: Path) -> None:
+    target = tmp_path / "venv"
+    venv.create(target, with_pip=False)
+    python = target / "bin" / "python"
+    site = Path(
+        subprocess.run(
+            [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
+    )
+    # The new environment sees the test environment's dependencies, after its own packages.
+    (site / "test-env.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "--python",
+            str(python),
+            "install",
+            "--no-deps",
+            "--no-index",
+            "--quiet",
+            str(wheel),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    probe = (
+        "import romanesco, romanesco.exporters, romanesco.verify\n"
+        "print(romanesco.exporters.__file__)\n"
+        "print(romanesco.verify.__file__)\n"
+        "print(bool(romanesco.exporters.__doc__) and bool(romanesco.verify.__doc__))\n"
+    )
+    env = {key: value for key, value in os.environ.items() if key != "PYTHONPATH"}
+    result = subprocess.run(
+        [str(python), "-c", probe],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+    )
+    exporters_file, verify_file, documented = result.stdout.split()
+    assert Path(exporters_file) == site / "romanesco" / "exporters" / "__init__.py"
+    assert Path(verify_file) == site / "romanesco" / "verify" / "__init__.py"
+    assert documented == "True"
+
+
+def test_this_environment_imports_them_from_the_source_folders() -> None:
+    # The README installs editable; the mapping must hold there too.
+    assert Path(romanesco.exporters.__file__).resolve() == ROOT / "exporters" / "__init__.py"
+    assert Path(romanesco.verify.__file__).resolve() == ROOT / "verify" / "__init__.py"
