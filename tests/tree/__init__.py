@@ -1,1 +1,1 @@
-"""Tests of romanesco.tree (a package so that its module names cannot clash with other test folders)."""
+"""Tests of romanesco.tree; a package so that its module names cannot clash with other folders."""

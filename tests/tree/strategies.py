@@ -1,8 +1,9 @@
-"""Hypothesis strategies for trees, tree documents and the observations that probe them."""
+"""Hypothesis strategies (trees, documents, probing observations) and helpers for the tree tests."""
 
 from __future__ import annotations
 
 import math
+import re
 
 from hypothesis import strategies as st
 
@@ -41,3 +42,8 @@ def probe_values(root: Node) -> st.SearchStrategy[float]:
             above = math.nextafter(node.threshold, math.inf)
             edges += [node.threshold, below, above, -node.threshold]
     return st.one_of(st.sampled_from(edges), st.floats())
+
+
+def exactly(message: str) -> str:
+    """A ``pytest.raises(match=...)`` pattern that accepts ``message`` and nothing else."""
+    return "^" + re.escape(message) + "$"

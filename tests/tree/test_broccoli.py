@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
@@ -13,11 +12,9 @@ from hypothesis import strategies as st
 from romanesco.errors import SpecError
 from romanesco.tree import Leaf, Split, broccoli_ge, broccoli_split, broccoli_threshold
 
+from .strategies import exactly
+
 MAX = 1.7976931348623157e308
-
-
-def exactly(message: str) -> str:
-    return "^" + re.escape(message) + "$"
 
 
 def ulps_around(value: float, count: int) -> list[float]:
@@ -37,13 +34,14 @@ grid_thresholds = st.builds(
     st.sampled_from([0.1, 0.014, 0.01, 0.05, 0.25, 0.001]),
 )
 thresholds = st.one_of(
-    st.floats(allow_nan=False, allow_infinity=False, min_value=-MAX / 2),
+    # -MAX itself has no finite canonical threshold; test_bad_thresholds_are_refused covers it.
+    st.floats(allow_nan=False, allow_infinity=False).filter(lambda value: value != -MAX),
     st.floats(-1e-5, 1e-5),
     st.integers(-(10**9), 10**9).map(float),
     grid_thresholds,
     st.floats(1e6, 1e12).flatmap(lambda size: st.sampled_from([size, -size])),
     st.sampled_from(
-        [0.0, -0.0, 5e-324, -5e-324, 1e-6, -1e-6, 2.0**32, MAX, -math.nextafter(-MAX, 0)]
+        [0.0, -0.0, 5e-324, -5e-324, 1e-6, -1e-6, 2.0**32, MAX, math.nextafter(-MAX, 0.0)]
     ),
 )
 
@@ -116,6 +114,7 @@ def test_broccoli_ge_is_monotone(threshold: float, first: float, second: float) 
         (1e300, math.nextafter(1e300, -math.inf)),
         (-1e300, math.nextafter(-1e300, -math.inf)),
         (MAX, math.nextafter(MAX, -math.inf)),
+        (math.nextafter(-MAX, 0.0), -MAX),
     ],
 )
 def test_known_thresholds(threshold: float, canonical: float) -> None:
@@ -130,7 +129,7 @@ def test_split_swaps_the_branches() -> None:
 
 
 def test_broccoli_ge_is_tolerant_in_float64() -> None:
-    assert broccoli_ge(np.float32(0.5), 0.5)
+    assert broccoli_ge(np.float32(0.5), 0.5)  # type: ignore[arg-type]
     assert broccoli_ge(0.5 - 9e-7, 0.5)
     assert not broccoli_ge(0.5 - 2e-6, 0.5)
     assert not broccoli_ge(math.nan, 0.5)

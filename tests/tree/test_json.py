@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 from pathlib import Path
 from typing import Any
 
@@ -25,11 +24,7 @@ from romanesco.tree import (
     write_tree,
 )
 
-from .strategies import documents
-
-
-def exactly(message: str) -> str:
-    return "^" + re.escape(message) + "$"
+from .strategies import documents, exactly
 
 
 def bits(root: Node) -> list[tuple[str, ...]]:
@@ -171,6 +166,17 @@ def test_read_tree_refuses_a_bad_file(tmp_path: Path) -> None:
         TreeFormatError,
         match=exactly("$.format: must be 'romanesco.tree/1', got 'romanesco.tree/0'"),
     ):
+        read_tree(path)
+
+
+def test_read_tree_refuses_bytes_that_are_not_utf8(tmp_path: Path) -> None:
+    path = tmp_path / "tree.json"
+    path.write_bytes(b'{"format": "\xff"}')
+    message = (
+        "$: must be UTF-8 text, got 'utf-8' codec can't decode byte 0xff in position 12: "
+        "invalid start byte"
+    )
+    with pytest.raises(TreeFormatError, match=exactly(message)):
         read_tree(path)
 
 

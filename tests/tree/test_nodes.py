@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import pickle
-import re
 
 import numpy as np
 import pytest
@@ -15,11 +14,7 @@ from hypothesis import strategies as st
 from romanesco.errors import SpecError
 from romanesco.tree import MAX_DEPTH, Leaf, Node, Split, format_tree
 
-from .strategies import probe_values, trees
-
-
-def exactly(message: str) -> str:
-    return "^" + re.escape(message) + "$"
+from .strategies import exactly, probe_values, trees
 
 
 def reference_act(node: Node, obs: list[float]) -> float:
@@ -36,8 +31,6 @@ def chain(depth: int) -> Node:
     return node
 
 
-# A small tree used by several examples:
-#   obs[0] <= 0.5 -> 1.0; else obs[2] <= -0.25 -> (obs[1] <= 0.0 -> -1.0; else 0.0); else 0.1
 SMALL = Split(
     0,
     0.5,
@@ -47,8 +40,8 @@ SMALL = Split(
 
 
 def test_numbers_are_stored_as_python_floats_and_ints() -> None:
-    leaf = Leaf(np.float32(0.1))
-    split = Split(np.int64(2), 1, leaf, leaf)
+    leaf = Leaf(np.float32(0.1))  # type: ignore[arg-type]
+    split = Split(np.int64(2), 1, leaf, leaf)  # type: ignore[arg-type]
     assert type(leaf.action) is float
     assert leaf.action.hex() == float(np.float32(0.1)).hex()
     assert type(split.feature) is int

@@ -201,9 +201,14 @@ def read_tree(path: str | os.PathLike[str]) -> TreeDocument:
     Raises
     ------
     TreeFormatError
-        If the file's content is not a valid ``romanesco.tree/1`` document.
+        If the file is not UTF-8 text holding a valid ``romanesco.tree/1`` document.
     """
-    return loads_tree(Path(path).read_text(encoding="utf-8"))
+    data = Path(path).read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise TreeFormatError(f"$: must be UTF-8 text, got {error}") from error
+    return loads_tree(text)
 
 
 def _node_to_json(node: Node) -> dict[str, Any]:
