@@ -1,42 +1,24 @@
 """The ``romanesco`` command line.
 
-Exit codes: 0 success, 1 a check failed, 2 bad usage or bad input. Library
-code never prints; this module does.
+Exit codes: 0 success, 1 a check failed, 2 bad usage or bad input, 130
+interrupted. Library code never prints; the commands do. Each command is a
+module with a ``register(subparsers)`` function that sets ``run``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 
 from romanesco import __version__
-from romanesco.envs import ENVIRONMENTS
+from romanesco.cli import _envs
+from romanesco.cli._common import EXIT_USAGE
 from romanesco.errors import RomanescoError
 
 __all__ = ["main"]
 
-EXIT_OK = 0
-EXIT_FAILED = 1
-EXIT_USAGE = 2
-
-
-def _command_envs(args: argparse.Namespace) -> int:
-    specs = [cls.spec for cls in ENVIRONMENTS.values()]
-    if args.json:
-        print(json.dumps([spec.to_json() for spec in specs], indent=2))
-        return EXIT_OK
-    width = max(len(spec.id) for spec in specs)
-    for spec in specs:
-        kind = "goal" if spec.goal else "no goal"
-        features = ", ".join(spec.features)
-        print(
-            f"{spec.id:<{width}}  features ({features})  "
-            f"actions [{spec.action_low:g}, {spec.action_high:g}]  "
-            f"horizon {spec.horizon}  {kind}"
-        )
-    return EXIT_OK
+COMMANDS = (_envs,)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -46,9 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"romanesco {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
-    envs = commands.add_parser("envs", help="list the built-in environments")
-    envs.add_argument("--json", action="store_true", help="print the specs as a JSON list")
-    envs.set_defaults(run=_command_envs)
+    for command in COMMANDS:
+        command.register(commands)
     return parser
 
 
