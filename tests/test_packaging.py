@@ -42,7 +42,7 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_wheel_contains_the_mapped_subpackages(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
-    for module in ("exporters", "verify", "tree", "envs"):
+    for module in ("exporters", "verify", "tree", "envs", "cli"):
         assert f"romanesco/{module}/__init__.py" in names
     assert "romanesco/py.typed" in names
     # Nothing is shipped under the source folder names themselves.
