@@ -12,7 +12,6 @@ carries more than 2 * 24 + 2 bits.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -51,8 +50,8 @@ POW_TWO = 2.0
 
 @register_jitable
 def pow64(x: float, exponent: float) -> float:
-    """libm ``pow`` in float64, as NumPy's float64 scalar ``**``."""
-    return math.pow(x, exponent)
+    """libm ``pow`` in float64, as NumPy's float64 scalar ``**`` (inf on overflow)."""
+    return np.float64(x) ** exponent
 
 
 @register_jitable
