@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import os
-import secrets
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from romanesco._atomic import write_text_atomic
 from romanesco.errors import SpecError, TreeFormatError
 from romanesco.tree._nodes import (
     MAX_DEPTH,
@@ -178,21 +178,7 @@ def write_tree(document: TreeDocument, path: str | os.PathLike[str]) -> None:
     >>> read_tree(path).root
     Leaf(action=1.0)
     """
-    data = (dumps_tree(document) + "\n").encode("utf-8")
-    target = Path(path)
-    temporary = target.with_name(f".{target.name}.{secrets.token_hex(8)}.tmp")
-    # os.open with mode 0o666 lets the umask decide the permissions, as a plain open would.
-    descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(descriptor, "wb") as stream:
-            stream.write(data)
-            stream.flush()
-            # Without fsync a crash after the rename could leave an empty file at path.
-            os.fsync(stream.fileno())
-        os.replace(temporary, target)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, dumps_tree(document) + "\n")
 
 
 def read_tree(path: str | os.PathLike[str]) -> TreeDocument:
