@@ -1,0 +1,40 @@
+"""The Broccoli search for optimal decision-tree policies.
+
+Examples
+--------
+>>> from romanesco.search import synthesise
+>>> result = synthesise("broccoli/mcc", depth=1, actions="uniform:2",
+...                     grid="count:3", initial_states="list:-0.5,0")
+>>> result.goal, result.proven_optimal
+(True, True)
+"""
+
+from romanesco.search._actions import ACTION_SPECS, ActionSet, uniform_actions
+from romanesco.search._api import resolve_config, synthesise
+from romanesco.search._grid import PredicateGrid
+from romanesco.search._result import RESULT_FORMAT, Result, SearchConfig, SearchStats
+from romanesco.search._rollout import Evaluation, evaluate
+from romanesco.search._search import Progress, SearchInterrupted, search_naive, search_pruned
+from romanesco.search._space import SearchSpace, Shape, shapes
+
+__all__ = [
+    "ACTION_SPECS",
+    "RESULT_FORMAT",
+    "ActionSet",
+    "Evaluation",
+    "PredicateGrid",
+    "Progress",
+    "Result",
+    "SearchConfig",
+    "SearchInterrupted",
+    "SearchSpace",
+    "SearchStats",
+    "Shape",
+    "evaluate",
+    "resolve_config",
+    "search_naive",
+    "search_pruned",
+    "shapes",
+    "synthesise",
+    "uniform_actions",
+]
