@@ -8,14 +8,15 @@ does not have (``romanesco/CartPoleContinuous-v1``, ``romanesco/broccoli-*-v0``)
 
 from importlib.metadata import PackageNotFoundError, version
 
-from romanesco.envs import register_gymnasium
-from romanesco.errors import RomanescoError, SpecError, TreeFormatError
-
 try:
     __version__ = version("romanesco")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
+from romanesco.envs import register_gymnasium
+from romanesco.errors import RomanescoError, SpecError, TreeFormatError
+from romanesco.search import Result, synthesise
+
 register_gymnasium()
 
-__all__ = ["RomanescoError", "SpecError", "TreeFormatError", "__version__"]
+__all__ = ["Result", "RomanescoError", "SpecError", "TreeFormatError", "__version__", "synthesise"]

@@ -7,7 +7,7 @@ arrived, for example ``depth must be >= 0, got -1``.
 
 from __future__ import annotations
 
-__all__ = ["RomanescoError", "SpecError", "TreeFormatError"]
+__all__ = ["ExportError", "RomanescoError", "SpecError", "TreeFormatError"]
 
 
 class RomanescoError(Exception):
@@ -27,4 +27,14 @@ class TreeFormatError(RomanescoError, ValueError):
 
     The message starts with the JSON path of the offending node, for example
     ``$.root.le.threshold: must be a finite number, got NaN``.
+    """
+
+
+class ExportError(RomanescoError, ValueError):
+    """A tree cannot be exported faithfully, or an artifact cannot be read back.
+
+    Raised when a target cannot represent the tree exactly (an action outside
+    the fixed-point range, say) and when an export reader meets text outside
+    the subset the exporters write. The message names the value and where it
+    is, for example ``line 12: unsupported statement 'while'``.
     """

@@ -105,7 +105,7 @@ class GymnasiumEnvironment(Environment):
             horizon=int(horizon),
             goal=goal,
             state_variables=tuple(f"state_{i}" for i in range(self._state_len)),
-            default_initial_states="gym-seeds:0-2",
+            default_initial_states="gym-seeds:0-9",
         )
 
     @property

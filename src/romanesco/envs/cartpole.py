@@ -136,7 +136,7 @@ class CartPoleContinuous(KernelEnvironment):
         horizon=500,
         goal=False,
         state_variables=("x", "x_dot", "theta", "theta_dot"),
-        default_initial_states="gym-seeds:0-2",
+        default_initial_states="gym-seeds:0-9",
     )
     params = CartPoleParams()
     state_columns = ("x", "x_dot", "theta", "theta_dot")

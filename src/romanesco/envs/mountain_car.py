@@ -154,7 +154,7 @@ class MountainCarContinuous(KernelEnvironment):
         horizon=999,
         goal=True,
         state_variables=("position", "velocity"),
-        default_initial_states="gym-seeds:0-2",
+        default_initial_states="gym-seeds:0-9",
     )
     params = MountainCarParams()
     state_columns = ("position", "velocity", "stored_as_float32")

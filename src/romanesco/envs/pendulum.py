@@ -126,7 +126,7 @@ class Pendulum(KernelEnvironment):
         horizon=200,
         goal=False,
         state_variables=("theta", "theta_dot"),
-        default_initial_states="gym-seeds:0-2",
+        default_initial_states="gym-seeds:0-9",
     )
     params = PendulumParams()
     state_columns = ("theta", "theta_dot")

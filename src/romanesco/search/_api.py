@@ -22,25 +22,18 @@ def resolve_config(
     depth: int = 2,
     max_nodes: int | None = None,
     actions: str | ActionSet | Sequence[float] = "uniform:3",
-    grid: str | PredicateGrid = "count:3",
+    grid: str | PredicateGrid = "count:9",
     initial_states: str | np.ndarray | Sequence[Sequence[float]] | None = None,
     horizon: int | None = None,
     prune: bool = True,
     aggregate: str = "min",
 ) -> tuple[Environment, SearchConfig]:
-    """Turn spec strings or objects into an environment and a :class:`SearchConfig`.
-
-    A ``count:k`` or ``increment:i`` grid with a single value applies it to
-    every feature.
-    """
+    """Turn spec strings or objects into an environment and a :class:`SearchConfig`."""
     environment = make(env) if isinstance(env, str) else env
     if not isinstance(environment, Environment):
         raise SpecError(f"env must be an environment ID or an Environment, got {env!r}")
     spec = environment.spec
     if isinstance(grid, str):
-        kind, sep, body = grid.partition(":")
-        if sep and kind in ("count", "increment") and "," not in body:
-            grid = f"{kind}:{','.join([body] * len(spec.features))}"
         grid = PredicateGrid.parse(grid, spec)
     elif not isinstance(grid, PredicateGrid):
         raise SpecError(f"grid must be a spec string or a PredicateGrid, got {grid!r}")
@@ -87,7 +80,7 @@ def synthesise(
     depth: int = 2,
     max_nodes: int | None = None,
     actions: str | ActionSet | Sequence[float] = "uniform:3",
-    grid: str | PredicateGrid = "count:3",
+    grid: str | PredicateGrid = "count:9",
     initial_states: str | np.ndarray | Sequence[Sequence[float]] | None = None,
     horizon: int | None = None,
     prune: bool = True,

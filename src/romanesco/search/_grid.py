@@ -40,6 +40,8 @@ class PredicateGrid:
     - ``list:a,b;c;...``: explicit canonical thresholds, features separated
       by ``;`` (an empty entry gives a feature none).
 
+    ``increment:`` and ``count:`` with a single value apply it to every feature.
+
     Examples
     --------
     >>> from romanesco.envs import make
@@ -140,6 +142,8 @@ def count_thresholds(low: float, high: float, count: int) -> tuple[float, ...]:
 
 def _numbers(spec: str, body: str, n_features: int, env: EnvSpec) -> list[float]:
     parts = body.split(",")
+    if len(parts) == 1:
+        parts = parts * n_features  # one value for every feature
     if len(parts) != n_features:
         raise SpecError(
             f"grid {spec!r} must give {n_features} values, one per feature of {env.id} "

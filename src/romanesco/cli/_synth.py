@@ -1,0 +1,214 @@
+"""``romanesco synth``: search for the optimal tree and write it out.
+
+With no arguments it runs the demo: ``MountainCarContinuous-v0`` from the
+ten start states ``gym-seeds:0-9``, trees of depth 2 with up to 3 splits,
+9 evenly spaced thresholds per feature (``count:9``) and the actions
+``-1, 0, 1`` (``uniform:3``). It takes about 15 seconds on two cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+from romanesco.cli._common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco.errors import SpecError
+from romanesco.search import (
+    Progress,
+    Result,
+    SearchInterrupted,
+    resolve_config,
+    search_naive,
+    search_pruned,
+)
+from romanesco.tree import format_tree
+
+DEFAULT_ENV = "MountainCarContinuous-v0"
+DEFAULT_ACTIONS = "uniform:3"
+DEFAULT_GRID = "count:9"
+DEFAULT_OUT = "romanesco-out"
+
+
+def register(commands: Any) -> None:
+    """Add the ``synth`` command."""
+    parser = commands.add_parser(
+        "synth",
+        help="search for the optimal decision tree",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--env", default=DEFAULT_ENV, help=f"environment ID (default {DEFAULT_ENV})"
+    )
+    parser.add_argument("--depth", type=_whole("--depth"), default=2, help="maximum depth (2)")
+    parser.add_argument(
+        "--max-nodes", type=_whole("--max-nodes"), default=None,
+        help="maximum number of splits (default: a full tree, 2**depth - 1)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--horizon", type=_whole("--horizon"), default=None,
+        help="maximum actions per rollout (default: the environment's)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--actions", default=DEFAULT_ACTIONS,
+        help=f"action set: uniform:N or list:A,B,... (default {DEFAULT_ACTIONS})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--grid", default=DEFAULT_GRID,
+        help="thresholds: increment:I1,I2,..., count:K1,K2,... (one K for all) or "
+        f"list:A,B;C;... (default {DEFAULT_GRID})",
+    )  # fmt: skip
+    parser.add_argument(
+        "--initial-states", default=None,
+        help="list:X,V;X,V or gym-seeds:A-B (default: the environment's; gym-seeds:0-9 "
+        "for the gymnasium environments)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--aggregate", choices=("min", "mean"), default="min",
+        help="score over initial states: the worst return (min, default) or the mean",
+    )  # fmt: skip
+    parser.add_argument("--no-prune", action="store_true", help="roll out every tree")
+    parser.add_argument(
+        "--oracle", action="store_true",
+        help="run the reference naive search written for clarity (slow)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--out", default=DEFAULT_OUT, help=f"output directory (default ./{DEFAULT_OUT})"
+    )
+    parser.add_argument("--json", action="store_true", help="print the result JSON to stdout")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(run=run)
+
+
+def _whole(flag: str) -> Any:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{flag} must be a whole number, got {text!r}"
+            ) from None
+        if value < 0:
+            raise argparse.ArgumentTypeError(f"{flag} must be >= 0, got {text!r}")
+        return value
+
+    return parse
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        env, config = resolve_config(
+            args.env,
+            depth=args.depth,
+            max_nodes=args.max_nodes,
+            actions=args.actions,
+            grid=args.grid,
+            initial_states=args.initial_states,
+            horizon=args.horizon,
+            prune=not args.no_prune,
+            aggregate=args.aggregate,
+        )
+    except SpecError as error:
+        print(f"romanesco synth: error: {_flagged(str(error))}", file=sys.stderr)
+        return EXIT_USAGE
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        print(
+            f"romanesco synth: error: --out must be a directory, got {args.out!r}", file=sys.stderr
+        )
+        return EXIT_USAGE
+    bar = None if args.quiet else ProgressBar(sys.stderr)
+    search = search_naive if args.oracle else search_pruned
+    try:
+        result = search(env, config, progress=bar)
+    except SearchInterrupted as interrupted:
+        if bar is not None:
+            bar.close()
+        if interrupted.result is None:
+            print("romanesco synth: interrupted before any tree was scored", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        _report(interrupted.result, out, args)
+        print("romanesco synth: interrupted; wrote the best tree so far", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if bar is not None:
+        bar.close()
+    _report(result, out, args)
+    return EXIT_OK
+
+
+def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
+    result_path, tree_path = result.write(out)
+    if args.json:
+        print(json.dumps(result.to_json(), indent=2))
+        return
+    stats = result.stats
+    goal = "" if not result.goal else " (goal reached from every initial state)"
+    print(f"score {result.score!r}{goal}")
+    print(format_tree(result.tree.root, result.tree.features))
+    print(
+        f"{stats.trees_considered:,} trees, {stats.rollouts:,} rollouts, "
+        f"{stats.env_steps:,} steps in {stats.seconds:.1f} s; "
+        f"proven optimal: {'yes' if result.proven_optimal else 'no'}"
+    )
+    print(f"wrote {result_path} and {tree_path}")
+
+
+# Parameter names in library messages -> the flag a user typed.
+_FLAGS = {
+    "initial_states": "--initial-states",
+    "max_nodes": "--max-nodes",
+    "grid": "--grid",
+    "actions": "--actions",
+    "depth": "--depth",
+    "horizon": "--horizon",
+    "env": "--env",
+    "aggregate": "--aggregate",
+}
+
+
+def _flagged(message: str) -> str:
+    """Name the flag in a library message that names the parameter."""
+    for name, flag in _FLAGS.items():
+        if message.startswith(name + " ") or message.startswith(name + ":"):
+            return flag + message[len(name) :]
+    return message
+
+
+class ProgressBar:
+    """A one-line progress display on a terminal, a line every few seconds elsewhere."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.last = -1e9
+        self.shown = False
+
+    def __call__(self, progress: Progress) -> None:
+        now = time.perf_counter()
+        if now - self.last < (0.1 if self.tty else 5.0):
+            return
+        self.last = now
+        fraction = progress.trees_considered / max(progress.space_size, 1)
+        rate = progress.trees_considered / max(progress.seconds, 1e-9)
+        best = "-" if progress.best_score is None else f"{progress.best_score:.6g}"
+        width = 24
+        filled = min(width, int(fraction * width))
+        line = (
+            f"[{'#' * filled}{'.' * (width - filled)}] {progress.trees_considered:,} trees "
+            f"(of at most {progress.space_size:,})  best {best}  {rate:,.0f} trees/s"
+        )
+        if self.tty:
+            self.stream.write("\r" + line + "\x1b[K")
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.tty and self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
