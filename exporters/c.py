@@ -1,0 +1,239 @@
+"""The ``c`` target: a header-only C99 ``static inline`` function, in three variants.
+
+- ``double``: ``double NAME(const double obs[N])``, thresholds and actions as
+  hex-float literals, exactly the tree's float64 values. A preprocessor guard
+  refuses to compile (``#error``) where ``double`` is not IEEE 754 binary64,
+  as on AVR, where it would silently decide differently.
+- ``float``: ``float NAME(const float obs[N])``. Each threshold ``t`` becomes
+  the largest float ``f <= t``, so every float input goes the way the float64
+  tree sends it; each action is the float nearest to it (what ``(float)``
+  gives).
+- ``fixed:Qm.n``: ``int32_t NAME(const int32_t obs[N])``, where ``q`` stands
+  for ``q / 2**n``. Each threshold becomes ``floor(t * 2**n)`` on the exact
+  rational ``t``, so every int32 input goes the way the tree sends
+  ``q / 2**n``; a threshold beyond the int32 range makes its split constant.
+  Each action is the nearest Qm.n value.
+
+No libm, no allocation, no globals; it compiles warning-free with
+``-std=c99 -Wall -Wextra -Wpedantic -Werror -Wconversion``.
+"""
+
+from __future__ import annotations
+
+from romanesco.tree import Leaf, Split, TreeDocument
+
+from ._names import c_quoted
+from ._numbers import (
+    INT32_MIN,
+    c_hex,
+    fixed_action,
+    fixed_threshold,
+    float32_action,
+    float32_threshold,
+)
+from ._target import ExportOptions, Target
+from ._walk import (
+    BlockSyntax,
+    Comparison,
+    Constant,
+    Test,
+    Value,
+    walk_statements,
+)
+
+__all__ = ["TARGET", "c_input_count", "c_macro_prefix", "render_c"]
+
+SYNTAX = BlockSyntax(
+    indent="    ",
+    if_line=lambda condition: f"if ({condition}) {{",
+    else_line="} else {",
+    end_line="}",
+    return_line=lambda value: f"return {value};",
+    comment=lambda note: f" /* {note} */",
+)
+
+_C_TYPES = {"double": "double", "float": "float", "fixed": "int32_t"}
+
+# Each guard checks the parameters of the IEEE 754 format the comparisons rely on; the
+# function sits in its #else branch, so a wrong target sees the #error and nothing else.
+_DOUBLE_GUARD = (
+    "#if FLT_RADIX != 2 || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024 || DBL_MIN_EXP != -1021",
+    '#error "romanesco: double is not IEEE 754 binary64 on this target (DBL_MANT_DIG != 53), '
+    "so this policy would decide differently from the tree. Export the float variant instead: "
+    'romanesco export TREE --to c --c-type float"',
+    "#else",
+)
+_FLOAT_GUARD = (
+    "#if FLT_RADIX != 2 || FLT_MANT_DIG != 24 || FLT_MAX_EXP != 128 || FLT_MIN_EXP != -125",
+    '#error "romanesco: float is not IEEE 754 binary32 on this target (FLT_MANT_DIG != 24), '
+    'so this policy would decide differently from the tree"',
+    "#else",
+)
+
+
+def c_input_count(document: TreeDocument) -> int:
+    """Length of the ``obs`` array: the document's features (at least 1, as C requires)."""
+    return max(1, len(document.features))
+
+
+def c_macro_prefix(options: ExportOptions) -> str:
+    """The upper-case prefix of the header's macros: ``POLICY`` for ``policy``."""
+    return options.name.upper()
+
+
+def render_c(document: TreeDocument, options: ExportOptions) -> str:
+    """Return the header's text.
+
+    Examples
+    --------
+    >>> from romanesco.tree import TreeDocument
+    >>> text = render_c(TreeDocument(Split(0, 0.1, Leaf(-1.0), Leaf(1.0)), ("x",)),
+    ...                 ExportOptions())
+    >>> print(text[text.index("static"):text.index("#endif /* ROMANESCO")].strip())
+    static inline double policy(const double obs[1])
+    {
+        if (obs[0] <= 0x1.999999999999ap-4) { /* "x" <= 0.1 */
+            return -0x1p+0; /* -1.0 */
+        } else {
+            return 0x1p+0; /* 1.0 */
+        }
+    }
+    """
+    c_type = options.c_type
+    names = document.features
+    n = c_input_count(document)
+    scalar = _C_TYPES[c_type.kind]
+
+    def feature(split: Split) -> str:
+        return c_quoted(names[split.feature])
+
+    if c_type.kind == "double":
+
+        def test(split: Split) -> Test:
+            return Comparison(
+                f"obs[{split.feature}] <= {c_hex(split.threshold)}",
+                f"{feature(split)} <= {split.threshold!r}",
+            )
+
+        def value(leaf: Leaf) -> Value:
+            return Value(c_hex(leaf.action), repr(leaf.action))
+
+        includes = ["#include <float.h>"]
+        guard = list(_DOUBLE_GUARD)
+        about = [
+            " * Thresholds and actions are hex-float literals, exactly the tree's",
+            " * float64 values; each comment shows the shortest decimal that reads back",
+            " * to the same double.",
+        ]
+    elif c_type.kind == "float":
+
+        def test(split: Split) -> Test:
+            rounded = float32_threshold(split.threshold)
+            literal = f"{c_hex(rounded.value)}f"
+            if rounded.op == "<":
+                note = f"{feature(split)} <= {split.threshold!r}: only -inf is, among floats"
+            elif rounded.value == split.threshold:
+                note = f"{feature(split)} <= {split.threshold!r}, a float"
+            else:
+                note = (
+                    f"{feature(split)} <= {split.threshold!r}: the largest float "
+                    f"<= it is {rounded.value!r}"
+                )
+            return Comparison(f"obs[{split.feature}] {rounded.op} {literal}", note)
+
+        def value(leaf: Leaf) -> Value:
+            action = float32_action(leaf.action)
+            if action == leaf.action:
+                note = repr(leaf.action)
+            else:
+                note = f"{leaf.action!r} rounded to the nearest float, {action!r}"
+            return Value(f"{c_hex(action)}f", note)
+
+        includes = ["#include <float.h>"]
+        guard = list(_FLOAT_GUARD)
+        about = [
+            " * Each threshold t is the largest float f <= t, so for every float x,",
+            " * x <= f exactly when x <= t: the float tree decides as the float64 tree",
+            " * does on every float input. Each action is the float nearest to the",
+            " * tree's (what (float) gives).",
+        ]
+    else:
+        q = f"Q{c_type.integer_bits}.{c_type.fraction_bits}"
+
+        def test(split: Split) -> Test:
+            fixed = fixed_threshold(split.threshold, c_type)
+            where = f"{feature(split)} <= {split.threshold!r}"
+            if fixed.always is True:
+                return Constant(True, f"{where} holds for every {q} input")
+            if fixed.always is False:
+                return Constant(False, f"{where} fails for every {q} input")
+            scaled = f"floor({split.threshold!r} * 2^{c_type.fraction_bits})"
+            if fixed.value == INT32_MIN:
+                # INT32_MIN has no literal of type int32_t; q <= INT32_MIN is q < INT32_MIN + 1.
+                return Comparison(
+                    f"obs[{split.feature}] < {INT32_MIN + 1}", f"{where}: q <= {scaled} = INT32_MIN"
+                )
+            return Comparison(f"obs[{split.feature}] <= {fixed.value}", f"{where}: q <= {scaled}")
+
+        def value(leaf: Leaf) -> Value:
+            action = fixed_action(leaf.action, c_type)
+            text = f"{action.value}" if action.value != INT32_MIN else f"{INT32_MIN + 1} - 1"
+            exactness = "" if action.exact else f", the nearest {q} value"
+            return Value(text, f"{leaf.action!r}{exactness}")
+
+        includes = ["#include <stdint.h>"]
+        guard = []
+        about = [
+            f" * Fixed point {q}: the int32 q stands for q / 2^{c_type.fraction_bits}.",
+            " * Each threshold is floor(t * 2^n) of the exact t, so for every int32 q,",
+            " * q <= floor(t * 2^n) exactly when q / 2^n <= t. A threshold beyond the",
+            " * int32 range leaves its split constant. Each action is the nearest",
+            f" * {q} value.",
+        ]
+
+    prefix = c_macro_prefix(options)
+    include_guard = f"ROMANESCO_{prefix}_H"
+    feature_lines = [f" *   obs[{index}]  {c_quoted(name)}" for index, name in enumerate(names)]
+    if not names:
+        feature_lines = [" *   (none: obs[0] is not read)"]
+    body = walk_statements(document.root, SYNTAX, test, value)
+    if not any("obs[" in line.split("/*")[0] for line in body):
+        body.insert(0, "    (void)obs;")
+    lines = [
+        f"/* {options.name}: a decision-tree policy generated by romanesco ({c_type}).",
+        " *",
+        f" * {options.name}(obs) returns the action for one observation of {n} "
+        f"{scalar} value{'s' if n != 1 else ''}:",
+        *feature_lines,
+        " * obs[i] <= t takes the first branch; anything else"
+        + (" the second." if c_type.kind == "fixed" else ", NaN included, the second."),
+        *about,
+        " * Header-only C99: no libm, no allocation, no globals.",
+        " */",
+        f"#ifndef {include_guard}",
+        f"#define {include_guard}",
+        "",
+        *includes,
+        "",
+        f"#define {prefix}_N_FEATURES {n}",
+        "",
+        *guard,
+        f"static inline {scalar} {options.name}(const {scalar} obs[{n}])",
+        "{",
+        *body,
+        "}",
+        *(["#endif"] if guard else []),
+        "",
+        f"#endif /* {include_guard} */",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+TARGET = Target(
+    name="c",
+    description="header-only C99 static inline function (double, float or fixed:Qm.n)",
+    suffix=".h",
+    render=render_c,
+    c_types=("double", "float", "fixed"),
+)
