@@ -87,6 +87,7 @@ def search_block(
     incumbent: np.ndarray,
     best_codes: np.ndarray,
     stats: np.ndarray,
+    recorded: np.ndarray,
 ) -> bool:
     """Search the trees of one block; update the incumbent in place.
 
@@ -95,6 +96,8 @@ def search_block(
     ``incumbent`` holds ``(have_best, best_goal, best_score)``; on
     improvement ``best_codes`` gets ``(code, threshold index per split)``.
     ``stats`` accumulates trees rolled out, rollouts and environment steps.
+    If ``recorded`` has rows, row ``n`` receives ``(goal, score)`` of the
+    ``n``-th tree rolled out (the tests of the pruning rules read them).
     Returns whether the incumbent improved.
     """
     k = le.shape[0]
@@ -150,10 +153,13 @@ def search_block(
                 total += ret
                 if not math.isnan(worst) and (math.isnan(ret) or ret < worst):
                     worst = ret
-            stats[ROLLOUTS] += n_initial
-            stats[TREES] += 1
             score = total / n_initial if mean else worst
             goal = all_goal and goal_env
+            if recorded.shape[0] > 0:
+                recorded[stats[TREES], 0] = 1.0 if goal else 0.0
+                recorded[stats[TREES], 1] = score
+            stats[ROLLOUTS] += n_initial
+            stats[TREES] += 1
             if incumbent[HAVE_BEST] == 0.0 or better(
                 goal, score, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
             ):

@@ -70,11 +70,16 @@ class _Best:
 
 
 def search_naive(
-    env: Environment, config: SearchConfig, *, progress: ProgressCallback | None = None
+    env: Environment,
+    config: SearchConfig,
+    *,
+    progress: ProgressCallback | None = None,
+    scores: list[tuple[bool, float]] | None = None,
 ) -> Result:
     """Roll out every tree of the space and keep the first best one.
 
     Written for clarity: it is the oracle the pruned search is tested against.
+    ``scores``, if given, receives ``(goal, score)`` of every tree in order.
     """
     space = _space(config)
     initial = config.initial_state_array
@@ -98,12 +103,19 @@ def search_naive(
                 evaluation = evaluate_block(
                     env, shape, features, thresholds, actions, initial, config.horizon
                 )
-                scores = [aggregate(row, mean) for row in evaluation.returns]
+                block_scores = [aggregate(row, mean) for row in evaluation.returns]
                 goals = [bool(row.all()) and env.spec.goal for row in evaluation.terminated]
-                i = first_best(scores, goals)
-                if best is None or _kernel.better(goals[i], scores[i], best.goal, best.score):
+                if scores is not None:
+                    scores.extend(zip(goals, block_scores, strict=True))
+                i = first_best(block_scores, goals)
+                if best is None or _kernel.better(goals[i], block_scores[i], best.goal, best.score):
                     best = _Best(
-                        goals[i], scores[i], shape, features, tuple(batch[i][1]), tuple(batch[i][0])
+                        goals[i],
+                        block_scores[i],
+                        shape,
+                        features,
+                        tuple(batch[i][1]),
+                        tuple(batch[i][0]),
                     )
                 trees += len(batch)
                 steps += evaluation.steps
@@ -115,7 +127,11 @@ def search_naive(
 
 
 def search_pruned(
-    env: Environment, config: SearchConfig, *, progress: ProgressCallback | None = None
+    env: Environment,
+    config: SearchConfig,
+    *,
+    progress: ProgressCallback | None = None,
+    scores: list[tuple[bool, float]] | None = None,
 ) -> Result:
     """Broccoli's search with trace-based threshold pruning (``config.prune``).
 
@@ -123,6 +139,8 @@ def search_pruned(
     :class:`Environment` runs the same algorithm as plain Python. With
     ``config.prune`` False every tree is rolled out (the paper's naive search,
     compiled). Ctrl-C raises :class:`SearchInterrupted` with the best tree so far.
+    ``scores``, if given, receives ``(goal, score)`` of every tree rolled out,
+    in order (for tests of the pruning rules; it needs memory for the whole space).
     """
     space = _space(config)
     initial = np.ascontiguousarray(config.initial_state_array)
@@ -132,6 +150,7 @@ def search_pruned(
     incumbent = np.zeros(3)
     stats = np.zeros(3, dtype=np.int64)
     size = space.count()
+    recorded = np.zeros((size if scores is not None else 0, 2))
     best: _Best | None = None
     start = time.perf_counter()
     interrupted = False
@@ -151,7 +170,7 @@ def search_pruned(
                         kernels[0], kernels[1], kernels[2], kernels[3],
                         initial, config.horizon, env.spec.goal, config.aggregate == "mean",
                         le, gt, feature_array, grid_values, grid_sizes, action_values,
-                        code, stop, config.prune, incumbent, best_codes, stats,
+                        code, stop, config.prune, incumbent, best_codes, stats, recorded,
                     )  # fmt: skip
                     if improved:
                         best = _decode(incumbent, shape, features, best_codes, config)
@@ -169,6 +188,9 @@ def search_pruned(
                         )
     except KeyboardInterrupt:
         interrupted = True
+    if scores is not None:
+        count = int(stats[_kernel.TREES])
+        scores.extend((bool(goal), float(score)) for goal, score in recorded[:count])
     totals = SearchStats(
         int(stats[_kernel.TREES]),
         int(stats[_kernel.ROLLOUTS]),
