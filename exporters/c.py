@@ -89,7 +89,7 @@ def render_c(document: TreeDocument, options: ExportOptions) -> str:
     >>> from romanesco.tree import TreeDocument
     >>> text = render_c(TreeDocument(Split(0, 0.1, Leaf(-1.0), Leaf(1.0)), ("x",)),
     ...                 ExportOptions())
-    >>> print(text[text.index("static"):text.index("#endif /* ROMANESCO")].strip())
+    >>> print(text[text.index("static"):text.index("\\n#endif")])
     static inline double policy(const double obs[1])
     {
         if (obs[0] <= 0x1.999999999999ap-4) { /* "x" <= 0.1 */

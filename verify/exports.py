@@ -1,0 +1,603 @@
+"""Export equivalence: prove with z3 that each artifact computes the tree, then run it.
+
+For every target the artifact is read back (Python with :mod:`ast`, C with
+pycparser, SMT-LIB with z3's parser, rules and DOT with their own small
+grammars) and z3 searches for an input on which it differs from the tree:
+
+==============  =================================================================
+python, c       float64 inputs, NaN going to ``gt``; bit-level equality of the
+(double),       result (``-0.0`` differs from ``0.0``)
+smtlib-fp, dot
+c (float)       float32 inputs; the result must be ``(float)`` of the tree's action
+c (fixed:Qm.n)  int32 inputs ``q`` meaning ``q / 2**n``; the result must be the
+                nearest Qm.n value of the tree's action on ``q / 2**n``
+smtlib          every real input (so every finite double)
+smtlib-rules,   for every float64 input some rule applies, and every rule that
+rules           applies gives the tree's action
+==============  =================================================================
+
+The differential run then evaluates the real artifact on the boundary points
+of :func:`~romanesco.verify._points.boundary_points`: the C compiled by gcc
+and clang (strict flags, ``-O2``) and called through ctypes, the Python module
+imported and called, the SMT-LIB evaluated by z3, the rules and DOT by their
+readers. Results are compared bit for bit with :meth:`Node.act_batch`.
+
+Examples
+--------
+>>> from romanesco.tree import Leaf, Split, TreeDocument
+>>> from romanesco.verify import check_export
+>>> document = TreeDocument(Split(0, 0.1, Leaf(-1.0), Leaf(1.0)), ("velocity",))
+>>> check = check_export(document, "smtlib-fp", differential=False)
+>>> check.proof.ok, check.proof.detail
+(True, 'proved')
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import z3
+
+from romanesco.errors import ExportError, SpecError
+from romanesco.exporters import EXPORTERS, CType, export, parse_c_type
+from romanesco.tree import TreeDocument
+
+from ._c_reader import CPolicy, read_c
+from ._domain import Domain, value_of, z3_value
+from ._points import boundary_points
+from ._program import (
+    Condition,
+    Program,
+    condition_term,
+    evaluate,
+    features_read,
+    holds,
+    program_term,
+)
+from ._python_reader import read_python
+from ._run import available_compilers, run_c, run_python
+from ._semantics import Semantics
+from ._smt_reader import read_smt_function, read_smt_rules
+from ._text_reader import read_dot, read_rules
+
+__all__ = [
+    "VERIFIABLE_TARGETS",
+    "Counterexample",
+    "ExportCheck",
+    "Outcome",
+    "check_export",
+    "check_exports",
+]
+
+#: Targets whose artifacts are read back and checked (png is a picture; c-main calls c).
+VERIFIABLE_TARGETS = ("python", "c", "smtlib", "smtlib-fp", "smtlib-rules", "rules", "dot")
+
+# z3 evaluates SMT-LIB terms one point at a time, so those runs take fewer points.
+_SMT_POINTS = 256
+
+
+@dataclass(frozen=True, slots=True)
+class Counterexample:
+    """An input on which the artifact and the tree disagree, shown exactly."""
+
+    inputs: tuple[str, ...]
+    artifact: str
+    tree: str
+
+    def __str__(self) -> str:
+        observation = ", ".join(self.inputs)
+        return f"obs = [{observation}]: the artifact gives {self.artifact}, the tree {self.tree}"
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    """One check's result: ``ok``, a short ``detail``, and the counterexample on failure."""
+
+    ok: bool
+    detail: str
+    counterexample: Counterexample | None = None
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class ExportCheck:
+    """The proof and (unless skipped) the differential run of one target."""
+
+    target: str
+    c_type: str | None
+    proof: Outcome | None
+    differential: Outcome | None
+
+    @property
+    def label(self) -> str:
+        """``c (float)`` for a C variant, the target's name otherwise."""
+        return f"{self.target} ({self.c_type})" if self.c_type else self.target
+
+    @property
+    def ok(self) -> bool:
+        """True when every check that ran passed."""
+        return all(outcome.ok for outcome in (self.proof, self.differential) if outcome)
+
+
+def check_exports(
+    document: TreeDocument,
+    targets: Sequence[str] = VERIFIABLE_TARGETS,
+    *,
+    c_types: Sequence[str | CType] = ("double", "float", "fixed:Q16.16"),
+    name: str = "policy",
+    proof: bool = True,
+    differential: bool = True,
+    compilers: Sequence[str] | None = None,
+) -> list[ExportCheck]:
+    """Check every target in ``targets`` (each C variant in ``c_types`` for ``c``)."""
+    checks = []
+    for target in targets:
+        for c_type in c_types if target == "c" else ("double",):
+            checks.append(
+                check_export(
+                    document,
+                    target,
+                    c_type=c_type,
+                    name=name,
+                    proof=proof,
+                    differential=differential,
+                    compilers=compilers,
+                )
+            )
+    return checks
+
+
+def check_export(
+    document: TreeDocument,
+    to: str,
+    *,
+    c_type: str | CType = "double",
+    name: str = "policy",
+    artifact: str | None = None,
+    proof: bool = True,
+    differential: bool = True,
+    compilers: Sequence[str] | None = None,
+    points: int = 2048,
+) -> ExportCheck:
+    """Prove and run one export of ``document``.
+
+    Parameters
+    ----------
+    document : TreeDocument
+        The tree the artifact must equal.
+    to : str
+        One of :data:`VERIFIABLE_TARGETS`.
+    c_type : str or CType
+        The C variant (``c`` only).
+    name : str
+        The function name to export with (ignored when ``artifact`` is given:
+        the reader finds the name in it).
+    artifact : str, optional
+        The artifact's text, for example a user-edited file; generated with
+        :func:`romanesco.exporters.export` when omitted.
+    proof, differential : bool
+        Which checks to run.
+    compilers : sequence of str, optional
+        C compilers for the differential run; gcc and clang when on PATH.
+    points : int
+        Upper bound on the sampled part of the boundary points.
+
+    Raises
+    ------
+    SpecError
+        For a target that cannot be checked or a malformed C type.
+    """
+    if to not in VERIFIABLE_TARGETS:
+        raise SpecError(
+            f"to must be one of {', '.join(VERIFIABLE_TARGETS)} to be checked, got {to!r}"
+        )
+    variant = parse_c_type(c_type)
+    if to != "c" and variant.kind != "double":
+        raise SpecError(f"c_type applies only to the c target, got {str(variant)!r} for {to}")
+    if artifact is None:
+        text = export(document, to, name=name, c_type=variant)
+        assert isinstance(text, str)
+    else:
+        text = artifact
+    checker = _CHECKERS[to](document, text, variant)
+    proof_outcome = _timed(checker.prove) if proof else None
+    differential_outcome = _timed(lambda: checker.run(compilers, points)) if differential else None
+    return ExportCheck(to, str(variant) if to == "c" else None, proof_outcome, differential_outcome)
+
+
+def _timed(check: Callable[[], Outcome]) -> Outcome:
+    start = time.perf_counter()
+    try:
+        outcome = check()
+    except ExportError as error:
+        outcome = Outcome(False, f"cannot check: {error}")
+    seconds = time.perf_counter() - start
+    return Outcome(outcome.ok, outcome.detail, outcome.counterexample, seconds)
+
+
+def _show(value: object, semantics: Semantics) -> str:
+    if isinstance(value, Exception):
+        return f"an exception, {value!r}"
+    if semantics.domain == "i32" and isinstance(value, int | np.integer):
+        return f"{int(value)} (= {Fraction(int(value), 2**semantics.fraction_bits)})"
+    if isinstance(value, Fraction):
+        return str(value)
+    if isinstance(value, float | np.floating):
+        return repr(float(value))
+    return repr(value)
+
+
+def _solve(formula: Any) -> tuple[str, Any]:
+    solver = z3.Solver()
+    solver.add(formula)
+    result = solver.check()
+    if result == z3.unsat:
+        return "unsat", None
+    if result == z3.sat:
+        return "sat", solver.model()
+    return "unknown", solver.reason_unknown()
+
+
+class _Checker:
+    """Proof and differential run of one artifact; subclasses know one target each."""
+
+    semantics = Semantics("f64")
+
+    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+        self.document = document
+        self.text = text
+        self.variant = variant
+        self.root = document.root
+
+    # -- proof -------------------------------------------------------------------------------
+
+    def prove(self) -> Outcome:
+        inputs = self.inputs()
+        expected = self.semantics.tree_term(self.root, inputs)
+        formula, describe = self.disagreement(inputs, expected)
+        verdict, model = _solve(formula)
+        if verdict == "unsat":
+            return Outcome(True, "proved")
+        if verdict == "unknown":
+            return Outcome(False, f"z3 gave up: {model}")
+        shown = tuple(
+            _show(
+                value_of(model.eval(item, model_completion=True), self.semantics.domain),
+                self.semantics,
+            )
+            for item in inputs
+        )
+        tree = _show(
+            value_of(model.eval(expected, model_completion=True), self.semantics.output),
+            self.semantics,
+        )
+        counterexample = Counterexample(shown, describe(model), tree)
+        return Outcome(False, "refuted", counterexample)
+
+    def width(self) -> int:
+        return len(self.document.features)
+
+    def inputs(self) -> list[Any]:
+        return self.semantics.inputs(self.width())
+
+    def disagreement(self, inputs: list[Any], expected: Any) -> tuple[Any, Callable[[Any], str]]:
+        """A formula satisfiable exactly on disagreement, and how to show the artifact's side."""
+        artifact = self.term(inputs)
+
+        def describe(model: Any) -> str:
+            value = model.eval(artifact, model_completion=True)
+            return _show(value_of(value, self.semantics.output), self.semantics)
+
+        return artifact != expected, describe
+
+    def term(self, inputs: list[Any]) -> Any:
+        raise NotImplementedError
+
+    def check_features(self, program: Program | Condition) -> None:
+        beyond = [index for index in features_read(program) if index >= self.width()]
+        if beyond:
+            raise ExportError(
+                f"the artifact reads obs[{max(beyond)}], but the tree has {self.width()} features"
+            )
+
+    # -- differential run -------------------------------------------------------------------
+
+    def run(self, compilers: Sequence[str] | None, limit: int) -> Outcome:
+        points = boundary_points(self.root, self.width(), self.semantics, limit=limit)
+        expected = self.semantics.tree_values(self.root, points)
+        return self.compare(points, expected, compilers)
+
+    def compare(
+        self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
+    ) -> Outcome:
+        raise NotImplementedError
+
+    def mismatch(
+        self, point: npt.NDArray[Any], got: object, want: object, who: str = ""
+    ) -> Outcome:
+        shown = tuple(_show(value, self.semantics) for value in point.tolist())
+        artifact = _show(got, self.semantics) + (f" ({who})" if who else "")
+        return Outcome(
+            False, "differs", Counterexample(shown, artifact, _show(want, self.semantics))
+        )
+
+
+def _same(got: object, want: object, domain: Domain) -> bool:
+    """Bit-for-bit equality of two values of ``domain``."""
+    if domain == "real":
+        return isinstance(got, Fraction) and got == Fraction(float(want))  # type: ignore[arg-type]
+    if domain == "i32":
+        return isinstance(got, int | np.integer) and int(got) == int(want)  # type: ignore[call-overload]
+    if not isinstance(got, float | np.floating) or isinstance(got, bool):
+        return False
+    dtype = np.float64 if domain == "f64" else np.float32
+    return bool(np.array(got, dtype=dtype).tobytes() == np.array(want, dtype=dtype).tobytes())
+
+
+class _PythonChecker(_Checker):
+    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+        super().__init__(document, text, variant)
+        self.policy = read_python(text)
+        self.check_features(self.policy.program)
+
+    def term(self, inputs: list[Any]) -> Any:
+        return program_term(self.policy.program, inputs, "f64", "f64")
+
+    def compare(
+        self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
+    ) -> Outcome:
+        outputs = run_python(self.text, self.policy.name, points)
+        for point, got, want in zip(points, outputs, expected.tolist(), strict=True):
+            if type(got) is not float or not _same(got, want, "f64"):
+                return self.mismatch(point, got, want)
+        return Outcome(True, f"ok ({len(points)} points)")
+
+
+class _CChecker(_Checker):
+    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+        super().__init__(document, text, variant)
+        domain: Domain = {"double": "f64", "float": "f32", "fixed": "i32"}[variant.kind]  # type: ignore[assignment]
+        self.semantics = Semantics(domain, variant.fraction_bits)
+        self.policy: CPolicy = read_c(text)
+        spelled = {"f64": "double", "f32": "float", "i32": "int32_t"}
+        for what, found in (
+            ("inputs", self.policy.input_domain),
+            ("result", self.policy.output_domain),
+        ):
+            if found != domain:
+                raise ExportError(
+                    f"the artifact's {what} are {spelled[found]}, but c_type {variant} "
+                    f"needs {spelled[domain]}"
+                )
+        if self.policy.n_inputs < self.root.n_features_required:
+            raise ExportError(
+                f"the artifact's obs has {self.policy.n_inputs} elements, but the tree reads "
+                f"obs[{self.root.n_features_required - 1}]"
+            )
+
+    def width(self) -> int:
+        return self.policy.n_inputs
+
+    def term(self, inputs: list[Any]) -> Any:
+        return program_term(
+            self.policy.program, inputs, self.semantics.domain, self.semantics.output
+        )
+
+    def compare(
+        self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
+    ) -> Outcome:
+        chosen = list(compilers) if compilers is not None else available_compilers()
+        if not chosen:
+            return Outcome(False, "no C compiler (gcc or clang) on PATH")
+        for compiler in chosen:
+            outputs = run_c(
+                self.text,
+                self.policy.name,
+                self.policy.input_domain,
+                self.policy.output_domain,
+                points,
+                compiler,
+            )
+            differs = np.flatnonzero(
+                outputs.view(_BITS[self.semantics.output])
+                != expected.view(_BITS[self.semantics.output])
+            )
+            if differs.size:
+                index = int(differs[0])
+                return self.mismatch(
+                    points[index], outputs[index].item(), expected[index].item(), compiler
+                )
+        return Outcome(True, f"ok ({', '.join(chosen)}; {len(points)} points)")
+
+
+_BITS = {"f64": np.uint64, "f32": np.uint32, "i32": np.uint32}
+
+
+class _SmtFunctionChecker(_Checker):
+    real = False
+
+    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+        super().__init__(document, text, variant)
+        self.semantics = Semantics("real" if self.real else "f64")
+        self.function = read_smt_function(text, self.width(), real=self.real)
+
+    def inputs(self) -> list[Any]:
+        return list(self.function.inputs)
+
+    def term(self, inputs: list[Any]) -> Any:
+        return self.function.term
+
+    def run(self, compilers: Sequence[str] | None, limit: int) -> Outcome:
+        return super().run(compilers, min(limit, _SMT_POINTS))
+
+    def compare(
+        self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
+    ) -> Outcome:
+        domain = self.semantics.domain
+        for point, want in zip(points, expected.tolist(), strict=True):
+            pairs = [
+                (item, z3_value(Fraction(value) if self.real else value, domain))
+                for item, value in zip(self.function.inputs, point.tolist(), strict=True)
+            ]
+            got = value_of(z3.simplify(z3.substitute(self.function.term, *pairs)), domain)
+            if not _same(got, want, domain):
+                return self.mismatch(point, got, Fraction(want) if self.real else want, "z3")
+        return Outcome(True, f"ok (z3; {len(points)} points)")
+
+
+class _SmtRealChecker(_SmtFunctionChecker):
+    real = True
+
+
+class _RulesChecker(_Checker):
+    """Rules: for every input some rule applies and each that applies gives the tree's action."""
+
+    def rule_terms(self, inputs: list[Any], output: Any) -> list[Any]:
+        raise NotImplementedError
+
+    def disagreement(self, inputs: list[Any], expected: Any) -> tuple[Any, Callable[[Any], str]]:
+        output = z3.FP("romanesco_action", z3.Float64())
+        rules = self.rule_terms(inputs, output)
+        relation = z3.And(*rules) if rules else z3.BoolVal(True)
+        with_tree = z3.substitute(relation, (output, expected))
+        formula = z3.Or(z3.Not(with_tree), z3.And(relation, output != expected))
+
+        def describe(model: Any) -> str:
+            if z3.is_false(model.eval(with_tree, model_completion=True)):
+                return "a rule that excludes the tree's action"
+            other = value_of(model.eval(output, model_completion=True), "f64")
+            return f"rules that allow {_show(other, self.semantics)}"
+
+        return formula, describe
+
+
+class _SmtRulesChecker(_RulesChecker):
+    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+        super().__init__(document, text, variant)
+        self.rules = read_smt_rules(text, self.width())
+
+    def inputs(self) -> list[Any]:
+        return list(self.rules.inputs)
+
+    def rule_terms(self, inputs: list[Any], output: Any) -> list[Any]:
+        return [z3.substitute(item, (self.rules.output, output)) for item in self.rules.assertions]
+
+    def run(self, compilers: Sequence[str] | None, limit: int) -> Outcome:
+        return super().run(compilers, min(limit, _SMT_POINTS))
+
+    def compare(
+        self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
+    ) -> Outcome:
+        relation = z3.And(*self.rules.assertions) if self.rules.assertions else z3.BoolVal(True)
+        for point, want in zip(points, expected.tolist(), strict=True):
+            pairs = [
+                (item, z3_value(value, "f64"))
+                for item, value in zip(self.rules.inputs, point.tolist(), strict=True)
+            ]
+            at_point = z3.simplify(z3.substitute(relation, *pairs))
+            exact = z3_value(want, "f64")
+            accepts = z3.simplify(z3.substitute(at_point, (self.rules.output, exact)))
+            solver = z3.SolverFor("QF_FP")
+            solver.add(at_point, self.rules.output != exact)
+            if not z3.is_true(accepts) or solver.check() != z3.unsat:
+                got = (
+                    "rules that exclude it"
+                    if not z3.is_true(accepts)
+                    else "rules that allow others"
+                )
+                return self.mismatch(point, got, want, "z3")
+        return Outcome(True, f"ok (z3; {len(points)} points)")
+
+
+class _TextRulesChecker(_RulesChecker):
+    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+        super().__init__(document, text, variant)
+        self.rules = read_rules(text, document.features)
+
+    def rule_terms(self, inputs: list[Any], output: Any) -> list[Any]:
+        return [
+            z3.Implies(
+                condition_term(rule.condition, inputs, "f64"),
+                output == z3_value(rule.action, "f64"),
+            )
+            for rule in self.rules
+        ]
+
+    def compare(
+        self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
+    ) -> Outcome:
+        for point, want in zip(points, expected.tolist(), strict=True):
+            row = point.tolist()
+            actions = [rule.action for rule in self.rules if holds(rule.condition, row)]
+            if not actions or not all(_same(action, want, "f64") for action in actions):
+                got = f"rules giving {[repr(action) for action in actions]}"
+                return self.mismatch(point, got, want)
+        return Outcome(True, f"ok ({len(points)} points)")
+
+
+class _DotChecker(_Checker):
+    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+        super().__init__(document, text, variant)
+        self.program = read_dot(text, document.features)
+
+    def term(self, inputs: list[Any]) -> Any:
+        return program_term(self.program, inputs, "f64", "f64")
+
+    def compare(
+        self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
+    ) -> Outcome:
+        for point, want in zip(points, expected.tolist(), strict=True):
+            got = evaluate(self.program, point.tolist())
+            if not _same(got, want, "f64"):
+                return self.mismatch(point, got, want)
+        return Outcome(True, f"ok ({len(points)} points)")
+
+
+def _checker(cls: type[_Checker]) -> Callable[[TreeDocument, str, CType], _Checker]:
+    def build(document: TreeDocument, text: str, variant: CType) -> _Checker:
+        return _Failed(document, text, variant, cls)
+
+    return build
+
+
+class _Failed(_Checker):
+    """Defers a reader's refusal to the checks, so a bad artifact is a failed check."""
+
+    def __init__(
+        self, document: TreeDocument, text: str, variant: CType, cls: type[_Checker]
+    ) -> None:
+        super().__init__(document, text, variant)
+        self.inner: _Checker | None = None
+        self.error: ExportError | None = None
+        try:
+            self.inner = cls(document, text, variant)
+        except ExportError as error:
+            self.error = error
+
+    def prove(self) -> Outcome:
+        if self.inner is None:
+            raise self.error  # type: ignore[misc]
+        return self.inner.prove()
+
+    def run(self, compilers: Sequence[str] | None, limit: int) -> Outcome:
+        if self.inner is None:
+            raise self.error  # type: ignore[misc]
+        return self.inner.run(compilers, limit)
+
+
+_CHECKERS: dict[str, Callable[[TreeDocument, str, CType], _Checker]] = {
+    "python": _checker(_PythonChecker),
+    "c": _checker(_CChecker),
+    "smtlib": _checker(_SmtRealChecker),
+    "smtlib-fp": _checker(_SmtFunctionChecker),
+    "smtlib-rules": _checker(_SmtRulesChecker),
+    "rules": _checker(_TextRulesChecker),
+    "dot": _checker(_DotChecker),
+}
+assert set(_CHECKERS) == set(VERIFIABLE_TARGETS) and set(VERIFIABLE_TARGETS) <= set(EXPORTERS)
