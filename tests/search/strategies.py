@@ -28,8 +28,13 @@ class Instance:
         )
 
 
-def _observed(env: Environment, states: np.ndarray, actions: tuple[float, ...], steps: int,
-              rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _observed(
+    env: Environment,
+    states: np.ndarray,
+    actions: tuple[float, ...],
+    steps: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
     """Observations that rollouts really reach: thresholds on the edge between <= and <.
 
     Returns the early ones (the initial states and a few steps under each

@@ -48,8 +48,11 @@ def test_pruned_search_equals_naive_search(instance: Instance) -> None:
     # Each skipped tree repeats the trace of a tree rolled out, so no outcome is lost.
     assert outcomes(rolled_out) == outcomes(all_scores)
     event(f"splits in the space: {instance.config.max_nodes}")
-    event("pruning skipped trees" if pruned.stats.trees_considered < naive.stats.trees_considered
-          else "pruning skipped nothing")
+    event(
+        "pruning skipped trees"
+        if pruned.stats.trees_considered < naive.stats.trees_considered
+        else "pruning skipped nothing"
+    )
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
