@@ -249,18 +249,16 @@ def fixed_action(action: float, c_type: CType) -> FixedAction:
 def smt_rational(value: float) -> str:
     """An exact SMT-LIB Real term for a float64: ``(/ 3602879701896397 36028797018963968)``.
 
-    Integers are plain numerals; negative values use ``(- x)``. Never a
-    decimal, which SMT-LIB reads as an exact decimal fraction.
+    Always a quotient, integers too (``(/ 3 1)``): a bare numeral is an Int to
+    z3, and a decimal is an exact decimal fraction, not the double. Negative
+    values use ``(- x)``.
 
     >>> smt_rational(0.5), smt_rational(-3.0), smt_rational(-0.0)
-    ('(/ 1 2)', '(- 3)', '0')
+    ('(/ 1 2)', '(- (/ 3 1))', '(/ 0 1)')
     """
     fraction = Fraction(value)
     magnitude = abs(fraction)
-    if magnitude.denominator == 1:
-        text = str(magnitude.numerator)
-    else:
-        text = f"(/ {magnitude.numerator} {magnitude.denominator})"
+    text = f"(/ {magnitude.numerator} {magnitude.denominator})"
     return f"(- {text})" if fraction < 0 else text
 
 

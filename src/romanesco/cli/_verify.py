@@ -1,0 +1,131 @@
+"""``romanesco verify``: checks of what romanesco claims; ``verify exports`` for now.
+
+Each check is a subcommand of ``verify`` (``register`` adds them in
+``SUBCOMMANDS``), so later checks join the same group.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from romanesco.cli._common import EXIT_FAILED, EXIT_OK
+from romanesco.cli._export import c_type_argument, load_tree
+from romanesco.errors import SpecError
+from romanesco.verify import VERIFIABLE_TARGETS, ExportCheck, check_export, check_exports
+
+_DEFAULT_C_TYPES = ("double", "float", "fixed:Q16.16")
+
+
+def register(commands: Any) -> None:
+    """Add the ``verify`` command group to the top-level subparsers."""
+    parser = commands.add_parser("verify", help="prove and test what romanesco claims")
+    checks = parser.add_subparsers(dest="check", metavar="CHECK", required=True)
+    for register_check in SUBCOMMANDS:
+        register_check(checks)
+
+
+def _register_exports(checks: Any) -> None:
+    parser = checks.add_parser(
+        "exports",
+        help="prove each export equal to the tree, then run it on boundary points",
+        description=(
+            "For each target: a z3 proof that no input makes the artifact differ from the "
+            "tree, and a differential run (the C compiled by gcc and clang and called "
+            "through ctypes, the Python imported, SMT-LIB evaluated by z3) compared bit "
+            "for bit. Exit 1 on any failure, with the counterexample. png is a picture "
+            "and c-main calls the c header; neither is checked."
+        ),
+    )
+    parser.add_argument("tree", metavar="TREE", help="a romanesco.tree/1 JSON file")
+    parser.add_argument(
+        "--to",
+        nargs="+",
+        action="extend",
+        choices=list(VERIFIABLE_TARGETS),
+        metavar="TARGET",
+        help=f"targets to check (default: all of {', '.join(VERIFIABLE_TARGETS)})",
+    )
+    parser.add_argument(
+        "--c-type",
+        nargs="+",
+        action="extend",
+        type=c_type_argument,
+        metavar="double|float|fixed:Qm.n",
+        help=f"C variants to check (default: {' '.join(_DEFAULT_C_TYPES)})",
+    )
+    parser.add_argument(
+        "--artifact",
+        metavar="FILE",
+        help="check this file (one --to, and one --c-type for c) instead of a fresh export",
+    )
+    parser.add_argument("--no-differential", action="store_true", help="prove only")
+    parser.set_defaults(run=run_exports)
+
+
+SUBCOMMANDS = (_register_exports,)
+
+
+def run_exports(args: argparse.Namespace) -> int:
+    document = load_tree(args.tree)
+    targets = args.to or list(VERIFIABLE_TARGETS)
+    c_types = args.c_type or list(_DEFAULT_C_TYPES)
+    if args.artifact is not None:
+        if args.to is None or len(args.to) != 1:
+            raise SpecError(f"--artifact needs exactly one --to TARGET, got {args.to or 'none'}")
+        if args.to[0] == "c" and args.c_type is not None and len(args.c_type) != 1:
+            raise SpecError(f"--artifact needs at most one --c-type, got {' '.join(c_types)}")
+        if args.to[0] != "c" and args.c_type is not None:
+            raise SpecError(f"--c-type applies only to --to c, got --to {args.to[0]}")
+        try:
+            with open(args.artifact, encoding="utf-8") as stream:
+                text = stream.read()
+        except OSError as error:
+            raise SpecError(
+                f"--artifact {args.artifact!r} cannot be read: {error.strerror}"
+            ) from error
+        except UnicodeDecodeError as error:
+            raise SpecError(f"--artifact {args.artifact!r} is not UTF-8 text: {error}") from error
+        c_type = args.c_type[0] if args.c_type else "double"
+        checks = [
+            check_export(
+                document,
+                args.to[0],
+                c_type=c_type if args.to[0] == "c" else "double",
+                artifact=text,
+                differential=not args.no_differential,
+            )
+        ]
+    else:
+        if args.c_type is not None and "c" not in targets:
+            raise SpecError(f"--c-type applies only to --to c, got --to {' '.join(targets)}")
+        checks = check_exports(
+            document, targets, c_types=c_types, differential=not args.no_differential
+        )
+    print(_table(checks))
+    failures = [check for check in checks if not check.ok]
+    for check in failures:
+        for kind, outcome in (("proof", check.proof), ("differential run", check.differential)):
+            if outcome is not None and not outcome.ok:
+                print(f"\n{check.label}: {kind} failed: {outcome.detail}")
+                if outcome.counterexample is not None:
+                    print(f"  counterexample: {outcome.counterexample}")
+    return EXIT_FAILED if failures else EXIT_OK
+
+
+def _table(checks: list[ExportCheck]) -> str:
+    rows = [("target", "proof", "differential run")]
+    for check in checks:
+        cells = []
+        for outcome in (check.proof, check.differential):
+            if outcome is None:
+                cells.append("skipped")
+            else:
+                mark = outcome.detail if outcome.ok else f"FAILED: {outcome.detail.split(':')[0]}"
+                cells.append(f"{mark} [{outcome.seconds:.2f} s]")
+        rows.append((check.label, cells[0], cells[1]))
+    widths = [max(len(row[column]) for row in rows) for column in range(3)]
+    return "\n".join(
+        "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
+        for row in rows
+    )
