@@ -1,0 +1,135 @@
+"""``romanesco synth``."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from romanesco.cli import main
+
+SMALL = [
+    "synth", "--env", "broccoli/mcc", "--depth", "1", "--actions", "uniform:2",
+    "--grid", "count:3", "--initial-states", "list:-0.5,0",
+]  # fmt: skip
+
+
+def test_writes_result_and_tree(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert main([*SMALL, "--out", str(out), "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""
+    result = json.loads((out / "result.json").read_text())
+    tree = json.loads((out / "tree.json").read_text())
+    assert result["format"] == "romanesco.result/1" and tree["format"] == "romanesco.tree/1"
+    assert result["tree"] == tree
+    assert result["proven_optimal"] is True
+    assert f"score {result['score']!r}" in captured.out
+    assert "velocity <= " in captured.out  # the tree, with feature names
+
+
+def test_json_flag_prints_the_result(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([*SMALL, "--out", str(tmp_path), "--quiet", "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed == json.loads((tmp_path / "result.json").read_text())
+
+
+def test_progress_goes_to_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([*SMALL, "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert "trees (of at most" in err and "trees/s" in err and "best" in err
+
+
+def test_no_prune_rolls_out_every_tree(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([*SMALL, "--out", str(tmp_path / "a"), "--quiet", "--json", "--no-prune"]) == 0
+    unpruned = json.loads(capsys.readouterr().out)
+    assert main([*SMALL, "--out", str(tmp_path / "b"), "--quiet", "--json", "--oracle"]) == 0
+    oracle = json.loads(capsys.readouterr().out)
+    assert unpruned["tree"] == oracle["tree"] and unpruned["score"] == oracle["score"]
+    assert unpruned["config"]["prune"] is False
+    assert unpruned["stats"]["trees_considered"] == oracle["stats"]["trees_considered"] == 2 + 6 * 4
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--env", "nope"], "--env must be one of MountainCarContinuous-v0, "),
+        (["--grid", "count:x"], "--grid values must be numbers, got 'x' in 'count:x'"),
+        (["--actions", "uniform:-3"], "--actions uniform:n needs n >= 1, got 'uniform:-3'"),
+        (["--initial-states", "list:1"], "--initial-states state 0 in 'list:1': an initial state"),
+        (["--initial-states", "seeds:1"], "--initial-states kind must be 'list' or 'gym-seeds'"),
+    ],
+)
+def test_bad_specs_exit_2_naming_the_flag(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], flags: list[str], message: str
+) -> None:
+    out = tmp_path / "out"
+    assert main(["synth", *flags, "--out", str(out), "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()  # nothing written
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--depth", "x"], "--depth must be a whole number, got 'x'"),
+        (["--horizon", "-5"], "--horizon must be >= 0, got '-5'"),
+        (["--aggregate", "max"], "argument --aggregate: invalid choice: 'max'"),
+    ],
+)
+def test_bad_flags_exit_2(
+    capsys: pytest.CaptureFixture[str], flags: list[str], message: str
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["synth", *flags])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_out_must_not_be_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    file = tmp_path / "taken"
+    file.write_text("keep me")
+    assert main([*SMALL, "--out", str(file), "--quiet"]) == 2
+    assert "--out must be a directory" in capsys.readouterr().err
+    assert file.read_text() == "keep me"
+
+
+@pytest.mark.slow
+def test_default_demo_runs_on_mountain_car(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, "-m", "romanesco", "synth"], cwd=tmp_path, capture_output=True,
+        text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    result = json.loads((tmp_path / "romanesco-out" / "result.json").read_text())
+    assert result["env"] == "MountainCarContinuous-v0"
+    assert result["config"]["initial_states"]["spec"] == "gym-seeds:0-9"
+    assert result["proven_optimal"] and result["goal"]
+    assert "trees/s" in done.stderr
+
+
+@pytest.mark.slow
+def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(tmp_path: Path) -> None:
+    command = [
+        sys.executable, "-m", "romanesco", "synth", "--env", "broccoli/mcc",
+        "--actions", "uniform:9", "--grid", "increment:0.1,0.014",
+        "--initial-states", "list:-0.5,0", "--out", str(tmp_path / "out"),
+    ]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env) as process:
+        assert process.stderr is not None
+        first = process.stderr.readline()  # the first progress line: a tree has been scored
+        assert "trees" in first
+        process.send_signal(signal.SIGINT)
+        rest = process.stderr.read()
+        code = process.wait(timeout=60)
+    assert code == 130, rest
+    assert "interrupted; wrote the best tree so far" in rest
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert result["proven_optimal"] is False
+    assert (tmp_path / "out" / "tree.json").exists()
