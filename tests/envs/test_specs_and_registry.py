@@ -28,7 +28,7 @@ SPECS = {
         horizon=999,
         goal=True,
         state_variables=("position", "velocity"),
-        default_initial_states="gym-seeds:0-2",
+        default_initial_states="gym-seeds:0-9",
     ),
     "Pendulum-v1": EnvSpec(
         id="Pendulum-v1",
@@ -39,7 +39,7 @@ SPECS = {
         horizon=200,
         goal=False,
         state_variables=("theta", "theta_dot"),
-        default_initial_states="gym-seeds:0-2",
+        default_initial_states="gym-seeds:0-9",
     ),
     "CartPoleContinuous-v1": EnvSpec(
         id="CartPoleContinuous-v1",
@@ -50,7 +50,7 @@ SPECS = {
         horizon=500,
         goal=False,
         state_variables=CARTPOLE_VARIABLES,
-        default_initial_states="gym-seeds:0-2",
+        default_initial_states="gym-seeds:0-9",
     ),
     "broccoli/mcc": EnvSpec(
         id="broccoli/mcc",
