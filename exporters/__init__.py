@@ -13,7 +13,7 @@ Examples
 >>> document = TreeDocument(Split(0, 0.1, Leaf(-1.0), Leaf(1.0)), ("velocity",))
 >>> print(export(document, "rules").splitlines()[-1])
 if velocity > 0.1 then action = 1.0
->>> print(export(document, "smtlib").splitlines()[-3])
+>>> print(export(document, "smtlib").splitlines()[-4])
   (ite (<= obs_0 (/ 3602879701896397 36028797018963968))  ; 'velocity' <= 0.1
 """
 

@@ -17,11 +17,20 @@ from ._walk import tree_graph
 __all__ = ["TARGET", "node_label", "render_dot"]
 
 
-def node_label(document: TreeDocument, node: Node) -> str:
-    """The text the DOT and PNG targets show for ``node``: ``name <= t`` or the action."""
+def node_label(document: TreeDocument, node: Node, *, full_names: bool = False) -> str:
+    """The text shown for ``node``: ``name <= t`` or the action.
+
+    DOT spells a feature as the rules do (a plain name or ``obs[i]``), so the
+    text reads back unambiguously; the PNG, only for people, shows every
+    printable name as it is (``full_names``).
+    """
     if isinstance(node, Leaf):
         return repr(node.action)
-    return f"{display_name(document.features, node.feature)} <= {node.threshold!r}"
+    name = display_name(document.features, node.feature)
+    if full_names:
+        name = document.features[node.feature]
+        name = name if name.isprintable() else ascii(name)
+    return f"{name} <= {node.threshold!r}"
 
 
 def render_dot(document: TreeDocument, options: ExportOptions) -> str:

@@ -70,7 +70,7 @@ def render_png(document: TreeDocument, options: ExportOptions) -> bytes:
         axes.text(
             x[number],
             -graph.depths[number],
-            node_label(document, node),
+            node_label(document, node, full_names=True),
             fontsize=font,
             ha="center",
             va="center",
