@@ -20,7 +20,7 @@ from .strategies import golden_document
 GOLDEN = Path(__file__).parent / "golden"
 
 CASES = [
-    ("python", "double", "policy.py"),
+    ("python", "double", "policy.py.txt"),  # not .py: formatters must not touch it
     ("c", "double", "policy_double.h"),
     ("c", "float", "policy_float.h"),
     ("c", "fixed:Q16.16", "policy_q16_16.h"),
