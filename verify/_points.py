@@ -97,6 +97,13 @@ def boundary_points(
     root: Node, n_features: int, semantics: Semantics, limit: int = 2048, seed: int = 0
 ) -> npt.NDArray[Any]:
     """Rows of input values (the domain's dtype), deduplicated bit for bit."""
+    with np.errstate(over="ignore"):  # float32 neighbours of FLT_MAX are infinities
+        return _boundary_points(root, n_features, semantics, limit, seed)
+
+
+def _boundary_points(
+    root: Node, n_features: int, semantics: Semantics, limit: int, seed: int
+) -> npt.NDArray[Any]:
     values: list[list[float | int]] = [_specials(semantics) for _ in range(n_features)]
     for node in root.nodes():
         if isinstance(node, Split) and node.feature < n_features:
@@ -141,6 +148,8 @@ def boundary_points(
     dtype = {"f64": np.float64, "real": np.float64, "f32": np.float32, "i32": np.int32}[
         semantics.domain
     ]
+    if semantics.domain == "real":  # Real has no NaN and no infinities
+        rows = [row for row in rows if all(math.isfinite(value) for value in row)]
     points = np.array(rows, dtype=dtype).reshape(len(rows), n_features)
     _, first = np.unique(points.view(np.uint8).reshape(len(rows), -1), axis=0, return_index=True)
     return points[np.sort(first)]
