@@ -64,15 +64,29 @@ class Semantics:
         return [z3.Const(f"x{index}", sort) for index in range(count)]
 
     def as_float64(self, value: Any) -> Any:
-        """One input as the float64 the tree compares (exactly: no rounding happens)."""
+        """One input as a float64, exactly: a float widened, an int32 ``q`` itself.
+
+        For fixed point the tree's ``q / 2**n <= t`` is compared as the
+        equivalent ``q <= t * 2**n`` (see :meth:`scaled`): both sides exact.
+        """
         if self.domain == "f32":
             return z3.fpFPToFP(z3.RNE(), value, z3.Float64())
         if self.domain == "i32":
-            # An int32 fits a double exactly, and a power-of-two scale is exact too.
-            widened = z3.fpSignedToFP(z3.RNE(), value, z3.Float64())
-            scale = z3.FPVal(math.ldexp(1.0, -self.fraction_bits), z3.Float64())
-            return z3.fpMul(z3.RNE(), widened, scale)
+            return z3.fpSignedToFP(z3.RNE(), value, z3.Float64())  # an int32 fits a double
         return value
+
+    def scaled(self, threshold: float) -> float:
+        """The threshold the tree compares ``as_float64`` inputs with: ``t * 2**n`` for Qm.n.
+
+        Scaling a double by a power of two is exact (it can only overflow, to inf,
+        which every finite input is below, as it is below the huge ``t``).
+        """
+        if self.domain != "i32":
+            return threshold
+        try:
+            return math.ldexp(threshold, self.fraction_bits)
+        except OverflowError:
+            return math.copysign(math.inf, threshold)
 
     def tree_term(self, root: Node, inputs: list[Any]) -> Any:
         """The z3 term of what the export must return for ``inputs``."""
@@ -93,7 +107,7 @@ class Semantics:
             if self.domain == "real":
                 goes_le = x <= z3_value(Fraction(node.threshold), "real")
             else:
-                goes_le = z3.fpLEQ(x, z3.FPVal(node.threshold, z3.Float64()))
+                goes_le = z3.fpLEQ(x, z3.FPVal(self.scaled(node.threshold), z3.Float64()))
             return z3.If(goes_le, walk(node.le), walk(node.gt))
 
         return walk(root)
