@@ -1,0 +1,139 @@
+"""The paper's depth-2 configurations (up to 3 predicates), pruned and naive.
+
+Prints score, trees considered, rollouts, environment steps and seconds for
+each configuration and writes them, with a description of the machine, to
+``bench/results/thesis_suite.json``. The naive runs roll out every tree in
+the same compiled kernel with pruning off (the paper's naive search).
+
+Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import romanesco
+from romanesco._atomic import write_text_atomic
+
+RESULTS = Path(__file__).parent / "results" / "thesis_suite.json"
+
+MCC = {
+    "env": "broccoli/mcc", "horizon": 999, "grid": "increment:0.1,0.014",
+    "initial_states": "list:-0.5,0",
+}  # fmt: skip
+PENC = {
+    "env": "broccoli/penc", "horizon": 99, "grid": "increment:0.1,0.1",
+    "initial_states": "list:0.5,0",
+}  # fmt: skip
+CPC = {
+    "env": "broccoli/cpc", "horizon": 99999, "grid": "increment:0.1,0.1,0.05,0.1",
+    "initial_states": "list:-0.05,0.05,0.05,0.05",
+}  # fmt: skip
+
+# name -> (settings, actions, run naive too, the paper's Rust seconds on a machine like this)
+CONFIGURATIONS: dict[str, tuple[dict[str, Any], str, bool, float | None]] = {
+    "mcc-uniform-4": (MCC, "uniform:4", True, 2.4),
+    "mcc-uniform-5": (MCC, "uniform:5", True, 7.4),
+    "mcc-uniform-8": (MCC, "uniform:8", False, None),
+    "mcc-uniform-9": (MCC, "uniform:9", False, 86.0),
+    "penc-uniform-4": (PENC, "uniform:4", False, 111.0),
+    "penc-uniform-5": (PENC, "uniform:5", False, None),
+    "cpc-uniform-5": (CPC, "uniform:5", False, None),
+}
+
+
+def machine() -> dict[str, Any]:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "romanesco": romanesco.__version__,
+    }
+
+
+def run(settings: dict[str, Any], actions: str, prune: bool) -> dict[str, Any]:
+    start = time.perf_counter()
+    result = romanesco.synthesise(depth=2, max_nodes=3, actions=actions, prune=prune, **settings)
+    wall = time.perf_counter() - start
+    stats = result.stats
+    return {
+        "score": result.score,
+        "goal": result.goal,
+        "tree": result.tree.to_json(),
+        "trees_considered": stats.trees_considered,
+        "rollouts": stats.rollouts,
+        "env_steps": stats.env_steps,
+        "seconds": round(stats.seconds, 3),
+        "wall_seconds": round(wall, 3),
+        "trees_per_second": round(stats.trees_considered / stats.seconds),
+        "peak_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="*", choices=list(CONFIGURATIONS), default=None)
+    parser.add_argument("--skip-naive", action="store_true")
+    args = parser.parse_args()
+    # Compile the kernels before timing anything.
+    for settings in (MCC, PENC, CPC):
+        romanesco.synthesise(settings["env"], depth=1, actions="uniform:2", grid="count:1",
+                             horizon=5, initial_states=settings["initial_states"])  # fmt: skip
+    previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    rows = previous.get("configurations", {}) if args.only else {}
+    for name, (settings, actions, naive, rust) in CONFIGURATIONS.items():
+        if args.only and name not in args.only:
+            continue
+        row: dict[str, Any] = {
+            "env": settings["env"], "actions": actions, "grid": settings["grid"],
+            "horizon": settings["horizon"], "initial_states": settings["initial_states"],
+            "rust_seconds": rust, "pruned": run(settings, actions, prune=True),
+        }  # fmt: skip
+        pruned = row["pruned"]
+        if rust is not None:
+            row["speedup_vs_rust"] = round(rust / pruned["seconds"], 2)
+        line = (
+            f"{name:<15} score {pruned['score']!r:<20} {pruned['trees_considered']:>11,} trees "
+            f"{pruned['env_steps']:>15,} steps {pruned['seconds']:>9.2f} s"
+        )
+        if rust is not None:
+            line += f"  (Rust {rust} s: x{row['speedup_vs_rust']})"
+        print(line, flush=True)
+        if naive and not args.skip_naive:
+            row["naive"] = run(settings, actions, prune=False)
+            assert row["naive"]["score"] == pruned["score"]
+            assert row["naive"]["tree"] == pruned["tree"]
+            row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)
+            print(
+                f"{'':<15} naive {row['naive']['trees_considered']:>11,} trees "
+                f"{row['naive']['seconds']:>9.2f} s: pruning x{row['speedup_vs_naive']}",
+                flush=True,
+            )
+        rows[name] = row
+    document = {"machine": machine(), "configurations": rows}
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(RESULTS, json.dumps(document, indent=2) + "\n")
+    print(f"wrote {RESULTS}")
+
+
+if __name__ == "__main__":
+    main()
