@@ -23,6 +23,7 @@ __all__ = [
     "BROCCOLI_TOLERANCE",
     "POW_TWO",
     "f32",
+    "fmod",
     "observe_batch",
     "pow32",
     "pow64",
@@ -58,6 +59,26 @@ def pow64(x: float, exponent: float) -> float:
 def pow32(x: float, exponent: float) -> float:
     """libm ``powf`` in float32, as NumPy's float32 scalar ``**``."""
     return np.float64(np.float32(x) ** np.float32(exponent))
+
+
+@register_jitable
+def fmod(x: float, divisor: float) -> float:
+    """C's ``fmod`` for a positive finite divisor, exactly, with a fast path.
+
+    For ``|x| < 2 * divisor`` the remainder is ``x``, ``x - divisor`` or
+    ``x + divisor``, and each of those is exact (Sterbenz's lemma: the
+    difference of two floats within a factor of two of each other is a
+    float). The sign follows ``x``, as C's ``fmod`` does, ``-0.0`` included.
+    Anything else goes to the library ``fmod``.
+    """
+    if -divisor < x < divisor:
+        return x
+    if divisor <= x < 2.0 * divisor:
+        return x - divisor
+    if -2.0 * divisor < x <= -divisor:
+        remainder = x + divisor
+        return remainder if remainder != 0.0 else -0.0
+    return np.fmod(x, divisor)
 
 
 @register_jitable

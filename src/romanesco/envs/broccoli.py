@@ -14,7 +14,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from romanesco.envs._base import EnvSpec, KernelEnvironment
-from romanesco.envs._kernel import within
+from romanesco.envs._kernel import fmod, within
 from romanesco.envs.cartpole import CartPoleParams, cartpole_dynamics
 
 __all__ = [
@@ -167,9 +167,9 @@ def penc_step_one(
     w_next = state[1] + (p.gravity_term * math.sin(theta) + p.torque_term * action) * p.dt
     w = min(max(w_next, -p.max_speed), p.max_speed)
     # The angle moves with the unclamped velocity, then wraps with C's fmod
-    # (the remainder takes the sign of the dividend; fmod is exact, so NumPy's equals C's).
+    # (the remainder takes the sign of the dividend).
     theta_next = theta + p.dt * w_next
-    theta_next = np.fmod(theta_next + math.pi, 2.0 * math.pi) - math.pi
+    theta_next = fmod(theta_next + math.pi, 2.0 * math.pi) - math.pi
     change = theta_next - theta
     cost = theta_next * theta_next + p.speed_cost * (change * change) + p.torque_cost * action
     out[0] = theta_next

@@ -9,7 +9,7 @@ import numpy as np
 from numba.extending import register_jitable
 
 from romanesco.envs._base import EnvSpec, KernelEnvironment
-from romanesco.envs._kernel import POW_TWO, f32, pow32, pow64
+from romanesco.envs._kernel import POW_TWO, f32, fmod, pow32, pow64
 
 __all__ = ["Pendulum", "PendulumParams"]
 
@@ -30,7 +30,7 @@ class PendulumParams(NamedTuple):
 def angle_normalize(x: float) -> float:
     """``((x + pi) % (2 * pi)) - pi`` with NumPy's floor-style remainder."""
     divisor = 2.0 * math.pi
-    remainder = np.fmod(x + math.pi, divisor)
+    remainder = fmod(x + math.pi, divisor)
     if remainder != 0.0:
         if remainder < 0.0:
             remainder += divisor
