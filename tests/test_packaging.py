@@ -42,8 +42,11 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_wheel_contains_the_mapped_subpackages(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
-    for module in ("exporters", "verify", "tree", "envs", "cli"):
+    for module in ("exporters", "verify"):
         assert f"romanesco/{module}/__init__.py" in names
+    # Every subpackage of the source tree ships.
+    for init in (ROOT / "src" / "romanesco").glob("*/__init__.py"):
+        assert f"romanesco/{init.parent.name}/__init__.py" in names
     assert "romanesco/py.typed" in names
     # Nothing is shipped under the source folder names themselves.
     assert not any(name.startswith(("exporters/", "verify/", "src/")) for name in names)

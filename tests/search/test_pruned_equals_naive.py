@@ -76,7 +76,7 @@ def test_plain_kernel_equals_naive_search(instance: Instance) -> None:
 def test_every_environment_is_drawn() -> None:
     drawn = set()
 
-    @settings(max_examples=80, deadline=None, database=None)
+    @settings(max_examples=80, deadline=None, database=None, derandomize=True)
     @given(instances())
     def collect(instance: Instance) -> None:
         drawn.add(instance.config.env)
