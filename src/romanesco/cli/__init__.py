@@ -8,12 +8,13 @@ module with a ``register(subparsers)`` function that sets ``run``.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
 from romanesco import __version__
 from romanesco.cli import _envs, _export, _synth, _verify
-from romanesco.cli._common import EXIT_USAGE
+from romanesco.cli._common import EXIT_OK, EXIT_USAGE
 from romanesco.errors import RomanescoError
 
 __all__ = ["main"]
@@ -45,4 +46,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RomanescoError as error:
         print(f"romanesco {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # The reader went away (romanesco ... | head): stop quietly, as other tools do.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
     return code
