@@ -5,7 +5,9 @@ each configuration and writes them, with a description of the machine, to
 ``bench/results/thesis_suite.json``. The naive runs roll out every tree in
 the same compiled kernel with pruning off (the paper's naive search).
 
-Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive]``
+Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive]``; with
+``--only`` the other configurations keep their recorded figures, and with
+``--skip-naive`` so do the naive runs.
 """
 
 from __future__ import annotations
@@ -118,7 +120,11 @@ def main() -> None:
         if rust is not None:
             line += f"  (Rust {rust} s: x{row['speedup_vs_rust']})"
         print(line, flush=True)
-        if naive and not args.skip_naive:
+        if naive and args.skip_naive and "naive" in rows.get(name, {}):
+            # Keep the naive run recorded before, and its speed-up against this run.
+            row["naive"] = rows[name]["naive"]
+            row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)
+        elif naive and not args.skip_naive:
             row["naive"] = run(settings, actions, prune=False)
             assert row["naive"]["score"] == pruned["score"]
             assert row["naive"]["tree"] == pruned["tree"]
