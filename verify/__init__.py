@@ -4,7 +4,9 @@ Installed as :mod:`romanesco.verify`. :func:`check_export` proves with z3
 that an export computes exactly the tree's function on its input domain,
 then runs the real artifact (compiled C through ctypes, the imported Python
 module, z3 on the SMT-LIB) on the tree's boundary points and compares the
-results bit for bit.
+results bit for bit. :func:`record_trace` records a rollout as a
+``romanesco.trace/1`` file and :func:`replay_trace` replays it with the IR,
+the exported Python, the compiled C in the loop and gymnasium itself.
 """
 
 from .exports import (
@@ -15,12 +17,42 @@ from .exports import (
     check_export,
     check_exports,
 )
+from .replay import IMPLEMENTATIONS, Divergence, ReplayResult, first_divergence, replay_trace
+from .trace import (
+    TRACE_FORMAT,
+    Episode,
+    Step,
+    Trace,
+    TraceConfig,
+    TraceDigestError,
+    TraceFormatError,
+    loads_trace,
+    read_trace,
+    record_trace,
+    trace_of_result,
+)
 
 __all__ = [
+    "IMPLEMENTATIONS",
+    "TRACE_FORMAT",
     "VERIFIABLE_TARGETS",
     "Counterexample",
+    "Divergence",
+    "Episode",
     "ExportCheck",
     "Outcome",
+    "ReplayResult",
+    "Step",
+    "Trace",
+    "TraceConfig",
+    "TraceDigestError",
+    "TraceFormatError",
     "check_export",
     "check_exports",
+    "first_divergence",
+    "loads_trace",
+    "read_trace",
+    "record_trace",
+    "replay_trace",
+    "trace_of_result",
 ]

@@ -4,12 +4,14 @@ import the Python module and call it.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import importlib.util
 import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +22,14 @@ from romanesco.errors import ExportError
 
 from ._domain import Domain
 
-__all__ = ["STRICT_FLAGS", "available_compilers", "run_c", "run_python"]
+__all__ = [
+    "STRICT_FLAGS",
+    "available_compilers",
+    "imported_python",
+    "loaded_c",
+    "run_c",
+    "run_python",
+]
 
 #: The flags the C exports promise to compile under without a warning.
 STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wconversion")
@@ -48,8 +57,21 @@ def run_c(
     with :data:`STRICT_FLAGS` and ``-O2``; a compiler error or warning is an
     :class:`ExportError` carrying the compiler's message.
     """
+    with loaded_c(text, name, input_domain, output_domain, compiler) as batch:
+        return batch(points)
+
+
+@contextlib.contextmanager
+def loaded_c(
+    text: str, name: str, input_domain: Domain, output_domain: Domain, compiler: str
+) -> Iterator[Callable[[npt.NDArray[Any]], npt.NDArray[Any]]]:
+    """Compile ``text`` as :func:`run_c` does and yield the batch function, loaded.
+
+    The yielded function maps the rows of a points array to ``name``'s outputs;
+    it can be called many times (a replay calls it once per step). The library
+    is unloaded on exit.
+    """
     tin, tout = _C_TYPES[input_domain], _C_TYPES[output_domain]
-    n_rows, width = points.shape
     with tempfile.TemporaryDirectory(prefix="romanesco-c-") as folder:
         directory = Path(folder)
         (directory / "artifact.h").write_text(text)
@@ -71,15 +93,22 @@ def run_c(
             )
         handle = ctypes.CDLL(str(library))
         try:
-            batch = handle.romanesco_batch
-            batch.restype = None
-            batch.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_void_p]
-            inputs = np.ascontiguousarray(points, dtype=_NUMPY[input_domain])
-            outputs = np.zeros(n_rows, dtype=_NUMPY[output_domain])
-            batch(inputs.ctypes.data, n_rows, width, outputs.ctypes.data)
+            function = handle.romanesco_batch
+            function.restype = None
+            function.argtypes = [
+                ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_void_p
+            ]  # fmt: skip
+
+            def batch(points: npt.NDArray[Any]) -> npt.NDArray[Any]:
+                n_rows, width = points.shape
+                inputs = np.ascontiguousarray(points, dtype=_NUMPY[input_domain])
+                outputs = np.zeros(n_rows, dtype=_NUMPY[output_domain])
+                function(inputs.ctypes.data, n_rows, width, outputs.ctypes.data)
+                return outputs
+
+            yield batch
         finally:
             _unload(handle)
-    return outputs
 
 
 def _unload(handle: ctypes.CDLL) -> None:
@@ -95,6 +124,19 @@ def run_python(text: str, name: str, points: npt.NDArray[np.float64]) -> list[ob
 
     Returns what each call returned, unconverted, so a non-float result shows.
     """
+    with imported_python(text, name) as function:
+        outputs: list[object] = []
+        for row in points.tolist():
+            try:
+                outputs.append(function(row))
+            except Exception as error:
+                outputs.append(error)
+    return outputs
+
+
+@contextlib.contextmanager
+def imported_python(text: str, name: str) -> Iterator[Callable[..., object]]:
+    """Import ``text`` as a module from a temporary file and yield its function ``name``."""
     with tempfile.TemporaryDirectory(prefix="romanesco-py-") as folder:
         path = Path(folder) / "romanesco_artifact.py"
         path.write_text(text)
@@ -111,10 +153,4 @@ def run_python(text: str, name: str, points: npt.NDArray[np.float64]) -> list[ob
         function = getattr(module, name, None)
         if not callable(function):
             raise ExportError(f"python artifact defines no function {name}")
-        outputs: list[object] = []
-        for row in points.tolist():
-            try:
-                outputs.append(function(row))
-            except Exception as error:
-                outputs.append(error)
-    return outputs
+        yield function
