@@ -1,0 +1,137 @@
+"""``romanesco replay``: roll a tree out and record every step as a trace file.
+
+A search result (``romanesco.result/1``) supplies the environment, initial
+states and horizon it was searched with; a bare tree (``romanesco.tree/1``)
+needs ``--env``, and takes the environment's default initial states and
+horizon unless ``--initial-states`` and ``--horizon`` say otherwise.
+``romanesco verify replay`` replays the trace with independent
+implementations.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from romanesco.cli._common import EXIT_OK
+from romanesco.cli._export import load_tree
+from romanesco.errors import RomanescoError, SpecError
+from romanesco.search import RESULT_FORMAT, Result
+from romanesco.verify import Trace, record_trace, trace_of_result
+
+# Parameter names that start library messages -> the flag a user typed.
+_FLAGS = {"env": "--env", "initial_states": "--initial-states", "horizon": "--horizon"}
+
+
+def register(commands: Any) -> None:
+    """Add the ``replay`` command to the top-level subparsers."""
+    parser = commands.add_parser(
+        "replay",
+        help="record a tree's rollout as a romanesco.trace/1 file",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "source", metavar="TREE_OR_RESULT", help="a romanesco.tree/1 or romanesco.result/1 file"
+    )
+    parser.add_argument("--env", help="environment ID (required for a bare tree)")
+    parser.add_argument(
+        "--initial-states",
+        metavar="SPEC",
+        help="list:X,V;X,V or gym-seeds:A-B (bare tree; default: the environment's)",
+    )
+    parser.add_argument(
+        "--horizon",
+        type=_horizon,
+        help="maximum actions per episode (bare tree; default: the environment's)",
+    )
+    parser.add_argument(
+        "-o", "--output", required=True, metavar="FILE", help="the trace file, written atomically"
+    )
+    parser.set_defaults(run=run)
+
+
+def _horizon(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--horizon must be a whole number, got {text!r}"
+        ) from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"--horizon must be >= 0, got {text!r}")
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    output = Path(args.output)
+    if not output.parent.is_dir():
+        raise SpecError(f"-o {args.output!r}: no such directory")
+    trace = _trace(args)
+    try:
+        trace.write(output)
+    except OSError as error:
+        raise SpecError(f"-o {args.output!r} cannot be written: {error.strerror}") from error
+    actions = sum(len(episode.steps) for episode in trace.episodes)
+    returns = ", ".join(repr(episode.final_return) for episode in trace.episodes)
+    print(
+        f"wrote {output}: {trace.config.env}, {len(trace.episodes)} episodes, "
+        f"{actions:,} actions; returns {returns}"
+    )
+    print(f"sha256 {trace.digest}")
+    return EXIT_OK
+
+
+def _trace(args: argparse.Namespace) -> Trace:
+    path = args.source
+    try:
+        document = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as error:
+        raise SpecError(f"TREE_OR_RESULT {path!r} cannot be read: {error.strerror}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise SpecError(f"TREE_OR_RESULT {path!r} is not JSON: {error}") from None
+    kind = document.get("format") if isinstance(document, dict) else None
+    if kind == RESULT_FORMAT:
+        for flag, value in (
+            ("--env", args.env),
+            ("--initial-states", args.initial_states),
+            ("--horizon", args.horizon),
+        ):
+            if value is not None:
+                raise SpecError(
+                    f"{flag} applies only to a bare tree: the result {path!r} supplies it, "
+                    f"got {flag} {value}"
+                )
+        try:
+            result = Result.from_json(document)
+        except (KeyError, TypeError, ValueError) as error:
+            raise SpecError(f"TREE_OR_RESULT {path!r} is not a valid result: {error}") from None
+        return _flagged(lambda: trace_of_result(result))
+    tree = load_tree(path)  # names the file and the node when it is not a tree either
+    if args.env is None:
+        raise SpecError(f"--env is required to replay the bare tree {path!r}, got none")
+
+    def record() -> Trace:
+        from romanesco.envs import make
+
+        env = make(args.env)
+        states = env.initial_states(args.initial_states)
+        horizon = env.spec.horizon if args.horizon is None else args.horizon
+        return record_trace(tree, env, states, horizon)
+
+    return _flagged(record)
+
+
+def _flagged(make_trace: Any) -> Trace:
+    """Run ``make_trace``, renaming a parameter that starts an error to its flag."""
+    try:
+        trace: Trace = make_trace()
+    except RomanescoError as error:
+        message = str(error)
+        for name, flag in _FLAGS.items():
+            if message.startswith(name + " "):
+                raise SpecError(flag + message[len(name) :]) from None
+        raise
+    return trace
