@@ -6,7 +6,8 @@ then runs the real artifact (compiled C through ctypes, the imported Python
 module, z3 on the SMT-LIB) on the tree's boundary points and compares the
 results bit for bit. :func:`record_trace` records a rollout as a
 ``romanesco.trace/1`` file and :func:`replay_trace` replays it with the IR,
-the exported Python, the compiled C in the loop and gymnasium itself.
+the exported Python, the compiled C in the loop and gymnasium itself;
+:func:`self_check` runs the fast checks ``romanesco synth`` makes of its result.
 """
 
 from .exports import (
@@ -18,6 +19,7 @@ from .exports import (
     check_exports,
 )
 from .replay import IMPLEMENTATIONS, Divergence, ReplayResult, first_divergence, replay_trace
+from .self_check import REPORT_FORMAT, SelfCheck, self_check
 from .trace import (
     TRACE_FORMAT,
     Episode,
@@ -34,6 +36,7 @@ from .trace import (
 
 __all__ = [
     "IMPLEMENTATIONS",
+    "REPORT_FORMAT",
     "TRACE_FORMAT",
     "VERIFIABLE_TARGETS",
     "Counterexample",
@@ -42,6 +45,7 @@ __all__ = [
     "ExportCheck",
     "Outcome",
     "ReplayResult",
+    "SelfCheck",
     "Step",
     "Trace",
     "TraceConfig",
@@ -54,5 +58,6 @@ __all__ = [
     "read_trace",
     "record_trace",
     "replay_trace",
+    "self_check",
     "trace_of_result",
 ]

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from romanesco.envs import from_gymnasium, make
-from romanesco.errors import SpecError
+from romanesco.errors import ExportError, SpecError
 from romanesco.exporters import export
 
 from ._run import available_compilers, imported_python, loaded_c
@@ -82,7 +82,11 @@ class Divergence:
 
 @dataclass(frozen=True, slots=True)
 class ReplayResult:
-    """One implementation's replay: ``ok``, ``diverged`` or ``not applicable``."""
+    """One implementation's replay: ``ok``, ``diverged``, ``failed`` or ``not applicable``.
+
+    ``failed`` means the implementation could not run (a compiler refused the
+    C export, the Python export raised); ``detail`` says why.
+    """
 
     implementation: str
     status: str
@@ -91,8 +95,8 @@ class ReplayResult:
 
     @property
     def ok(self) -> bool:
-        """True unless the replay diverged (not applicable is not a failure)."""
-        return self.status != "diverged"
+        """True when the replay agreed or does not apply."""
+        return self.status in ("ok", "not applicable")
 
 
 # A check of one field: the divergence, or None when the two runs agree.
@@ -122,11 +126,18 @@ def replay_trace(
                 f"implementations must be among {', '.join(IMPLEMENTATIONS)}, got {name!r}"
             )
     make(trace.config.env)  # an unknown environment is bad input, before any replay
-    results = [_replay_one(trace, name, compiler) for name in implementations]
+    results = [_replay_or_fail(trace, name, compiler) for name in implementations]
     source = trace.config.source
     if source is not None and "returns" in source:
         results.append(_check_result_returns(trace, source["returns"]))
     return results
+
+
+def _replay_or_fail(trace: Trace, name: str, compiler: str | None) -> ReplayResult:
+    try:
+        return _replay_one(trace, name, compiler)
+    except (ExportError, SpecError) as error:
+        return ReplayResult(name, "failed", f"cannot run: {error}")
 
 
 def _replay_one(trace: Trace, name: str, compiler: str | None) -> ReplayResult:
@@ -231,9 +242,7 @@ def _compare(name: str, trace: Trace, episodes: Sequence[Episode], how: str) -> 
     return ReplayResult(name, "diverged", str(divergence), divergence)
 
 
-def first_divergence(
-    recorded: Sequence[Episode], replayed: Sequence[Episode]
-) -> Divergence | None:
+def first_divergence(recorded: Sequence[Episode], replayed: Sequence[Episode]) -> Divergence | None:
     """The first field, in the order the rollout produces them, where two runs differ."""
     if len(recorded) != len(replayed):
         return Divergence(0, None, "number of episodes", str(len(recorded)), str(len(replayed)))

@@ -4,6 +4,12 @@ With no arguments it runs the demo: ``MountainCarContinuous-v0`` from the
 ten start states ``gym-seeds:0-9``, trees of depth 2 with up to 3 splits,
 9 evenly spaced thresholds per feature (``count:9``) and the actions
 ``-1, 0, 1`` (``uniform:3``). It takes about 15 seconds on two cores.
+
+Then it checks its own output, unless ``--no-verify``: the Python and C
+exports of the tree are proved equal to it (z3) and run on its boundary
+points, and the result's trace (``OUT/trace.json``) is replayed bit for bit
+with the IR, the Python export, the C export in the loop and gymnasium. The
+findings go to ``OUT/verify-report.json``; a failed check exits with 1.
 """
 
 from __future__ import annotations
@@ -15,7 +21,8 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from romanesco.cli._common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco._atomic import write_text_atomic
+from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from romanesco.errors import SpecError
 from romanesco.search import (
     Progress,
@@ -26,6 +33,7 @@ from romanesco.search import (
     search_pruned,
 )
 from romanesco.tree import format_tree
+from romanesco.verify import self_check
 
 DEFAULT_ENV = "MountainCarContinuous-v0"
 DEFAULT_ACTIONS = "uniform:3"
@@ -81,6 +89,10 @@ def register(commands: Any) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print the result JSON to stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-verify", action="store_true",
+        help="skip the checks of the output (exports proved, trace replayed)",
+    )  # fmt: skip
     parser.set_defaults(run=run)
 
 
@@ -137,7 +149,9 @@ def run(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     _report(result, out, args)
-    return EXIT_OK
+    if args.no_verify:
+        return EXIT_OK
+    return _self_check(result, out, sys.stderr if args.json else sys.stdout)
 
 
 def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
@@ -155,6 +169,20 @@ def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
         f"proven optimal: {'yes' if result.proven_optimal else 'no'}"
     )
     print(f"wrote {result_path} and {tree_path}")
+
+
+def _self_check(result: Result, out: Path, stream: TextIO) -> int:
+    """Prove the exports, replay the trace; write the trace and the report."""
+    report = self_check(result)
+    trace_path, report_path = out / "trace.json", out / "verify-report.json"
+    report.trace.write(trace_path)
+    write_text_atomic(report_path, json.dumps(report.to_json(), indent=2) + "\n")
+    verdict = "all passed" if report.ok else "FAILED"
+    print(f"self-check {verdict} in {report.seconds:.1f} s:", file=stream)
+    for line in report.summary():
+        print(f"  {line}", file=stream)
+    print(f"wrote {trace_path} and {report_path}", file=stream)
+    return EXIT_OK if report.ok else EXIT_FAILED
 
 
 # Parameter names in library messages -> the flag a user typed.

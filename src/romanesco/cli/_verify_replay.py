@@ -57,7 +57,7 @@ def run_replay(args: argparse.Namespace) -> int:
     print(replay_table(results))
     failures = [result for result in results if not result.ok]
     for result in failures:
-        print(f"\n{result.implementation}: diverged: {result.detail}")
+        print(f"\n{result.implementation}: {result.status}: {result.detail}")
     return EXIT_FAILED if failures else EXIT_OK
 
 
