@@ -130,6 +130,9 @@ def start_batch(
         terminated[i] = done
 
 
-step_batch_compiled = njit(cache=True)(step_batch)
-observe_batch_compiled = njit(cache=True)(observe_batch)
-start_batch_compiled = njit(cache=True)(start_batch)
+# Not cached on disk: numba's cache index pickles the kernel types of every
+# environment it has seen, and fails once one of them is not loaded in the
+# process ("underlying object has vanished"). They compile in about a second.
+step_batch_compiled = njit(step_batch)
+observe_batch_compiled = njit(observe_batch)
+start_batch_compiled = njit(start_batch)

@@ -194,4 +194,7 @@ def search_block(
     return improved
 
 
-search_block_compiled = njit(cache=True)(search_block)
+# Not cached on disk, like the batch drivers in romanesco.envs._kernel: the
+# cache index of a function taking compiled kernels as arguments breaks once
+# it holds the kernels of an environment not loaded in the process.
+search_block_compiled = njit(search_block)
