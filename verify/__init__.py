@@ -19,7 +19,7 @@ from .exports import (
     check_exports,
 )
 from .replay import IMPLEMENTATIONS, Divergence, ReplayResult, first_divergence, replay_trace
-from .self_check import REPORT_FORMAT, SelfCheck, self_check
+from .report import REPORT_FORMAT, SelfCheck, self_check
 from .trace import (
     TRACE_FORMAT,
     Episode,
