@@ -34,9 +34,9 @@ Examples
 from __future__ import annotations
 
 import contextlib
-import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -128,8 +128,8 @@ def replay_trace(
     make(trace.config.env)  # an unknown environment is bad input, before any replay
     results = [_replay_or_fail(trace, name, compiler) for name in implementations]
     source = trace.config.source
-    if source is not None and "returns" in source:
-        results.append(_check_result_returns(trace, source["returns"]))
+    if source is not None:
+        results.append(_check_source(trace, source))
     return results
 
 
@@ -296,20 +296,41 @@ def _first_in_episode(index: int, want: Episode, got: Episode) -> Divergence | N
     )
 
 
-def _check_result_returns(trace: Trace, returns: object) -> ReplayResult:
+def _check_source(trace: Trace, source: dict[str, object]) -> ReplayResult:
+    """The trace must roll out the search result's own config and reach its returns."""
     name = "result"
+    config: Any = source.get("config")
+    expected = (
+        trace.config.env,
+        trace.config.horizon,
+        [[_bits(v) for v in row] for row in trace.config.initial_states],
+    )
+    try:
+        claimed = (
+            config["env"],
+            config["horizon"],
+            [[_bits(v) for v in row] for row in config["initial_states"]["states"]],
+        )
+    except (KeyError, TypeError, ValueError, AttributeError):
+        claimed = None
+    if claimed != expected:
+        return ReplayResult(
+            name,
+            "diverged",
+            "the source result's env, horizon and initial states are not the trace's",
+        )
+    returns = source.get("returns")
     if not isinstance(returns, list) or len(returns) != len(trace.episodes):
         return ReplayResult(
             name, "diverged", f"the source result lists {returns!r} as returns, one per episode"
         )
     for index, (text, episode) in enumerate(zip(returns, trace.episodes, strict=True)):
-        value = float.fromhex(text) if isinstance(text, str) else math.nan
-        if _bits(value) != _bits(episode.final_return) or not isinstance(text, str):
+        if not isinstance(text, str) or text != _bits(episode.final_return):
             divergence = Divergence(
                 index, None, "the search's return", _bits(episode.final_return), str(text)
             )
             return ReplayResult(name, "diverged", str(divergence), divergence)
-    return ReplayResult(name, "ok", "the search's returns are the trace's")
+    return ReplayResult(name, "ok", "the search's config and returns are the trace's")
 
 
 def _bits(value: float) -> str:

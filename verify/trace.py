@@ -35,9 +35,8 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -252,13 +251,17 @@ def trace_of_result(result: Result) -> Trace:
     )
 
 
+#: A policy over a batch: observations (one row per running episode) -> actions.
+Decide = Callable[[np.ndarray], Sequence[float]]
+
+
 def roll_out(
     env: Environment,
-    decide: Any,
+    decide: Decide,
     initial_states: np.ndarray,
     horizon: int,
     *,
-    act: Any = None,
+    act: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[Episode, ...]:
     """Roll out all initial states together; ``decide(observations) -> actions``.
 
@@ -434,7 +437,7 @@ def _float(value: Any, path: str) -> float:
     except (ValueError, OverflowError):
         raise _Malformed(f"{path} must be a float.hex() string, got {value!r}") from None
     # Only the canonical spelling is accepted, so one float has one text (and one digest).
-    if number.hex() != value and not (math.isnan(number) and value == "nan"):
+    if number.hex() != value:
         raise _Malformed(f"{path} must be written as {number.hex()!r}, got {value!r}")
     return number
 

@@ -233,6 +233,27 @@ def test_forged_search_returns_are_caught() -> None:
     assert all(r.status != "diverged" for r in results if r.implementation != "result")
 
 
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda source: source["config"].update(horizon=source["config"]["horizon"] + 1),
+        lambda source: source["config"]["initial_states"]["states"][0].__setitem__(0, 0.25),
+        lambda source: source["config"].update(env="broccoli/mcc"),
+    ],
+    ids=["horizon", "initial state", "env"],
+)
+def test_a_trace_of_another_config_than_its_result_is_caught(change: Any) -> None:
+    text = trace_text("broccoli/penc")
+    results = replay_trace(
+        loads_trace(edited(text, lambda d: change(d["config"]["source"]), recompute=True))
+    )
+    (result,) = [r for r in results if r.implementation == "result"]
+    assert (result.status, result.detail) == (
+        "diverged",
+        "the source result's env, horizon and initial states are not the trace's",
+    )
+
+
 def test_c_and_python_really_decide(monkeypatch: pytest.MonkeyPatch) -> None:
     # An export that swaps the root's branches must diverge at the first action,
     # in the implementation that runs that export and in no other.
