@@ -58,7 +58,8 @@ _GYMNASIUM = {
     "Pendulum-v1": "Pendulum-v1",
     "CartPoleContinuous-v1": "CartPole-v1",
 }
-# State columns romanesco keeps beyond gymnasium's; the adapter adds its dtype flag.
+# Whether romanesco's state already ends with the column the adapter adds (1.0 when
+# gymnasium holds the state as float32); the others get it appended, then dropped.
 _FLAGGED = {"MountainCarContinuous-v0": True, "Pendulum-v1": False, "CartPoleContinuous-v1": False}
 
 
