@@ -8,6 +8,9 @@ results bit for bit. :func:`record_trace` records a rollout as a
 ``romanesco.trace/1`` file and :func:`replay_trace` replays it with the IR,
 the exported Python, the compiled C in the loop and gymnasium itself;
 :func:`self_check` runs the fast checks ``romanesco synth`` makes of its result.
+:func:`check_search` property-tests the search (pruned == naive,
+monotonicity, determinism), :func:`check_theorem1` checks a cheap-trees
+certificate and :func:`check_property` proves or refutes a policy property.
 """
 
 from .exports import (
@@ -18,8 +21,11 @@ from .exports import (
     check_export,
     check_exports,
 )
+from .property import PropertyCheck, PropertyCounterexample, check_property, parse_property
 from .replay import IMPLEMENTATIONS, Divergence, ReplayResult, first_divergence, replay_trace
 from .report import REPORT_FORMAT, SelfCheck, self_check
+from .search_checks import Instance, SearchCheckFailure, SearchCheckReport, check_search
+from .theorem1 import SampleCheck, Theorem1Check, check_theorem1, read_theorem1
 from .trace import (
     TRACE_FORMAT,
     Episode,
@@ -43,18 +49,30 @@ __all__ = [
     "Divergence",
     "Episode",
     "ExportCheck",
+    "Instance",
     "Outcome",
+    "PropertyCheck",
+    "PropertyCounterexample",
     "ReplayResult",
+    "SampleCheck",
+    "SearchCheckFailure",
+    "SearchCheckReport",
     "SelfCheck",
     "Step",
+    "Theorem1Check",
     "Trace",
     "TraceConfig",
     "TraceDigestError",
     "TraceFormatError",
     "check_export",
     "check_exports",
+    "check_property",
+    "check_search",
+    "check_theorem1",
     "first_divergence",
     "loads_trace",
+    "parse_property",
+    "read_theorem1",
     "read_trace",
     "record_trace",
     "replay_trace",

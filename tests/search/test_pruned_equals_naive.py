@@ -9,13 +9,9 @@ from hypothesis import HealthCheck, event, given, settings
 
 from romanesco.envs import ENVIRONMENTS, make
 from romanesco.search import Result, search_naive, search_pruned
+from romanesco.verify.search_checks import outcomes
 
 from .strategies import Instance, instances
-
-
-def outcomes(scores: list[tuple[bool, float]]) -> set[tuple[bool, str]]:
-    """Distinct (goal, score) pairs, with the score's exact bits as text (NaN included)."""
-    return {(goal, score.hex()) for goal, score in scores}
 
 
 def assert_same(pruned: Result, naive: Result) -> None:

@@ -11,6 +11,7 @@ from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import c_type_argument, load_tree
+from romanesco.cli._verify_checks import register_property, register_search, register_theorem1
 from romanesco.cli._verify_replay import register_replay
 from romanesco.errors import SpecError
 from romanesco.verify import VERIFIABLE_TARGETS, ExportCheck, check_export, check_exports
@@ -64,7 +65,13 @@ def _register_exports(checks: Any) -> None:
     parser.set_defaults(run=run_exports)
 
 
-SUBCOMMANDS = (_register_exports, register_replay)
+SUBCOMMANDS = (
+    _register_exports,
+    register_replay,
+    register_search,
+    register_theorem1,
+    register_property,
+)
 
 
 def run_exports(args: argparse.Namespace) -> int:

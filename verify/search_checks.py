@@ -1,0 +1,423 @@
+"""Hypothesis-driven checks of the search: pruned == naive, monotonicity, determinism.
+
+:func:`instances` draws random small search instances (thresholds taken
+from values rollouts really reach, so predicates sit on the edge between
+``<=`` and ``<``); :func:`shrunk_instances` draws them from a user's
+configuration instead (fewer thresholds, actions, initial states, a shorter
+horizon, a smaller tree), small enough for the naive search. On each,
+:func:`check_instance` checks
+
+- that the pruned search returns the naive search's tree, score, returns and
+  goal flags, and that the trees it rolls out reach every outcome
+  ``(goal, score)`` the naive search sees;
+- monotonicity: dropping an action, a split or a level never scores better
+  (goal first, then the score; a NaN score is the worst);
+- determinism: a second pruned run gives the identical result (wall seconds aside).
+
+Sharded search does not exist yet; once it does, sharded == unsharded joins these.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import hypothesis
+import numpy as np
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
+
+from romanesco.envs import ENVIRONMENTS, Environment, make
+from romanesco.errors import SpecError
+from romanesco.search import (
+    ActionSet,
+    PredicateGrid,
+    Result,
+    SearchConfig,
+    SearchSpace,
+    search_naive,
+    search_pruned,
+)
+from romanesco.search._kernel import better
+
+__all__ = [
+    "MAX_TREES",
+    "Instance",
+    "SearchCheckFailure",
+    "SearchCheckReport",
+    "check_instance",
+    "check_pruned_equals_naive",
+    "check_search",
+    "instances",
+    "outcomes",
+    "shrunk_instances",
+]
+
+#: The naive search rolls out every tree: the largest space an instance may have.
+MAX_TREES = 6000
+
+
+class SearchCheckFailure(AssertionError):
+    """A search property failed on an instance; the message says which and how."""
+
+
+@dataclass(frozen=True)
+class Instance:
+    """An environment and a search configuration small enough for the naive search."""
+
+    env: Environment
+    config: SearchConfig
+
+    def __repr__(self) -> str:
+        c = self.config
+        return (
+            f"Instance(env={c.env!r}, depth={c.depth}, max_nodes={c.max_nodes}, "
+            f"horizon={c.horizon}, aggregate={c.aggregate!r}, actions={c.actions.values}, "
+            f"grid={c.grid.thresholds}, initial_states={c.initial_states})"
+        )
+
+
+def _observed(
+    env: Environment,
+    states: np.ndarray,
+    actions: tuple[float, ...],
+    steps: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Observations that rollouts really reach: thresholds on the edge between <= and <.
+
+    Returns the early ones (the initial states and a few steps under each
+    constant action, which many trees share) and those along a random rollout.
+    """
+    early = [env.observe(states)]
+    for action in actions:
+        current = states
+        for _ in range(3):
+            step = env.step(current, np.full(len(current), action))
+            current = step.states[~step.terminated]
+            if not len(current):
+                break
+            early.append(env.observe(current))
+    late = [early[0]]
+    current = states
+    for _ in range(steps):
+        step = env.step(current, rng.choice(actions, size=len(current)))
+        current = step.states[~step.terminated]
+        if not len(current):
+            break
+        late.append(env.observe(current))
+    return np.concatenate(early), np.concatenate(late)
+
+
+def _fit(grid: PredicateGrid, actions: ActionSet, depth: int, max_nodes: int, limit: int) -> int:
+    """The largest ``max_nodes`` up to the given one whose space has at most ``limit`` trees."""
+    space = SearchSpace(grid, actions, depth, max_nodes)
+    while space.count() > limit and space.max_nodes > 0:
+        space = SearchSpace(grid, actions, depth, space.max_nodes - 1)
+    return space.max_nodes
+
+
+@st.composite
+def instances(
+    draw: st.DrawFn,
+    env_ids: tuple[str, ...] = tuple(ENVIRONMENTS),
+    max_trees: int = MAX_TREES,
+) -> Instance:
+    """Random small instances over the environments ``env_ids``."""
+    env_id = draw(st.sampled_from(env_ids))
+    env = make(env_id)
+    spec = env.spec
+    seeds = draw(st.lists(st.integers(0, 10_000), min_size=1, max_size=3, unique=True))
+    states = np.array([env.reset_state(s) for s in seeds])
+    n_actions = draw(st.integers(1, 3))
+    actions = draw(
+        st.lists(
+            st.sampled_from([spec.action_low, spec.action_high, 0.0])
+            | st.floats(spec.action_low, spec.action_high, allow_nan=False),
+            min_size=n_actions, max_size=n_actions, unique=True,
+        )
+    )  # fmt: skip
+    action_set = ActionSet.of(actions, spec)
+    horizon = draw(st.integers(0, 150))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    early, late = _observed(env, states, action_set.values, min(horizon, 60), rng)
+    n_features = len(spec.features)
+    budget = draw(st.integers(1, 4))
+    thresholds: list[set[float]] = [set() for _ in range(n_features)]
+    for _ in range(budget):
+        feature = draw(st.integers(0, n_features - 1))
+        low, high = spec.ranges[feature]
+        source = draw(st.sampled_from(["early", "late", "range"]))
+        if source == "range":
+            value = draw(st.floats(low, high, allow_nan=False))
+        else:
+            # A value some observation takes exactly: the edge between <= and <.
+            observed = early if source == "early" else late
+            value = float(observed[draw(st.integers(0, len(observed) - 1)), feature])
+        thresholds[feature].add(value)
+    grid = PredicateGrid(tuple(tuple(sorted(t)) for t in thresholds))
+    # Full depth-2 trees first: hypothesis favours the first choices.
+    depth = draw(st.sampled_from([2, 2, 2, 1, 0]))
+    max_nodes = draw(st.sampled_from([2**depth - 1] * 3 + list(range(2**depth - 1, -1, -1))))
+    config = SearchConfig(
+        env=env_id,
+        grid=grid,
+        actions=action_set,
+        initial_states=tuple(tuple(float(v) for v in s) for s in states),
+        initial_states_spec=None,
+        horizon=horizon,
+        depth=depth,
+        max_nodes=_fit(grid, action_set, depth, max_nodes, max_trees),
+        prune=True,
+        aggregate=draw(st.sampled_from(["min", "min", "mean"])),
+    )
+    return Instance(env, config)
+
+
+def _subset(draw: st.DrawFn, values: tuple[Any, ...], low: int, high: int) -> tuple[Any, ...]:
+    """Some of ``values`` (between ``low`` and ``high`` of them), in their order."""
+    if not values:
+        return ()
+    indices = draw(
+        st.lists(
+            st.integers(0, len(values) - 1),
+            min_size=min(low, len(values)),
+            max_size=min(high, len(values)),
+            unique=True,
+        )
+    )
+    return tuple(values[i] for i in sorted(indices))
+
+
+@st.composite
+def shrunk_instances(draw: st.DrawFn, config: SearchConfig, max_trees: int = MAX_TREES) -> Instance:
+    """Instances cut down from ``config``: its thresholds, actions and states, fewer of each."""
+    env = make(config.env)
+    states = _subset(draw, config.initial_states, 1, 3)
+    actions = ActionSet(_subset(draw, config.actions.values, 1, 3))
+    grid = PredicateGrid(tuple(_subset(draw, t, 0, 2) for t in config.grid.thresholds))
+    depth = draw(st.integers(0, min(config.depth, 2)))
+    max_nodes = draw(st.integers(0, min(config.max_nodes, 2**depth - 1)))
+    shrunk = dataclasses.replace(
+        config,
+        grid=grid,
+        actions=actions,
+        initial_states=states,
+        initial_states_spec=None,
+        horizon=draw(st.integers(0, min(config.horizon, 150))),
+        depth=depth,
+        max_nodes=_fit(grid, actions, depth, max_nodes, max_trees),
+        prune=True,
+    )
+    return Instance(env, shrunk)
+
+
+def outcomes(scores: list[tuple[bool, float]]) -> set[tuple[bool, str]]:
+    """Distinct (goal, score) pairs, with the score's exact bits as text (NaN included)."""
+    return {(goal, score.hex()) for goal, score in scores}
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise SearchCheckFailure(message)
+
+
+def _same_number(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a.hex() == b.hex()
+
+
+def check_same_result(pruned: Result, naive: Result, label: str = "pruned") -> None:
+    """Raise :class:`SearchCheckFailure` unless ``pruned`` is ``naive``'s answer exactly."""
+    _require(
+        pruned.tree == naive.tree, f"{label} tree {pruned.tree.root!r} != naive {naive.tree.root!r}"
+    )
+    _require(
+        _same_number(pruned.score, naive.score),
+        f"{label} score {pruned.score!r} != naive score {naive.score!r}",
+    )
+    _require(pruned.goal == naive.goal, f"{label} goal {pruned.goal} != naive goal {naive.goal}")
+    _require(
+        len(pruned.returns) == len(naive.returns)
+        and all(_same_number(a, b) for a, b in zip(pruned.returns, naive.returns, strict=True)),
+        f"{label} returns {pruned.returns!r} != naive returns {naive.returns!r}",
+    )
+    _require(
+        pruned.reached_goal == naive.reached_goal,
+        f"{label} reached_goal {pruned.reached_goal} != naive {naive.reached_goal}",
+    )
+    _require(
+        pruned.proven_optimal and naive.proven_optimal,
+        "a search that ran to the end is not marked proven_optimal",
+    )
+
+
+def check_pruned_equals_naive(instance: Instance) -> Result:
+    """The pruned search equals the naive one, and loses no outcome; returns the pruned result."""
+    every: list[tuple[bool, float]] = []
+    rolled_out: list[tuple[bool, float]] = []
+    naive = search_naive(instance.env, instance.config, scores=every)
+    pruned = search_pruned(instance.env, instance.config, scores=rolled_out)
+    check_same_result(pruned, naive)
+    # Pruning only skips trees, each repeating the trace of a tree rolled out.
+    _require(
+        pruned.stats.trees_considered <= naive.stats.trees_considered,
+        f"the pruned search rolled out {pruned.stats.trees_considered} trees, "
+        f"more than the naive {naive.stats.trees_considered}",
+    )
+    missing = outcomes(every) - outcomes(rolled_out)
+    extra = outcomes(rolled_out) - outcomes(every)
+    _require(
+        not missing and not extra,
+        f"outcomes (goal, score) differ: the pruned search misses {sorted(missing)} "
+        f"and adds {sorted(extra)}",
+    )
+    return pruned
+
+
+def _smaller(config: SearchConfig) -> list[tuple[str, SearchConfig]]:
+    """Sub-spaces of ``config``'s space: one action, one split or one level fewer."""
+    smaller = []
+    values = config.actions.values
+    if len(values) > 1:
+        for index, value in enumerate(values):
+            subset = ActionSet(values[:index] + values[index + 1 :])
+            smaller.append(
+                (f"without action {value!r}", dataclasses.replace(config, actions=subset))
+            )
+    if config.max_nodes > 0:
+        smaller.append(
+            (
+                f"max_nodes {config.max_nodes - 1}",
+                dataclasses.replace(config, max_nodes=config.max_nodes - 1),
+            )
+        )
+    if config.depth > 0:
+        depth = config.depth - 1
+        smaller.append(
+            (
+                f"depth {depth}",
+                dataclasses.replace(
+                    config, depth=depth, max_nodes=min(config.max_nodes, 2**depth - 1)
+                ),
+            )
+        )
+    return smaller
+
+
+def check_monotone(instance: Instance, result: Result) -> None:
+    """No sub-space of the instance's space has a better best tree than ``result``."""
+    for label, config in _smaller(instance.config):
+        sub = search_pruned(instance.env, config)
+        _require(
+            not better(sub.goal, sub.score, result.goal, result.score),
+            f"monotonicity: the space {label} scores {sub.score!r} (goal {sub.goal}), "
+            f"better than the full space's {result.score!r} (goal {result.goal})",
+        )
+
+
+def check_deterministic(instance: Instance, result: Result) -> None:
+    """A second pruned run gives ``result`` again, wall seconds aside."""
+    again = search_pruned(instance.env, instance.config)
+
+    def without_seconds(r: Result) -> dict[str, Any]:
+        data = r.to_json()
+        del data["stats"]["seconds"]
+        return data
+
+    first, second = without_seconds(result), without_seconds(again)
+    _require(
+        first == second,
+        "determinism: two pruned runs differ: "
+        + ", ".join(key for key in first if first[key] != second[key]),
+    )
+
+
+def check_instance(instance: Instance) -> None:
+    """Every search check on one instance; :class:`SearchCheckFailure` on the first that fails."""
+    pruned = check_pruned_equals_naive(instance)
+    check_monotone(instance, pruned)
+    check_deterministic(instance, pruned)
+
+
+@dataclass(frozen=True, slots=True)
+class SearchCheckReport:
+    """How many instances ran, and the shrunk counterexample with its failure, if any.
+
+    ``examples`` counts the instances checked before the first failure;
+    ``shrink_runs`` the further runs hypothesis made to shrink it.
+    """
+
+    examples: int
+    shrink_runs: int
+    counterexample: Instance | None
+    failure: str | None
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
+
+
+def check_search(
+    *,
+    examples: int = 100,
+    seed: int = 0,
+    config: SearchConfig | None = None,
+    max_trees: int = MAX_TREES,
+    check: Callable[[Instance], None] = check_instance,
+) -> SearchCheckReport:
+    """Run ``check`` on ``examples`` instances drawn with ``seed``; shrink any failure.
+
+    With ``config``, instances are cut down from it (:func:`shrunk_instances`);
+    otherwise they are drawn over every environment (:func:`instances`).
+    """
+    if isinstance(examples, bool) or not isinstance(examples, int) or examples < 1:
+        raise SpecError(f"examples must be an integer >= 1, got {examples!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise SpecError(f"seed must be an integer, got {seed!r}")
+    strategy = (
+        instances(max_trees=max_trees)
+        if config is None
+        else shrunk_instances(config, max_trees=max_trees)
+    )
+    counts = {"examples": 0, "shrink_runs": 0}
+    failing: list[tuple[Instance, str]] = []
+
+    @hypothesis.seed(seed)
+    @settings(
+        max_examples=examples,
+        derandomize=False,
+        database=None,
+        deadline=None,
+        report_multiple_bugs=False,
+        suppress_health_check=list(HealthCheck),
+    )
+    @hypothesis.given(strategy)
+    def run(instance: Instance) -> None:
+        counts["shrink_runs" if failing else "examples"] += 1
+        try:
+            check(instance)
+        except Exception as error:
+            failing.append((instance, f"{type(error).__name__}: {error}"))
+            raise
+
+    start = time.perf_counter()
+    try:
+        run()
+    except Exception:
+        if not failing:
+            raise
+        # Hypothesis replays the shrunk instance last, so the last failure is it.
+        instance, message = failing[-1]
+        return SearchCheckReport(
+            counts["examples"],
+            counts["shrink_runs"],
+            instance,
+            message,
+            time.perf_counter() - start,
+        )
+    return SearchCheckReport(counts["examples"], 0, None, None, time.perf_counter() - start)
