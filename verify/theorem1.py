@@ -111,16 +111,26 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
     env = make(config.env)
     trees: list[Node] = []
     recorded: list[float] = []
+    sample_actions: list[set[str]] = []
     for index, sample in enumerate(samples):
         where = f"$.discretiser.samples[{index}]"
         if not isinstance(sample, dict):
             raise SpecError(f"{where}: expected an object, got {sample!r}")
-        _field(sample, "actions", list, where)
+        actions = [
+            _score(a, f"{where}.actions[{i}]")
+            for i, a in enumerate(_field(sample, "actions", list, where))
+        ]
         try:
             document = TreeDocument.from_json(_field(sample, "tree", dict, where))
         except RomanescoError as error:
             raise SpecError(f"{where}.tree: {error}") from error
+        if document.root.n_features_required > len(env.spec.features):
+            raise SpecError(
+                f"{where}.tree: reads feature {document.root.n_features_required - 1}, but "
+                f"{env.spec.id} has {len(env.spec.features)} features"
+            )
         trees.append(document.root)
+        sample_actions.append({a.hex() for a in actions})
         recorded.append(_score(sample.get("score"), f"{where}.score"))
     evaluation = evaluate(
         env, [*trees, result.tree.root], config.initial_state_array, config.horizon
@@ -141,6 +151,13 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
     holds = precondition and not better(best.goal, best.score, final_goal, final_score)
 
     problems = []
+    for index, tree in enumerate(trees):
+        for node in tree.nodes():
+            if isinstance(node, Leaf) and node.action.hex() not in sample_actions[index]:
+                problems.append(
+                    f"$.discretiser.samples[{index}].tree: action {node.action!r} is not in "
+                    "the sample's own action set"
+                )
     for check in checks:
         if not check.score_matches:
             problems.append(

@@ -115,6 +115,16 @@ def test_a_tree_too_deep_or_off_the_grid_is_outside_the_final_space(
     assert not result.precondition_holds
 
 
+def test_a_sample_tree_using_an_action_outside_its_own_set_is_caught(
+    honest: dict[str, Any],
+) -> None:
+    data = copy.deepcopy(honest)
+    data["discretiser"]["samples"][0]["actions"] = [-1.0, 1.0]
+    assert check(data).problems == (
+        "$.discretiser.samples[0].tree: action 0.5 is not in the sample's own action set",
+    )
+
+
 def test_a_final_score_below_the_best_sample_is_caught(honest: dict[str, Any]) -> None:
     # The final tree replaced by a worse tree of the final space, its score recorded truly.
     data = copy.deepcopy(honest)
@@ -169,6 +179,17 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
         (
             lambda d: d["samples"][1].update(score=[1]),
             "$.discretiser.samples[1].score: expected a number, got [1]",
+        ),
+        (
+            lambda d: d["samples"][0].update(actions=[1.0, "x"]),
+            "$.discretiser.samples[0].actions[1]: expected a number, got 'x'",
+        ),
+        (
+            lambda d: (
+                d["samples"][0]["tree"].update(features=["position", "velocity", "extra"]),
+                d["samples"][0]["tree"]["root"].update(feature=2),
+            ),
+            "$.discretiser.samples[0].tree: reads feature 2, but broccoli/mcc has 2 features",
         ),
         (
             lambda d: d["certificate"].update(holds="yes"),
