@@ -191,3 +191,11 @@ def test_command_refuses_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFix
     (tmp_path / "tree.json").write_text('{"format": "romanesco.tree/1"}')
     assert main(["verify", "search", "--config", str(tmp_path / "tree.json")]) == 2
     assert "is not a romanesco.result/1" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_five_hundred_examples_pass(capsys: pytest.CaptureFixture[str]) -> None:
+    # The acceptance run: romanesco verify search --examples 500, in CI time.
+    assert main(["verify", "search", "--examples", "500"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("500 examples, seed 0, ") and out.endswith("all passed\n")
