@@ -25,8 +25,8 @@ Examples
 >>> check_property(document, "velocity > 0 -> action >= 0").proved
 True
 >>> check = check_property(document, "velocity >= 0 -> action > 0")
->>> check.proved, check.counterexample.observation[1], check.counterexample.action
-(False, 0.0, -1.0)
+>>> check.proved, check.counterexample.observation[1] == 0, check.counterexample.action
+(False, True, -1.0)
 """
 
 from __future__ import annotations

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from fractions import Fraction
 from pathlib import Path
 
@@ -206,7 +207,9 @@ def test_command_exit_codes(tree_file: Path, capsys: pytest.CaptureFixture[str])
     )
     out = capsys.readouterr().out
     assert "refuted: velocity >= 0 -> action > 0" in out
-    assert "counterexample: position = " in out and "velocity = 0.0; action = -1.0" in out
+    assert re.search(
+        r"\n  counterexample: position = \S+, velocity = -?0\.0; action = -1\.0\n", out
+    )
     assert main(["verify", "property", str(tree_file), "--assert", "velocity >> 0"]) == 2
     err = capsys.readouterr().err
     assert "at column 11\n  velocity >> 0\n            ^" in err
