@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from romanesco.cli._common import EXIT_OK
+from romanesco.cli._common import EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import RESULT_FORMAT, Result
@@ -44,25 +44,13 @@ def register(commands: Any) -> None:
     )
     parser.add_argument(
         "--horizon",
-        type=_horizon,
+        type=whole_number("--horizon"),
         help="maximum actions per episode (bare tree; default: the environment's)",
     )
     parser.add_argument(
         "-o", "--output", required=True, metavar="FILE", help="the trace file, written atomically"
     )
     parser.set_defaults(run=run)
-
-
-def _horizon(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--horizon must be a whole number, got {text!r}"
-        ) from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"--horizon must be >= 0, got {text!r}")
-    return value
 
 
 def run(args: argparse.Namespace) -> int:

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
-from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.errors import SpecError
 from romanesco.search import (
     Progress,
@@ -52,13 +52,15 @@ def register(commands: Any) -> None:
     parser.add_argument(
         "--env", default=DEFAULT_ENV, help=f"environment ID (default {DEFAULT_ENV})"
     )
-    parser.add_argument("--depth", type=_whole("--depth"), default=2, help="maximum depth (2)")
     parser.add_argument(
-        "--max-nodes", type=_whole("--max-nodes"), default=None,
+        "--depth", type=whole_number("--depth"), default=2, help="maximum depth (2)"
+    )
+    parser.add_argument(
+        "--max-nodes", type=whole_number("--max-nodes"), default=None,
         help="maximum number of splits (default: a full tree, 2**depth - 1)",
     )  # fmt: skip
     parser.add_argument(
-        "--horizon", type=_whole("--horizon"), default=None,
+        "--horizon", type=whole_number("--horizon"), default=None,
         help="maximum actions per rollout (default: the environment's)",
     )  # fmt: skip
     parser.add_argument(
@@ -94,21 +96,6 @@ def register(commands: Any) -> None:
         help="skip the checks of the output (exports proved, trace replayed)",
     )  # fmt: skip
     parser.set_defaults(run=run)
-
-
-def _whole(flag: str) -> Any:
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{flag} must be a whole number, got {text!r}"
-            ) from None
-        if value < 0:
-            raise argparse.ArgumentTypeError(f"{flag} must be >= 0, got {text!r}")
-        return value
-
-    return parse
 
 
 def run(args: argparse.Namespace) -> int:
