@@ -3,30 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from hypothesis import HealthCheck, event, given, settings
 
 from romanesco.envs import ENVIRONMENTS, make
-from romanesco.search import Result, search_naive, search_pruned
-from romanesco.verify.search_checks import outcomes
+from romanesco.search import SearchSpace, search_naive, search_pruned
+from romanesco.verify.search_checks import check_pruned_equals_naive, check_same_result
 
 from .strategies import Instance, instances
-
-
-def assert_same(pruned: Result, naive: Result) -> None:
-    assert pruned.tree == naive.tree
-    assert math.copysign(1.0, pruned.score) == math.copysign(1.0, naive.score)
-    assert pruned.score == naive.score or (math.isnan(pruned.score) and math.isnan(naive.score))
-    assert pruned.goal == naive.goal
-    assert pruned.returns == naive.returns or all(
-        a == b or (math.isnan(a) and math.isnan(b))
-        for a, b in zip(pruned.returns, naive.returns, strict=True)
-    )
-    assert pruned.reached_goal == naive.reached_goal
-    assert pruned.proven_optimal and naive.proven_optimal
-    # Pruning only skips trees: it never rolls out more than the oracle.
-    assert pruned.stats.trees_considered <= naive.stats.trees_considered
 
 
 @settings(
@@ -36,17 +20,17 @@ def assert_same(pruned: Result, naive: Result) -> None:
 )
 @given(instances())
 def test_pruned_search_equals_naive_search(instance: Instance) -> None:
-    all_scores: list[tuple[bool, float]] = []
-    rolled_out: list[tuple[bool, float]] = []
-    naive = search_naive(instance.env, instance.config, scores=all_scores)
-    pruned = search_pruned(instance.env, instance.config, scores=rolled_out)
-    assert_same(pruned, naive)
-    # Each skipped tree repeats the trace of a tree rolled out, so no outcome is lost.
-    assert outcomes(rolled_out) == outcomes(all_scores)
+    # Same tree, score bits, returns and goal flags, no more trees rolled out, and no
+    # outcome lost: each skipped tree repeats the trace of a tree rolled out.
+    pruned = check_pruned_equals_naive(instance)
+    naive_count = SearchSpace(
+        instance.config.grid, instance.config.actions, instance.config.depth,
+        instance.config.max_nodes,
+    ).count()  # fmt: skip
     event(f"splits in the space: {instance.config.max_nodes}")
     event(
         "pruning skipped trees"
-        if pruned.stats.trees_considered < naive.stats.trees_considered
+        if pruned.stats.trees_considered < naive_count
         else "pruning skipped nothing"
     )
 
@@ -57,7 +41,7 @@ def test_compiled_kernel_without_pruning_equals_naive_search(instance: Instance)
     config = dataclasses.replace(instance.config, prune=False)
     unpruned = search_pruned(instance.env, config)
     naive = search_naive(instance.env, config)
-    assert_same(unpruned, naive)
+    check_same_result(unpruned, naive)
     assert unpruned.stats.trees_considered == naive.stats.trees_considered
 
 
@@ -66,7 +50,9 @@ def test_compiled_kernel_without_pruning_equals_naive_search(instance: Instance)
 def test_plain_kernel_equals_naive_search(instance: Instance) -> None:
     # The same algorithm, uncompiled: the path environments outside the registry take.
     plain = make(instance.config.env, compiled=False)
-    assert_same(search_pruned(plain, instance.config), search_naive(instance.env, instance.config))
+    check_same_result(
+        search_pruned(plain, instance.config), search_naive(instance.env, instance.config)
+    )
 
 
 def test_every_environment_is_drawn() -> None:
