@@ -8,10 +8,13 @@ best sampled tree. The result JSON records the evidence under
 ``discretiser``::
 
     "samples": [{"actions": [...], "tree": TREE_DOCUMENT, "score": S}, ...],
+    "top": [I, ...],
     "certificate": {"best_sample_score": S, "final_score": S,
                     "precondition_holds": true, "holds": true}
 
-``samples`` are the top trees. The cheap searches share the final search's
+``top`` lists the indices of the top trees among ``samples``; without it
+every sample is a top tree. Only the top trees must lie in the final search
+space, but every sample's score is re-checked. The cheap searches share the final search's
 environment, grid, initial states and horizon (only their actions differ), so
 each sampled tree's score is re-evaluated in the final configuration with the
 reference rollout and must equal the recorded score bit for bit. Scores
@@ -147,7 +150,8 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
         if better(check.goal, check.score, best.goal, best.score):
             best = check
     final_score, final_goal = scores[-1], goals[-1]
-    precondition = all(not check.outside for check in checks)
+    top = _top(discretiser, len(samples))
+    precondition = all(not checks[index].outside for index in top)
     holds = precondition and not better(best.goal, best.score, final_goal, final_score)
 
     problems = []
@@ -196,6 +200,24 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
         holds=holds,
         problems=tuple(problems),
     )
+
+
+def _top(discretiser: dict[str, Any], count: int) -> list[int]:
+    """The indices of the top trees: ``$.discretiser.top``, or every sample without it."""
+    if "top" not in discretiser:
+        return list(range(count))
+    top = _field(discretiser, "top", list, "$.discretiser")
+    if not top:
+        raise SpecError("$.discretiser.top: expected at least one sample index, got none")
+    for position, index in enumerate(top):
+        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < count:
+            raise SpecError(
+                f"$.discretiser.top[{position}]: expected a sample index in 0..{count - 1}, "
+                f"got {index!r}"
+            )
+    if len(set(top)) != len(top):
+        raise SpecError(f"$.discretiser.top: expected distinct sample indices, got {top!r}")
+    return top
 
 
 def _outside(tree: Node, config: SearchConfig) -> tuple[str, ...]:

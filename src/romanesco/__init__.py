@@ -13,9 +13,10 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
+from romanesco.discretise import synthesise
 from romanesco.envs import register_gymnasium
 from romanesco.errors import RomanescoError, SpecError, TreeFormatError
-from romanesco.search import Result, synthesise
+from romanesco.search import Result
 
 register_gymnasium()
 

@@ -100,6 +100,24 @@ def test_a_sample_using_an_action_outside_the_final_set_breaks_the_precondition(
     assert result.problems == () and not result.ok
 
 
+def test_only_the_top_samples_must_lie_in_the_final_space(honest: dict[str, Any]) -> None:
+    data = copy.deepcopy(honest)
+    outsider = synthesise("broccoli/mcc", actions=[-0.25, 0.25], **SETTINGS)
+    data["discretiser"]["samples"].append(_sample(outsider, [-0.25, 0.25]))
+    data["discretiser"]["top"] = [0, 1]
+    result = check(data)
+    assert result.ok and result.precondition_holds
+    assert result.samples[2].outside  # outside, but not a top tree
+    # Naming it a top tree breaks the precondition again.
+    data["discretiser"]["top"] = [2, 0]
+    result = check(data)
+    assert not result.precondition_holds and not result.ok
+    # Every sample's score is re-checked, top or not.
+    data["discretiser"]["top"] = [0, 1]
+    data["discretiser"]["samples"][2]["score"] = math.nextafter(outsider.score, math.inf)
+    assert check(data).problems[0].startswith("$.discretiser.samples[2].score: recorded")
+
+
 def test_a_tree_too_deep_or_off_the_grid_is_outside_the_final_space(
     honest: dict[str, Any],
 ) -> None:
@@ -191,6 +209,23 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
             ),
             "$.discretiser.samples[0].tree: reads feature 2, but broccoli/mcc has 2 features",
         ),
+        (
+            lambda d: d.update(top=[]),
+            "$.discretiser.top: expected at least one sample index, got none",
+        ),
+        (
+            lambda d: d.update(top=[0, 2]),
+            "$.discretiser.top[1]: expected a sample index in 0..1, got 2",
+        ),
+        (
+            lambda d: d.update(top=[True]),
+            "$.discretiser.top[0]: expected a sample index in 0..1, got True",
+        ),
+        (
+            lambda d: d.update(top=[1, 1]),
+            "$.discretiser.top: expected distinct sample indices, got [1, 1]",
+        ),
+        (lambda d: d.update(top="0"), "$.discretiser.top: expected a JSON list, got '0'"),
         (
             lambda d: d["certificate"].update(holds="yes"),
             "$.discretiser.certificate.holds: expected true or false, got 'yes'",

@@ -23,8 +23,11 @@ from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.discretise import DISCRETISERS, CheapTrees, resolve_discretiser
+from romanesco.envs import make
 from romanesco.errors import SpecError
 from romanesco.search import (
+    ActionSet,
     Progress,
     Result,
     SearchInterrupted,
@@ -65,7 +68,9 @@ def register(commands: Any) -> None:
     )  # fmt: skip
     parser.add_argument(
         "--actions", default=DEFAULT_ACTIONS,
-        help=f"action set: uniform:N or list:A,B,... (default {DEFAULT_ACTIONS})",
+        help=f"action set, a discretiser spec: one of {', '.join(DISCRETISERS)}, e.g. "
+        "uniform:5, list:-1,0,1, cheap-trees:n=6,k=8,m=3,seed=0 "
+        f"(default {DEFAULT_ACTIONS})",
     )  # fmt: skip
     parser.add_argument(
         "--grid", default=DEFAULT_GRID,
@@ -100,11 +105,18 @@ def register(commands: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     try:
+        environment = make(args.env)
+        discretiser = resolve_discretiser(args.actions)
+        if isinstance(discretiser, CheapTrees):
+            # Algorithm 1 replaces this stand-in with its sampled and final action sets.
+            actions = ActionSet.of([environment.spec.action_high], environment.spec)
+        else:
+            actions = discretiser.action_set(environment.spec)
         env, config = resolve_config(
-            args.env,
+            environment,
             depth=args.depth,
             max_nodes=args.max_nodes,
-            actions=args.actions,
+            actions=actions,
             grid=args.grid,
             initial_states=args.initial_states,
             horizon=args.horizon,
@@ -123,7 +135,16 @@ def run(args: argparse.Namespace) -> int:
     bar = None if args.quiet else ProgressBar(sys.stderr)
     search = search_naive if args.oracle else search_pruned
     try:
-        result = search(env, config, progress=bar)
+        if isinstance(discretiser, CheapTrees):
+            stage = None if bar is None else bar.set_stage
+            result = discretiser.run(env, config, progress=bar, stage=stage)
+        else:
+            result = search(env, config, progress=bar)
+    except SpecError as error:
+        if bar is not None:
+            bar.close()
+        print(f"romanesco synth: error: {_flagged(str(error))}", file=sys.stderr)
+        return EXIT_USAGE
     except SearchInterrupted as interrupted:
         if bar is not None:
             bar.close()
@@ -201,6 +222,12 @@ class ProgressBar:
         self.tty = stream.isatty()
         self.last = -1e9
         self.shown = False
+        self.stage = ""
+
+    def set_stage(self, stage: str) -> None:
+        """Name the search that runs now (``sample 2/8``) at the start of the line."""
+        self.stage = stage + "  "
+        self.last = -1e9
 
     def __call__(self, progress: Progress) -> None:
         now = time.perf_counter()
@@ -213,7 +240,8 @@ class ProgressBar:
         width = 24
         filled = min(width, int(fraction * width))
         line = (
-            f"[{'#' * filled}{'.' * (width - filled)}] {progress.trees_considered:,} trees "
+            f"{self.stage}[{'#' * filled}{'.' * (width - filled)}] "
+            f"{progress.trees_considered:,} trees "
             f"(of at most {progress.space_size:,})  best {best}  {rate:,.0f} trees/s"
         )
         if self.tty:

@@ -113,7 +113,9 @@ class Result:
     ``score`` aggregates ``returns`` (one per initial state); ``goal`` says
     whether the tree reached the goal from every initial state (always False
     for environments without a goal). ``proven_optimal`` is False when the
-    search stopped early, for example on Ctrl-C.
+    search stopped early, for example on Ctrl-C. ``discretiser`` is the record
+    of a discretiser that ran searches to choose the actions (cheap trees),
+    or None.
     """
 
     config: SearchConfig
@@ -125,9 +127,10 @@ class Result:
     proven_optimal: bool
     stats: SearchStats
     version: str
+    discretiser: dict[str, Any] | None = None
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        data = {
             "format": RESULT_FORMAT,
             "version": self.version,
             "env": self.config.env,
@@ -140,6 +143,9 @@ class Result:
             "proven_optimal": self.proven_optimal,
             "stats": self.stats.to_json(),
         }
+        if self.discretiser is not None:
+            data["discretiser"] = self.discretiser
+        return data
 
     def dumps(self) -> str:
         return json.dumps(self.to_json(), indent=2, allow_nan=False)
@@ -165,6 +171,7 @@ class Result:
                 float(stats["seconds"]),
             ),
             version=str(data["version"]),
+            discretiser=data.get("discretiser"),
         )
 
     @classmethod

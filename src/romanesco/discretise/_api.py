@@ -1,0 +1,81 @@
+"""``romanesco.synthesise``: the search with any discretiser's actions."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from romanesco.discretise._cheap_trees import CheapTrees
+from romanesco.discretise._registry import resolve_discretiser
+from romanesco.envs import Environment, make
+from romanesco.errors import SpecError
+from romanesco.search import ActionSet, PredicateGrid, Result, resolve_config
+from romanesco.search import synthesise as search_synthesise
+from romanesco.search._search import ProgressCallback
+
+__all__ = ["synthesise"]
+
+
+def synthesise(
+    env: str | Environment = "MountainCarContinuous-v0",
+    *,
+    depth: int = 2,
+    max_nodes: int | None = None,
+    actions: str | ActionSet | Sequence[float] = "uniform:3",
+    grid: str | PredicateGrid = "count:9",
+    initial_states: str | np.ndarray | Sequence[Sequence[float]] | None = None,
+    horizon: int | None = None,
+    prune: bool = True,
+    aggregate: str = "min",
+    naive: bool = False,
+    progress: ProgressCallback | None = None,
+) -> Result:
+    """:func:`romanesco.search.synthesise`, with ``actions`` any discretiser spec.
+
+    A ``cheap-trees`` spec runs its sample searches and then the final
+    search (always the pruned one; ``naive`` applies to the static kinds);
+    its randomness comes from the spec's ``seed=``, and the result records
+    the samples and the Theorem 1 certificate under ``discretiser``.
+
+    Examples
+    --------
+    >>> result = synthesise("broccoli/mcc", depth=1, actions="geo-recession:4",
+    ...                     grid="list:;0.0", initial_states="list:-0.5,0")
+    >>> result.config.actions.values
+    (-1.0, -0.5, 0.5, 1.0)
+    """
+    environment = make(env) if isinstance(env, str) else env
+    if not isinstance(environment, Environment):
+        raise SpecError(f"env must be an environment ID or an Environment, got {env!r}")
+    if isinstance(actions, str):
+        discretiser = resolve_discretiser(actions)
+        if isinstance(discretiser, CheapTrees):
+            # The samples and the final search replace this stand-in action set.
+            stand_in = ActionSet.of([environment.spec.action_high], environment.spec)
+            _, config = resolve_config(
+                environment,
+                depth=depth,
+                max_nodes=max_nodes,
+                actions=stand_in,
+                grid=grid,
+                initial_states=initial_states,
+                horizon=horizon,
+                prune=prune,
+                aggregate=aggregate,
+            )
+            return discretiser.run(environment, config, progress=progress)
+        actions = discretiser.action_set(environment.spec)
+    return search_synthesise(
+        environment,
+        depth=depth,
+        max_nodes=max_nodes,
+        actions=actions,
+        grid=grid,
+        initial_states=initial_states,
+        horizon=horizon,
+        prune=prune,
+        aggregate=aggregate,
+        naive=naive,
+        progress=progress,
+    )
