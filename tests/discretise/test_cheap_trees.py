@@ -120,6 +120,8 @@ def test_the_record_round_trips_through_the_result_json(result: Result) -> None:
     plain = search_synthesise("broccoli/mcc", actions="uniform:2", **SETTINGS)
     assert "discretiser" not in plain.to_json()
     assert Result.from_json(plain.to_json()).discretiser is None
+    with pytest.raises(SpecError, match=exactly("result discretiser must be an object, got [1]")):
+        Result.from_json({**plain.to_json(), "discretiser": [1]})
 
 
 def test_cheaper_samples_with_a_smaller_depth() -> None:
@@ -166,6 +168,19 @@ def test_the_command_runs_cheap_trees(tmp_path: Path, capsys: pytest.CaptureFixt
     assert written["discretiser"]["certificate"]["holds"] is True
     capsys.readouterr()
     assert main(["verify", "theorem1", str(tmp_path / "result.json")]) == 0
+
+
+def test_the_progress_bar_names_each_search(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = [
+        "synth", "--env", "broccoli/mcc", "--depth", "1", "--grid", "count:3",
+        "--initial-states", "list:-0.5,0;-0.4,0", "--horizon", "300",
+        "--actions", SPEC, "--out", str(tmp_path), "--no-verify",
+    ]  # fmt: skip
+    assert main(argv) == 0
+    stages = [line.partition("  [")[0] for line in capsys.readouterr().err.splitlines()]
+    assert stages == ["sample 1/3", "sample 2/3", "sample 3/3", "final"]
 
 
 @pytest.mark.parametrize(

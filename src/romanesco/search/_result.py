@@ -156,6 +156,9 @@ class Result:
             found = data.get("format") if isinstance(data, dict) else type(data).__name__
             raise SpecError(f"result must have format {RESULT_FORMAT!r}, got {found!r}")
         stats = data["stats"]
+        discretiser = data.get("discretiser")
+        if discretiser is not None and not isinstance(discretiser, dict):
+            raise SpecError(f"result discretiser must be an object, got {discretiser!r}")
         return cls(
             config=SearchConfig.from_json(data["config"]),
             tree=TreeDocument.from_json(data["tree"]),
@@ -171,7 +174,7 @@ class Result:
                 float(stats["seconds"]),
             ),
             version=str(data["version"]),
-            discretiser=data.get("discretiser"),
+            discretiser=discretiser,
         )
 
     @classmethod
