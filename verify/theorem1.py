@@ -43,7 +43,8 @@ __all__ = ["SampleCheck", "Theorem1Check", "check_theorem1", "read_theorem1"]
 class SampleCheck:
     """One sampled tree: its recorded and re-evaluated score, and whether the final space holds it.
 
-    ``outside`` lists why the final space does not contain the tree (empty when it does).
+    ``outside`` lists why the final space does not contain the tree (empty when it does);
+    only a ``top`` tree must lie in it.
     """
 
     index: int
@@ -51,6 +52,7 @@ class SampleCheck:
     score: float
     goal: bool
     outside: tuple[str, ...]
+    top: bool = True
 
     @property
     def score_matches(self) -> bool:
@@ -141,8 +143,16 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
     mean = config.aggregate == "mean"
     scores = [aggregate(row, mean) for row in evaluation.returns]
     goals = [bool(row.all()) and env.spec.goal for row in evaluation.terminated]
+    top = _top(discretiser, len(samples))
     checks = tuple(
-        SampleCheck(index, recorded[index], scores[index], goals[index], _outside(tree, config))
+        SampleCheck(
+            index,
+            recorded[index],
+            scores[index],
+            goals[index],
+            _outside(tree, config),
+            top=index in top,
+        )
         for index, tree in enumerate(trees)
     )
     best = checks[0]
@@ -150,7 +160,6 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
         if better(check.goal, check.score, best.goal, best.score):
             best = check
     final_score, final_goal = scores[-1], goals[-1]
-    top = _top(discretiser, len(samples))
     precondition = all(not checks[index].outside for index in top)
     holds = precondition and not better(best.goal, best.score, final_goal, final_score)
 

@@ -135,6 +135,14 @@ def test_cheaper_samples_with_a_smaller_depth() -> None:
     assert check_theorem1(result, record).ok
 
 
+def test_the_reference_search_finds_the_same_record(result: Result) -> None:
+    naive = synthesise("broccoli/mcc", actions=SPEC, naive=True, **SETTINGS)
+    assert naive.tree == result.tree and naive.score == result.score
+    assert naive.discretiser is not None and result.discretiser is not None
+    assert naive.discretiser["samples"] == result.discretiser["samples"]
+    assert naive.stats.trees_considered > result.stats.trees_considered  # it did not prune
+
+
 def test_sample_shapes_larger_than_the_search_are_refused() -> None:
     with pytest.raises(
         SpecError,

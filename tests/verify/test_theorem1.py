@@ -107,7 +107,8 @@ def test_only_the_top_samples_must_lie_in_the_final_space(honest: dict[str, Any]
     data["discretiser"]["top"] = [0, 1]
     result = check(data)
     assert result.ok and result.precondition_holds
-    assert result.samples[2].outside  # outside, but not a top tree
+    assert result.samples[2].outside and not result.samples[2].top  # outside, not a top tree
+    assert [s.top for s in result.samples] == [True, True, False]
     # Naming it a top tree breaks the precondition again.
     data["discretiser"]["top"] = [2, 0]
     result = check(data)

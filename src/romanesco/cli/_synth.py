@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         if isinstance(discretiser, CheapTrees):
             stage = None if bar is None else bar.set_stage
-            result = discretiser.run(env, config, progress=bar, stage=stage)
+            result = discretiser.run(env, config, progress=bar, stage=stage, search=search)
         else:
             result = search(env, config, progress=bar)
     except SpecError as error:

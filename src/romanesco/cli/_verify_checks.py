@@ -115,6 +115,8 @@ def run_theorem1(args: argparse.Namespace) -> int:
     check = check_theorem1(result, discretiser)
     for sample in check.samples:
         contained = "in the final space" if not sample.outside else "; ".join(sample.outside)
+        if not sample.top:
+            contained = f"not a top tree ({contained})"
         match = "matches" if sample.score_matches else f"recorded {sample.recorded_score!r}"
         print(
             f"sample {sample.index}: score {sample.score!r} (goal {sample.goal}, {match}), "

@@ -10,7 +10,14 @@ from romanesco.discretise._cheap_trees import CheapTrees
 from romanesco.discretise._registry import resolve_discretiser
 from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
-from romanesco.search import ActionSet, PredicateGrid, Result, resolve_config
+from romanesco.search import (
+    ActionSet,
+    PredicateGrid,
+    Result,
+    resolve_config,
+    search_naive,
+    search_pruned,
+)
 from romanesco.search import synthesise as search_synthesise
 from romanesco.search._search import ProgressCallback
 
@@ -34,9 +41,9 @@ def synthesise(
     """:func:`romanesco.search.synthesise`, with ``actions`` any discretiser spec.
 
     A ``cheap-trees`` spec runs its sample searches and then the final
-    search (always the pruned one; ``naive`` applies to the static kinds);
-    its randomness comes from the spec's ``seed=``, and the result records
-    the samples and the Theorem 1 certificate under ``discretiser``.
+    search (each the reference search when ``naive``); its randomness
+    comes from the spec's ``seed=``, and the result records the samples and
+    the Theorem 1 certificate under ``discretiser``.
 
     Examples
     --------
@@ -64,7 +71,8 @@ def synthesise(
                 prune=prune,
                 aggregate=aggregate,
             )
-            return discretiser.run(environment, config, progress=progress)
+            search = search_naive if naive else search_pruned
+            return discretiser.run(environment, config, progress=progress, search=search)
         actions = discretiser.action_set(environment.spec)
     return search_synthesise(
         environment,

@@ -102,10 +102,12 @@ class CheapTrees:
         *,
         progress: ProgressCallback | None = None,
         stage: Callable[[str], None] | None = None,
+        search: Callable[..., Result] = search_pruned,
     ) -> Result:
         """Run Algorithm 1 in ``config`` (its actions are replaced); the final search's result.
 
-        ``stage`` is told which search starts (``"sample 1/8"``, ..., ``"final"``).
+        ``stage`` is told which search starts (``"sample 1/8"``, ..., ``"final"``);
+        ``search`` runs each search (``search_naive`` for the reference search).
         """
         depth = config.depth if self.depth is None else self.depth
         max_nodes = config.max_nodes if self.max_nodes is None else self.max_nodes
@@ -131,7 +133,7 @@ class CheapTrees:
                 depth=depth,
                 max_nodes=max_nodes,
             )
-            results.append(search_pruned(env, sample_config, progress=progress))
+            results.append(search(env, sample_config, progress=progress))
         top = _top(results, self.m)
         union = sorted(
             {
@@ -146,7 +148,7 @@ class CheapTrees:
         final_config = dataclasses.replace(
             config, actions=ActionSet.of(union, spec, spec=_list_spec(union))
         )
-        final = search_pruned(env, final_config, progress=progress)
+        final = search(env, final_config, progress=progress)
         best = results[top[0]]
         unique = len({v for values in drawn for v in values})
         record: dict[str, Any] = {
