@@ -12,7 +12,7 @@ import romanesco
 from romanesco.cli import main
 from romanesco.discretise import CheapTrees, resolve_discretiser, synthesise
 from romanesco.errors import SpecError
-from romanesco.search import Result
+from romanesco.search import Progress, Result, SearchInterrupted, resolve_config
 from romanesco.search import synthesise as search_synthesise
 from romanesco.tree import Leaf, Node, TreeDocument
 from romanesco.verify import check_theorem1
@@ -141,6 +141,29 @@ def test_the_reference_search_finds_the_same_record(result: Result) -> None:
     assert naive.discretiser is not None and result.discretiser is not None
     assert naive.discretiser["samples"] == result.discretiser["samples"]
     assert naive.stats.trees_considered > result.stats.trees_considered  # it did not prune
+
+
+@pytest.mark.parametrize("stop_at", ["sample 2/3", "final"])
+def test_ctrl_c_in_a_sample_leaves_no_result_and_in_the_final_search_the_best_so_far(
+    stop_at: str,
+) -> None:
+    env, config = resolve_config("broccoli/mcc", actions=[1.0], **{**SETTINGS, "grid": "count:9"})
+    stages: list[str] = []
+
+    def interrupt(progress: Progress) -> None:
+        if stages[-1] == stop_at:
+            raise KeyboardInterrupt
+
+    cheap = resolve_discretiser(SPEC)
+    assert isinstance(cheap, CheapTrees)
+    with pytest.raises(SearchInterrupted) as caught:
+        cheap.run(env, config, progress=interrupt, stage=stages.append)
+    if stop_at == "final":
+        assert caught.value.result is not None
+        assert not caught.value.result.proven_optimal
+        assert caught.value.result.discretiser is None
+    else:
+        assert caught.value.result is None
 
 
 def test_sample_shapes_larger_than_the_search_are_refused() -> None:

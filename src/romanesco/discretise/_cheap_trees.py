@@ -13,7 +13,7 @@ import numpy as np
 from romanesco.discretise._spec import parse_parameters
 from romanesco.envs import Environment
 from romanesco.errors import SpecError
-from romanesco.search import ActionSet, Result, SearchConfig, search_pruned
+from romanesco.search import ActionSet, Result, SearchConfig, SearchInterrupted, search_pruned
 from romanesco.search._kernel import better
 from romanesco.search._search import ProgressCallback
 from romanesco.tree import Leaf
@@ -108,6 +108,9 @@ class CheapTrees:
 
         ``stage`` is told which search starts (``"sample 1/8"``, ..., ``"final"``);
         ``search`` runs each search (``search_naive`` for the reference search).
+        Ctrl-C during a sample raises :class:`SearchInterrupted` without a
+        result; during the final search, with the final search's best tree
+        so far (and no ``discretiser`` record).
         """
         depth = config.depth if self.depth is None else self.depth
         max_nodes = config.max_nodes if self.max_nodes is None else self.max_nodes
@@ -133,7 +136,11 @@ class CheapTrees:
                 depth=depth,
                 max_nodes=max_nodes,
             )
-            results.append(search(env, sample_config, progress=progress))
+            try:
+                results.append(search(env, sample_config, progress=progress))
+            except SearchInterrupted:
+                # A sample's best tree is no answer to the whole search.
+                raise SearchInterrupted(None) from None
         top = _top(results, self.m)
         union = sorted(
             {
