@@ -123,8 +123,11 @@ def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(tmp_path: Path) -> Non
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env) as process:
         assert process.stderr is not None
-        first = process.stderr.readline()  # the first progress line: a tree has been scored
-        assert "trees" in first
+        # Wait for the first progress line (a tree has been scored); a warning may come first.
+        lines = []
+        while not (lines and "trees" in lines[-1]):
+            lines.append(process.stderr.readline())
+            assert lines[-1], f"synth ended before reporting progress: {lines}"
         process.send_signal(signal.SIGINT)
         rest = process.stderr.read()
         code = process.wait(timeout=60)
