@@ -12,8 +12,11 @@ best sampled tree. The result JSON records the evidence under
     "certificate": {"best_sample_score": S, "final_score": S,
                     "precondition_holds": true, "holds": true}
 
-``top`` lists the indices of the top trees among ``samples``; without it
-every sample is a top tree. Only the top trees must lie in the final search
+``top`` lists the indices of the top trees among ``samples``; it must be
+the best ``len(top)`` samples by their re-evaluated scores (ties by sample
+order), so a record cannot keep a better sample out of the final space by
+not naming it. Without ``top`` every sample is a top tree. Only the top
+trees must lie in the final search
 space, but every sample's score is re-checked. The cheap searches share the final search's
 environment, grid, initial states and horizon (only their actions differ), so
 each sampled tree's score is re-evaluated in the final configuration with the
@@ -171,6 +174,13 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
                     f"$.discretiser.samples[{index}].tree: action {node.action!r} is not in "
                     "the sample's own action set"
                 )
+    if "top" in discretiser:
+        ranked = _ranked(checks)[: len(top)]
+        if set(ranked) != set(top):
+            problems.append(
+                f"$.discretiser.top: recorded {sorted(top)!r}, but the {len(top)} best "
+                f"samples (goal, then score, ties by order) are {sorted(ranked)!r}"
+            )
     for check in checks:
         if not check.score_matches:
             problems.append(
@@ -209,6 +219,16 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
         holds=holds,
         problems=tuple(problems),
     )
+
+
+def _ranked(checks: tuple[SampleCheck, ...]) -> list[int]:
+    """Sample indices best first by their re-evaluated scores: goal, then score (NaN worst)."""
+
+    def key(check: SampleCheck) -> tuple[bool, bool, float, int]:
+        nan = math.isnan(check.score)
+        return (not check.goal, nan, 0.0 if nan else -check.score, check.index)
+
+    return [check.index for check in sorted(checks, key=key)]
 
 
 def _top(discretiser: dict[str, Any], count: int) -> list[int]:

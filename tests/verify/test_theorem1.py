@@ -268,3 +268,17 @@ def test_read_theorem1_names_a_file_that_is_not_json(tmp_path: Path) -> None:
     path.write_text("{")
     with pytest.raises(SpecError, match=f"^RESULT {str(path)!r} is not JSON: "):
         read_theorem1(str(path))
+
+
+def test_a_top_list_that_leaves_out_a_better_sample_is_caught(honest: dict[str, Any]) -> None:
+    data = copy.deepcopy(honest)
+    scores = [sample["score"] for sample in data["discretiser"]["samples"]]
+    assert scores[0] != scores[1]  # the fixture's two samples rank strictly
+    better_index = scores.index(max(scores))
+    data["discretiser"]["top"] = [better_index]
+    assert check(data).problems == ()
+    data["discretiser"]["top"] = [1 - better_index]
+    assert check(data).problems == (
+        f"$.discretiser.top: recorded [{1 - better_index}], but the 1 best samples "
+        f"(goal, then score, ties by order) are [{better_index}]",
+    )
