@@ -16,11 +16,11 @@ best sampled tree. The result JSON records the evidence under
 the best ``len(top)`` samples by their re-evaluated scores (ties by sample
 order), so a record cannot keep a better sample out of the final space by
 not naming it. Without ``top`` every sample is a top tree. Only the top
-trees must lie in the final search
-space, but every sample's score is re-checked. The cheap searches share the final search's
-environment, grid, initial states and horizon (only their actions differ), so
-each sampled tree's score is re-evaluated in the final configuration with the
-reference rollout and must equal the recorded score bit for bit. Scores
+trees must lie in the final search space, but every sample's score is
+re-checked. The cheap searches share the final search's environment, grid,
+initial states and horizon (only their actions differ), so each sampled
+tree's score is re-evaluated in the final configuration with the reference
+rollout and must equal the recorded score bit for bit. Scores
 compare by the search's order: reaching the goal first, then the score.
 """
 
