@@ -162,8 +162,13 @@ def test_ctrl_c_in_a_sample_leaves_no_result_and_in_the_final_search_the_best_so
         assert caught.value.result is not None
         assert not caught.value.result.proven_optimal
         assert caught.value.result.discretiser is None
+        assert caught.value.reason is None
     else:
         assert caught.value.result is None
+        assert caught.value.reason == (
+            "interrupted in sample search 2 of 3, before the final search; "
+            "cheap-trees has no tree to report"
+        )
 
 
 def test_sample_shapes_larger_than_the_search_are_refused() -> None:
@@ -239,3 +244,23 @@ def test_the_command_refuses_bad_specs_with_exit_2(
 
 def _tree(sample: dict[str, Any]) -> Node:
     return TreeDocument.from_json(sample["tree"]).root
+
+
+def test_the_command_says_a_sample_search_was_interrupted(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def interrupted(*args: object, **kwargs: object) -> Result:
+        raise SearchInterrupted(None)  # as a search does on Ctrl-C before scoring a tree
+
+    monkeypatch.setattr("romanesco.cli._synth.search_pruned", interrupted)
+    argv = [
+        "synth", "--env", "broccoli/mcc", "--depth", "1", "--grid", "count:3",
+        "--initial-states", "list:-0.5,0", "--horizon", "300",
+        "--actions", SPEC, "--out", str(tmp_path / "out"), "--no-verify", "--quiet",
+    ]  # fmt: skip
+    assert main(argv) == 130
+    assert capsys.readouterr().err == (
+        "romanesco synth: interrupted in sample search 1 of 3, before the final search; "
+        "cheap-trees has no tree to report\n"
+    )
+    assert not (tmp_path / "out").exists()

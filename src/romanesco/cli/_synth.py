@@ -149,7 +149,8 @@ def run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
         if interrupted.result is None:
-            print("romanesco synth: interrupted before any tree was scored", file=sys.stderr)
+            reason = interrupted.reason or "interrupted before any tree was scored"
+            print(f"romanesco synth: {reason}", file=sys.stderr)
             return EXIT_INTERRUPTED
         _report(interrupted.result, out, args)
         print("romanesco synth: interrupted; wrote the best tree so far", file=sys.stderr)

@@ -140,7 +140,11 @@ class CheapTrees:
                 results.append(search(env, sample_config, progress=progress))
             except SearchInterrupted:
                 # A sample's best tree is no answer to the whole search.
-                raise SearchInterrupted(None) from None
+                raise SearchInterrupted(
+                    None,
+                    f"interrupted in sample search {index + 1} of {self.k}, before the "
+                    "final search; cheap-trees has no tree to report",
+                ) from None
         top = _top(results, self.m)
         union = sorted(
             {

@@ -47,13 +47,16 @@ ProgressCallback = Callable[[Progress], None]
 class SearchInterrupted(KeyboardInterrupt):
     """Ctrl-C stopped a search; ``result`` is the best tree found so far (or None).
 
+    ``reason`` says why there is no result when a caller knows better than
+    "no tree was scored yet" (a discretiser stopped before its final search).
     It is a :class:`KeyboardInterrupt`, so code that does not catch it stops
     as on any Ctrl-C.
     """
 
-    def __init__(self, result: Result | None) -> None:
+    def __init__(self, result: Result | None, reason: str | None = None) -> None:
         super().__init__("search interrupted")
         self.result = result
+        self.reason = reason
 
 
 @dataclass(slots=True)
