@@ -23,7 +23,7 @@ from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
-from romanesco.discretise import DISCRETISERS, CheapTrees, resolve_discretiser
+from romanesco.discretise import DISCRETISERS, StaticDiscretiser, resolve_discretiser
 from romanesco.envs import make
 from romanesco.errors import SpecError
 from romanesco.search import (
@@ -107,8 +107,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         environment = make(args.env)
         discretiser = resolve_discretiser(args.actions)
-        if isinstance(discretiser, CheapTrees):
-            # Algorithm 1 replaces this stand-in with its sampled and final action sets.
+        if not isinstance(discretiser, StaticDiscretiser):
+            # A searching discretiser (cheap-trees, td3, critic) replaces this stand-in.
             actions = ActionSet.of([environment.spec.action_high], environment.spec)
         else:
             actions = discretiser.action_set(environment.spec)
@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
     bar = None if args.quiet else ProgressBar(sys.stderr)
     search = search_naive if args.oracle else search_pruned
     try:
-        if isinstance(discretiser, CheapTrees):
+        if not isinstance(discretiser, StaticDiscretiser):
             stage = None if bar is None else bar.set_stage
             result = discretiser.run(env, config, progress=bar, stage=stage, search=search)
         else:

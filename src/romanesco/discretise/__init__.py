@@ -3,7 +3,9 @@
 A spec names a discretiser with optional parameters, ``name`` or
 ``name:key=value,...``; the static kinds also take the positional forms
 ``uniform:5``, ``geo-progression:9`` and ``list:-1,0,1``. ``cheap-trees`` is
-the paper's Algorithm 1: it runs searches to choose the actions.
+the paper's Algorithm 1: it runs searches to choose the actions. ``td3``
+(the paper's teacher method) and ``critic`` (the k actions a teacher's
+critic values most) learn from a TD3 teacher (the ``teacher`` extra).
 
 Examples
 --------
@@ -14,19 +16,31 @@ Examples
 
 from romanesco.discretise._api import synthesise
 from romanesco.discretise._cheap_trees import CheapTrees
+from romanesco.discretise._critic import CriticActions, FacilityChoice, facility_location
 from romanesco.discretise._registry import (
     DISCRETISERS,
+    Discretiser,
+    SearchingDiscretiser,
     StaticDiscretiser,
     geo_progression_actions,
     geo_recession_actions,
     parse_parameters,
     resolve_discretiser,
 )
+from romanesco.discretise._td3 import TD3Sets, dedupe, draw_representative_sets
 
 __all__ = [
     "DISCRETISERS",
     "CheapTrees",
+    "CriticActions",
+    "Discretiser",
+    "FacilityChoice",
+    "SearchingDiscretiser",
     "StaticDiscretiser",
+    "TD3Sets",
+    "dedupe",
+    "draw_representative_sets",
+    "facility_location",
     "geo_progression_actions",
     "geo_recession_actions",
     "parse_parameters",

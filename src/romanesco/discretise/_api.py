@@ -6,8 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from romanesco.discretise._cheap_trees import CheapTrees
-from romanesco.discretise._registry import resolve_discretiser
+from romanesco.discretise._registry import StaticDiscretiser, resolve_discretiser
 from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
 from romanesco.search import (
@@ -43,7 +42,9 @@ def synthesise(
     A ``cheap-trees`` spec runs its sample searches and then the final
     search (each the reference search when ``naive``); its randomness
     comes from the spec's ``seed=``, and the result records the samples and
-    the Theorem 1 certificate under ``discretiser``.
+    the Theorem 1 certificate under ``discretiser``. ``td3`` and ``critic``
+    specs load (or train) their teacher, choose the actions and search them
+    the same way, recording what they did under ``discretiser``.
 
     Examples
     --------
@@ -57,8 +58,8 @@ def synthesise(
         raise SpecError(f"env must be an environment ID or an Environment, got {env!r}")
     if isinstance(actions, str):
         discretiser = resolve_discretiser(actions)
-        if isinstance(discretiser, CheapTrees):
-            # The samples and the final search replace this stand-in action set.
+        if not isinstance(discretiser, StaticDiscretiser):
+            # The discretiser's own searches replace this stand-in action set.
             stand_in = ActionSet.of([environment.spec.action_high], environment.spec)
             _, config = resolve_config(
                 environment,

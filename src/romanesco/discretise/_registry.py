@@ -4,15 +4,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeAlias
 
 from romanesco.discretise._cheap_trees import CheapTrees
+from romanesco.discretise._critic import CriticActions
 from romanesco.discretise._spec import parse_parameters
+from romanesco.discretise._td3 import TD3Sets
 from romanesco.envs import EnvSpec
 from romanesco.errors import SpecError
 from romanesco.search import ACTION_SPECS, ActionSet
 
 __all__ = [
     "DISCRETISERS",
+    "Discretiser",
+    "SearchingDiscretiser",
     "StaticDiscretiser",
     "geo_progression_actions",
     "geo_recession_actions",
@@ -101,7 +106,12 @@ def _list(spec: str, body: str) -> StaticDiscretiser:
     return StaticDiscretiser(spec, lambda env: ACTION_SPECS["list"](body, spec, env))
 
 
-def resolve_discretiser(spec: str) -> StaticDiscretiser | CheapTrees:
+# The discretisers that run searches themselves (``run(env, config, ...)``).
+SearchingDiscretiser: TypeAlias = CheapTrees | TD3Sets | CriticActions
+Discretiser: TypeAlias = StaticDiscretiser | SearchingDiscretiser
+
+
+def resolve_discretiser(spec: str) -> Discretiser:
     """The discretiser a spec names; SpecError naming ``actions`` and the spec otherwise."""
     if not isinstance(spec, str):
         raise SpecError(f"actions must be a spec string, got {spec!r}")
@@ -115,10 +125,12 @@ def resolve_discretiser(spec: str) -> StaticDiscretiser | CheapTrees:
 
 
 # Name -> factory of (whole spec, the text after "name:") giving the discretiser.
-DISCRETISERS: dict[str, Callable[[str, str], StaticDiscretiser | CheapTrees]] = {
+DISCRETISERS: dict[str, Callable[[str, str], Discretiser]] = {
     "uniform": _uniform,
     "geo-progression": _geometric(geo_progression_actions),
     "geo-recession": _geometric(geo_recession_actions),
     "list": _list,
     "cheap-trees": CheapTrees.parse,
+    "td3": TD3Sets.parse,
+    "critic": CriticActions.parse,
 }
