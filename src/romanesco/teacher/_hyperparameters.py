@@ -9,11 +9,15 @@ CPU (the paper trained for about 1000 seconds):
   Pendulum's; so do we, with a smaller network ([64, 64]) and earlier
   learning, which balances the pole for all 500 steps after 20,000 steps.
 - ``MountainCarContinuous-v0``: RL Zoo's TD3 entry needs 300,000 steps of
-  Ornstein-Uhlenbeck exploration (noise 0.5), too long here, and TD3 often
-  never finds the goal (the paper fell back on a pre-trained model). We keep
-  the OU noise 0.5 (its slowly varying pushes are what swing the car up) with
-  a small network and a long-horizon discount; see the JSON beside each
-  shipped model for the return it reached.
+  Ornstein-Uhlenbeck exploration (sigma 0.5, sb3's theta 0.15, dt 0.01), too
+  long here, and TD3 often never finds the goal (the paper fell back on a
+  pre-trained model); with it for 30,000 steps our teacher learnt to stand
+  still. That noise varies over ~700 steps and swings the car up in about 11%
+  of episodes; OU noise with theta 2 and sigma 1.6 (per step: decay 0.02,
+  kick 0.16, so ~50-step pushes of size ~0.8) does in about 88%, so the
+  replay buffer holds goal episodes from the start.
+
+The JSON beside each shipped model records what it reached.
 """
 
 from __future__ import annotations
@@ -52,13 +56,14 @@ HYPERPARAMETERS: dict[str, dict[str, Any]] = {
         "net_arch": [64, 64],
     },
     "MountainCarContinuous-v0": {
-        "source": "romanesco: RL Zoo's OU exploration (std 0.5), small network, short budget",
+        "source": "romanesco: faster Ornstein-Uhlenbeck exploration, small network",
         "timesteps": 30000,
         "gamma": 0.99,
         "buffer_size": 100000,
         "learning_starts": 1000,
         "noise_type": "ornstein-uhlenbeck",
-        "noise_std": 0.5,
+        "noise_std": 1.6,
+        "noise_theta": 2.0,
         "gradient_steps": -1,
         "train_freq": [1, "episode"],
         "learning_rate": 1e-3,

@@ -179,9 +179,13 @@ def train_teacher(
         raise SpecError(
             f"noise_type must be one of {', '.join(kinds)}, got {settings['noise_type']!r}"
         )
-    action_noise = kinds[settings["noise_type"]](
-        mean=np.zeros(size), sigma=float(settings["noise_std"]) * np.ones(size)
-    )
+    noise_arguments: dict[str, Any] = {
+        "mean": np.zeros(size),
+        "sigma": float(settings["noise_std"]) * np.ones(size),
+    }
+    if "noise_theta" in settings:
+        noise_arguments["theta"] = float(settings["noise_theta"])
+    action_noise = kinds[settings["noise_type"]](**noise_arguments)
     arguments = {key: settings[key] for key in _TD3_ARGUMENTS if key in settings}
     if isinstance(arguments.get("train_freq"), list):
         arguments["train_freq"] = tuple(arguments["train_freq"])

@@ -1,0 +1,78 @@
+"""``romanesco teacher train``: train a TD3 teacher for the td3 and critic discretisers.
+
+The teacher is stable-baselines3 TD3 with romanesco's recorded
+hyperparameters for the environment (RL Zoo's for Pendulum-v1), trained on
+its gymnasium version. ``--out`` names the weights file (``.pt``, actor and
+critic only); the record beside it (``.json``) holds the hyperparameters,
+seed, timesteps, training seconds and the teacher's returns from
+``gym-seeds:0-9``. Use it with ``--actions td3:teacher=PATH`` or
+``critic:k=5,teacher=PATH``. Needs the ``teacher`` extra.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.envs import make
+from romanesco.errors import SpecError
+
+
+def register(commands: Any) -> None:
+    """Add the ``teacher`` command and its ``train`` subcommand."""
+    parser = commands.add_parser(
+        "teacher",
+        help="train TD3 teachers for the td3 and critic discretisers",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    actions = parser.add_subparsers(dest="teacher_command", metavar="ACTION", required=True)
+    train = actions.add_parser("train", help="train a TD3 teacher and save it")
+    train.add_argument("--env", required=True, help="environment ID, e.g. Pendulum-v1")
+    train.add_argument(
+        "--timesteps", type=whole_number("--timesteps"), default=None,
+        help="environment steps to train for (default: the recorded hyperparameters')",
+    )  # fmt: skip
+    train.add_argument("--seed", type=whole_number("--seed"), default=0, help="seed (0)")
+    train.add_argument("--out", required=True, help="weights file to write, ending in .pt")
+    train.set_defaults(run=run_train)
+
+
+def run_train(args: argparse.Namespace) -> int:
+    """Train, save, print where and how well."""
+    try:
+        make(args.env)
+    except SpecError as error:
+        print(f"romanesco teacher: error: --env {str(error)[len('env ') :]}", file=sys.stderr)
+        return EXIT_USAGE
+    out = Path(args.out)
+    if out.suffix != ".pt" or not out.parent.is_dir():
+        print(
+            f"romanesco teacher: error: --out must be a .pt file in an existing directory, "
+            f"got {args.out!r}",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    if args.timesteps == 0:
+        print("romanesco teacher: error: --timesteps must be >= 1, got '0'", file=sys.stderr)
+        return EXIT_USAGE
+    from romanesco.teacher import train_teacher
+
+    teacher = train_teacher(args.env, timesteps=args.timesteps, seed=args.seed)
+    weights, record = teacher.save(out)
+    metadata = teacher.metadata
+    evaluation = metadata["evaluation"]
+    print(
+        f"trained TD3 on {args.env} for {metadata['timesteps']:,} steps "
+        f"in {metadata['training_seconds']:.1f} s (seed {args.seed})"
+    )
+    goals = sum(evaluation["reached_goal"])
+    print(
+        f"return from {evaluation['initial_states']}: mean {evaluation['mean_return']:.6g}, "
+        f"worst {evaluation['min_return']:.6g}; goal reached {goals}/{len(evaluation['returns'])}"
+    )
+    print(f"wrote {weights} ({weights.stat().st_size:,} bytes) and {record}")
+    return EXIT_OK
