@@ -35,8 +35,7 @@ def main() -> None:
     args = parser.parse_args()
     # One thread: the same arithmetic on every machine, and fair on a shared one.
     require("torch").set_num_threads(1)
-    recorded: dict[str, Any] = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
-    figures = recorded.get("teachers", {})
+    figures: dict[str, Any] = {}
     for env_id in args.only:
         teacher = train_teacher(env_id, seed=args.seed)
         weights, _ = teacher.save(MODELS / (env_id.replace("/", "-") + ".pt"))
@@ -51,6 +50,9 @@ def main() -> None:
             "bytes": weights.stat().st_size,
         }
         print(env_id, json.dumps(figures[env_id]), flush=True)
+    # Read the record only now: another run may have finished meanwhile.
+    recorded: dict[str, Any] = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    figures = {**recorded.get("teachers", {}), **figures}
     machine = {
         "python": platform.python_version(),
         "platform": platform.platform(),

@@ -27,7 +27,8 @@ from romanesco.teacher._deps import require
 
 @pytest.fixture(scope="module")
 def tiny() -> Teacher:
-    return train_teacher("Pendulum-v1", timesteps=300, seed=3)
+    # A small network keeps the real training cheap.
+    return train_teacher("Pendulum-v1", timesteps=300, seed=3, overrides={"net_arch": [32, 32]})
 
 
 def test_tiny_training_records_what_it_did(tiny: Teacher) -> None:
@@ -35,7 +36,9 @@ def test_tiny_training_records_what_it_did(tiny: Teacher) -> None:
     assert meta["format"] == "romanesco.teacher/1" and meta["algorithm"] == "TD3"
     assert meta["env"] == "Pendulum-v1" and meta["seed"] == 3 and meta["timesteps"] == 300
     assert meta["training_seconds"] > 0
-    expected = dict(HYPERPARAMETERS["Pendulum-v1"], timesteps=300, learning_starts=150)
+    expected = dict(
+        HYPERPARAMETERS["Pendulum-v1"], timesteps=300, learning_starts=150, net_arch=[32, 32]
+    )
     assert meta["hyperparameters"] == expected
     evaluation = meta["evaluation"]
     assert evaluation["initial_states"] == "gym-seeds:0-9"

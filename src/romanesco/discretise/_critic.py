@@ -194,24 +194,44 @@ class CriticActions:
         """
         if stage is not None:
             stage("teacher")
+        record = self.choose(env)
+        if stage is not None:
+            stage("search")
+        try:
+            result = search(
+                env,
+                dataclasses.replace(config, actions=action_set(record["chosen"], env)),
+                progress=progress,
+            )
+        except SearchInterrupted as interrupted:
+            partial = interrupted.result
+            raise SearchInterrupted(
+                None if partial is None else dataclasses.replace(partial, discretiser=record)
+            ) from None
+        return dataclasses.replace(result, discretiser=record)
+
+    def choose(self, env: Environment) -> dict[str, Any]:
+        """Roll the teacher out, solve the MIP; the record with the ``chosen`` actions."""
         teacher = self.source.load(env)
         initial, episodes = teacher_rollout(env, teacher, self.states, self.seed)
         visited = episodes.pooled_observations()
         rows, weights = aggregate_states(visited, self.max_states, np.random.default_rng(self.seed))
         grid = self.candidates(env.spec.action_low, env.spec.action_high)
-        q = np.stack(
-            [teacher.q_values(rows, np.full(len(rows), action)) for action in grid], axis=1
-        )
+        from romanesco.teacher._deps import one_torch_thread
+
+        with one_torch_thread():
+            q = np.stack(
+                [teacher.q_values(rows, np.full(len(rows), action)) for action in grid], axis=1
+            )
         choice = facility_location(q, self.k, weights)
-        chosen = [grid[j] for j in choice.chosen]
-        record: dict[str, Any] = {
+        return {
             "spec": self.spec,
             "seed": self.seed,
             "teacher": teacher_record(self.source, teacher, initial, episodes),
             "grid": grid,
             "visited_states": len(visited),
             "states_used": len(rows),
-            "chosen": chosen,
+            "chosen": [grid[j] for j in choice.chosen],
             "objective": choice.objective,
             "solver": {
                 "name": "HIGHS",
@@ -220,18 +240,6 @@ class CriticActions:
                 "seconds": choice.seconds,
             },
         }
-        if stage is not None:
-            stage("search")
-        try:
-            result = search(
-                env, dataclasses.replace(config, actions=action_set(chosen, env)), progress=progress
-            )
-        except SearchInterrupted as interrupted:
-            partial = interrupted.result
-            raise SearchInterrupted(
-                None if partial is None else dataclasses.replace(partial, discretiser=record)
-            ) from None
-        return dataclasses.replace(result, discretiser=record)
 
 
 def _cvxpy() -> Any:

@@ -106,6 +106,30 @@ class TD3Sets:
         """
         if stage is not None:
             stage("teacher")
+        record = self.action_sets(env)
+        results: list[Result] = []
+        for index, entry in enumerate(record["sets"]):
+            if stage is not None:
+                stage(f"set {index + 1}/{self.sets}")
+            set_config = dataclasses.replace(config, actions=action_set(entry["actions"], env))
+            try:
+                results.append(search(env, set_config, progress=progress))
+            except SearchInterrupted:
+                raise SearchInterrupted(None) from None
+            entry.update(
+                tree=results[-1].tree.to_json(),
+                score=results[-1].to_json()["score"],
+                goal=results[-1].goal,
+            )
+        record["best"] = _top(results, 1)[0]
+        return dataclasses.replace(results[record["best"]], discretiser=record)
+
+    def action_sets(self, env: Environment) -> dict[str, Any]:
+        """The teacher's pool and the accepted, de-duplicated sets, without searching them.
+
+        The record :meth:`run` completes: ``sets`` holds each set's
+        ``drawn`` values, ``tries``, ``mean``, ``std`` and ``actions``.
+        """
         teacher = self.source.load(env)
         initial, episodes = teacher_rollout(env, teacher, self.states, self.seed)
         pool = np.clip(episodes.pooled_actions(), env.spec.action_low, env.spec.action_high)
@@ -125,22 +149,7 @@ class TD3Sets:
             rng=np.random.default_rng(self.seed),
             spec=self.spec,
         )
-        results: list[Result] = []
-        for index, (values, _) in enumerate(drawn):
-            if stage is not None:
-                stage(f"set {index + 1}/{self.sets}")
-            actions = dedupe(values, self.dedupe)
-            try:
-                results.append(
-                    search(
-                        env, dataclasses.replace(config, actions=action_set(actions, env)),
-                        progress=progress,
-                    )
-                )  # fmt: skip
-            except SearchInterrupted:
-                raise SearchInterrupted(None) from None
-        best = _top(results, 1)[0]
-        record: dict[str, Any] = {
+        return {
             "spec": self.spec,
             "seed": self.seed,
             "teacher": teacher_record(self.source, teacher, initial, episodes),
@@ -160,16 +169,11 @@ class TD3Sets:
                     "tries": tries,
                     "mean": float(np.mean(values)),
                     "std": float(np.std(values)),
-                    "actions": list(result.config.actions.values),
-                    "tree": result.tree.to_json(),
-                    "score": result.to_json()["score"],
-                    "goal": result.goal,
+                    "actions": dedupe(values, self.dedupe),
                 }
-                for (values, tries), result in zip(drawn, results, strict=True)
+                for values, tries in drawn
             ],
-            "best": best,
         }
-        return dataclasses.replace(results[best], discretiser=record)
 
 
 def draw_representative_sets(

@@ -6,8 +6,8 @@ The other two are romanesco's own choices, made to train in a few minutes of
 CPU (the paper trained for about 1000 seconds):
 
 - ``CartPoleContinuous-v1``: the paper says it used settings similar to the
-  Pendulum's; so do we, with a smaller network ([64, 64]) and earlier
-  learning, which balances the pole for all 500 steps after 20,000 steps.
+  Pendulum's; so do we, with a smaller network ([64, 64]), earlier learning
+  (after 1,000 steps) and 50,000 steps (20,000 gave a mean of 116 of 500).
 - ``MountainCarContinuous-v0``: RL Zoo's TD3 entry needs 300,000 steps of
   Ornstein-Uhlenbeck exploration (sigma 0.5, sb3's theta 0.15, dt 0.01), too
   long here, and TD3 often never finds the goal (the paper fell back on a
@@ -44,7 +44,7 @@ HYPERPARAMETERS: dict[str, dict[str, Any]] = {
     },
     "CartPoleContinuous-v1": {
         "source": "romanesco: Pendulum-v1's RL Zoo settings, smaller network, earlier start",
-        "timesteps": 20000,
+        "timesteps": 50000,
         "gamma": 0.98,
         "buffer_size": 200000,
         "learning_starts": 1000,

@@ -16,7 +16,7 @@ import numpy as np
 from romanesco._atomic import write_bytes_atomic, write_text_atomic
 from romanesco.envs import GYMNASIUM_IDS, make
 from romanesco.errors import SpecError
-from romanesco.teacher._deps import require
+from romanesco.teacher._deps import one_torch_thread, require
 from romanesco.teacher._hyperparameters import hyperparameters_for
 
 __all__ = [
@@ -200,7 +200,8 @@ def train_teacher(
         **arguments,
     )
     started = time.perf_counter()
-    model.learn(total_timesteps=total)
+    with one_torch_thread():
+        model.learn(total_timesteps=total)
     seconds = time.perf_counter() - started
     env.close()
     model.policy.set_training_mode(False)

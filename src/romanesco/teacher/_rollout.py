@@ -9,6 +9,7 @@ import numpy as np
 
 from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
+from romanesco.teacher._deps import one_torch_thread
 from romanesco.teacher._model import Teacher
 
 __all__ = ["TeacherRollout", "evaluate", "rollout"]
@@ -70,21 +71,22 @@ def rollout(
     goal = done.copy() if environment.spec.goal else np.zeros(n, dtype=bool)
     observations: list[list[np.ndarray]] = [[] for _ in range(n)]
     actions: list[list[float]] = [[] for _ in range(n)]
-    for _ in range(steps):
-        active = np.flatnonzero(~done)
-        if len(active) == 0:
-            break
-        obs = environment.observe(states[active])
-        chosen = teacher.act(obs)
-        step = environment.step(states[active], chosen)
-        for row, index in enumerate(active):
-            observations[index].append(obs[row])
-            actions[index].append(float(chosen[row]))
-        states[active] = step.states
-        returns[active] += step.rewards
-        done[active] = step.terminated
-        if environment.spec.goal:
-            goal[active] = step.terminated
+    with one_torch_thread():
+        for _ in range(steps):
+            active = np.flatnonzero(~done)
+            if len(active) == 0:
+                break
+            obs = environment.observe(states[active])
+            chosen = teacher.act(obs)
+            step = environment.step(states[active], chosen)
+            for row, index in enumerate(active):
+                observations[index].append(obs[row])
+                actions[index].append(float(chosen[row]))
+            states[active] = step.states
+            returns[active] += step.rewards
+            done[active] = step.terminated
+            if environment.spec.goal:
+                goal[active] = step.terminated
     width = len(environment.spec.features)
     return TeacherRollout(
         observations=tuple(
