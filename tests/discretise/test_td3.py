@@ -88,17 +88,19 @@ def test_accepted_sets_are_representative_and_rejected_ones_are_not(
         drawn = None
     # Replay the generator: every draw before an accepted one was rejected.
     rng = np.random.default_rng(seed)
-    for index in range(2):
+    expected: list[tuple[list[float], int]] | None = []
+    for _ in range(2):
         for attempt in range(1, 31):
             draw = values[rng.choice(len(values), size=size, replace=False)]
             good = abs(np.mean(draw) - mean) <= mean_tol and abs(np.std(draw) - std) <= std_tol
             if good:
-                assert drawn is not None and drawn[index] == ([float(v) for v in draw], attempt)
+                assert expected is not None
+                expected.append(([float(v) for v in draw], attempt))
                 break
         else:
-            assert drawn is None or len(drawn) <= index
-            return
-    assert drawn is not None and len(drawn) == 2
+            expected = None  # 30 rejections: the discretiser gives up
+            break
+    assert drawn == expected
 
 
 def test_an_unrepresentative_pool_stops_with_a_clear_error() -> None:
