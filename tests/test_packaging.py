@@ -14,6 +14,7 @@ import pytest
 
 import romanesco.exporters
 import romanesco.verify
+from romanesco.teacher import SHIPPED
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -48,6 +49,12 @@ def test_wheel_contains_the_mapped_subpackages(wheel: Path) -> None:
     for init in (ROOT / "src" / "romanesco").glob("*/__init__.py"):
         assert f"romanesco/{init.parent.name}/__init__.py" in names
     assert "romanesco/py.typed" in names
+    # The shipped teachers, weights and records, each under 2 MB.
+    for env_id in SHIPPED:
+        for suffix in (".pt", ".json"):
+            name = f"romanesco/teacher/models/{env_id}{suffix}"
+            assert name in names
+            assert zipfile.ZipFile(wheel).getinfo(name).file_size < 2_000_000
     # Nothing is shipped under the source folder names themselves.
     assert not any(name.startswith(("exporters/", "verify/", "src/")) for name in names)
 

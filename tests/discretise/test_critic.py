@@ -84,8 +84,8 @@ def test_spec_errors_name_the_parameter_and_the_value(spec: str, message: str) -
 def test_the_positional_form_and_the_grid() -> None:
     critic = resolve_discretiser("critic:4")
     assert isinstance(critic, CriticActions) and critic.k == 4 and critic.grid == 41
-    assert CriticActions("c", critic.source, grid=5).candidates(-2.0, 2.0) == [
-        -2.0, -1.0, 0.0, 1.0, 2.0
+    assert CriticActions("c", critic.source, grid=41).candidates(-2.0, 2.0) == [
+        round(-2.0 + 0.1 * i, 10) for i in range(41)
     ]  # fmt: skip
 
 

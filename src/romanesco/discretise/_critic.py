@@ -172,10 +172,17 @@ class CriticActions:
         return critic
 
     def candidates(self, low: float, high: float) -> list[float]:
-        """The candidate grid: ``grid`` evenly spaced actions from ``low`` to ``high``."""
-        values = [float(v) for v in np.linspace(low, high, self.grid)]
-        values[0], values[-1] = low, high
-        return values
+        """The candidate grid: ``grid`` evenly spaced actions from ``low`` to ``high``.
+
+        Each is ``(low (m - i) + high i) / m`` (``m = grid - 1``), one
+        division, so whole-number bounds give the nearest float to each
+        decimal (``-0.8``, not ``-0.7999999999999998``).
+
+        >>> CriticActions("critic", TeacherSource("critic"), grid=5).candidates(-2.0, 2.0)
+        [-2.0, -1.0, 0.0, 1.0, 2.0]
+        """
+        m = self.grid - 1
+        return [(low * (m - i) + high * i) / m for i in range(self.grid)]
 
     def run(
         self,
