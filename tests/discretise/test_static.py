@@ -30,6 +30,8 @@ def test_the_registry_names_every_discretiser() -> None:
         "geo-recession",
         "list",
         "cheap-trees",
+        "td3",
+        "critic",
     ]
 
 
@@ -66,7 +68,7 @@ def test_uniform_and_list_keep_their_forms() -> None:
         (
             "geo:3",
             "actions must name a discretiser (uniform, geo-progression, geo-recession, list, "
-            "cheap-trees), got 'geo:3'",
+            "cheap-trees, td3, critic), got 'geo:3'",
         ),
         (
             "geo-progression:x",
