@@ -122,3 +122,26 @@ def test_the_chosen_actions_maximise_the_shipped_critic(result: Result) -> None:
 
 def test_the_record_round_trips_through_the_result_json(result: Result) -> None:
     assert Result.from_json(json.loads(result.dumps())) == result
+
+
+def test_ctrl_c_in_the_search_keeps_the_best_tree_so_far_and_the_record() -> None:
+    from romanesco.search import Progress, SearchInterrupted, resolve_config
+
+    env, config = resolve_config(
+        "MountainCarContinuous-v0", actions=[1.0], **{**SETTINGS, "grid": "count:9"}
+    )
+    stages: list[str] = []
+
+    def interrupt(progress: Progress) -> None:
+        if progress.best_score is not None:
+            raise KeyboardInterrupt
+
+    critic = resolve_discretiser("critic:k=3,grid=5")
+    assert isinstance(critic, CriticActions)
+    with pytest.raises(SearchInterrupted) as caught:
+        critic.run(env, config, progress=interrupt, stage=stages.append)
+    partial = caught.value.result
+    assert partial is not None and not partial.proven_optimal
+    assert partial.discretiser is not None
+    assert list(partial.config.actions.values) == partial.discretiser["chosen"]
+    assert stages == ["teacher", "search"]

@@ -183,3 +183,23 @@ def test_synth_runs_td3_with_a_shipped_teacher(
 def test_synth_names_the_flag_for_a_bad_td3_spec(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["synth", "--actions", "td3:sets=x", "--quiet"]) == 2
     assert "--actions td3 parameter sets must be a whole number, got 'x'" in capsys.readouterr().err
+
+
+def test_ctrl_c_in_a_set_leaves_no_result() -> None:
+    from romanesco.search import Progress, SearchInterrupted, resolve_config
+
+    env, config = resolve_config(
+        "MountainCarContinuous-v0", actions=[1.0], **{**SETTINGS, "grid": "count:9"}
+    )
+    stages: list[str] = []
+
+    def interrupt(progress: Progress) -> None:
+        if stages[-1] == "set 2/2":
+            raise KeyboardInterrupt
+
+    td3 = resolve_discretiser("td3:sets=2,mean_tol=0.2,std_tol=0.2")
+    assert isinstance(td3, TD3Sets)
+    with pytest.raises(SearchInterrupted) as caught:
+        td3.run(env, config, progress=interrupt, stage=stages.append)
+    assert caught.value.result is None
+    assert stages == ["teacher", "set 1/2", "set 2/2"]
