@@ -145,3 +145,22 @@ def test_ctrl_c_in_the_search_keeps_the_best_tree_so_far_and_the_record() -> Non
     assert partial.discretiser is not None
     assert list(partial.config.actions.values) == partial.discretiser["chosen"]
     assert stages == ["teacher", "search"]
+
+
+@pytest.mark.slow
+def test_synth_json_prints_only_the_json_in_a_fresh_process(tmp_path: Any) -> None:
+    import subprocess
+    import sys
+
+    # HiGHS prints a banner on its first use in a process; it must not reach stdout.
+    completed = subprocess.run(
+        [sys.executable, "-m", "romanesco", "synth", "--env", "MountainCarContinuous-v0",
+         "--actions", "critic:k=2,grid=5", "--depth", "1", "--grid", "count:3",
+         "--initial-states", "gym-seeds:0-1", "--horizon", "50", "--out", str(tmp_path),
+         "--json", "--quiet", "--no-verify"],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    printed = json.loads(completed.stdout)
+    assert printed["discretiser"]["spec"] == "critic:k=2,grid=5"
+    assert printed["discretiser"]["solver"]["status"] == "optimal"
+    assert printed == json.loads((tmp_path / "result.json").read_text())
