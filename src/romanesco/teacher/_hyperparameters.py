@@ -7,7 +7,9 @@ CPU (the paper trained for about 1000 seconds):
 
 - ``CartPoleContinuous-v1``: the paper says it used settings similar to the
   Pendulum's; so do we, with a smaller network ([64, 64]), earlier learning
-  (after 1,000 steps) and 50,000 steps (20,000 gave a mean of 116 of 500).
+  (after 1,000 steps) and 50,000 steps: a mean return of 231 of 500 (the
+  pole stays up, the cart drifts out). 20,000 steps gave 116; gamma 0.99
+  with 60,000 steps gave 187. The paper's teacher balanced all the way.
 - ``MountainCarContinuous-v0``: RL Zoo's TD3 entry needs 300,000 steps of
   Ornstein-Uhlenbeck exploration (sigma 0.5, sb3's theta 0.15, dt 0.01), too
   long here, and TD3 often never finds the goal (the paper fell back on a
