@@ -100,7 +100,7 @@ def run_experiment(
                 f"env must be one of {', '.join(experiment.envs)} for {name}, got {env!r}"
             )
     if naive_cap is not None and name != "exp1":
-        raise SpecError(f"naive_cap applies to exp1 only, got naive_cap for {name!r}")
+        raise SpecError(f"naive_cap applies to exp1 only, got it for {name!r}")
     if naive_cap is not None and not naive_cap > 0:
         raise SpecError(f"naive_cap must be > 0 seconds, got {naive_cap!r}")
     chosen = tuple(dict.fromkeys(envs)) if envs else None

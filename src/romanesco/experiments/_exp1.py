@@ -31,6 +31,7 @@ COLUMNS = (
     "n_actions",
     "action_values",
     "search",
+    "prune",
     "score",
     "score_hex",
     "goal",

@@ -11,20 +11,16 @@ that JSON, for ``romanesco verify theorem1``.
 
 from __future__ import annotations
 
-import itertools
 import json
 import statistics
-import time
 from typing import Any
 
-from romanesco.discretise import CheapTrees, resolve_discretiser
-from romanesco.envs import make
 from romanesco.experiments import _paper
 from romanesco.experiments._plots import bar_chart
 from romanesco.experiments._report import Hooks, Report, markdown_table, number
-from romanesco.experiments._runs import warm_up
-from romanesco.experiments._settings import CHEAP_TREES_GRIDS, PAPER, PAPER_QUICK, Setting
-from romanesco.search import ActionSet, Result, resolve_config, search_pruned
+from romanesco.experiments._runs import run_search, warm_up
+from romanesco.experiments._settings import CHEAP_TREES_GRIDS, PAPER, PAPER_QUICK
+from romanesco.search import Result
 from romanesco.verify.theorem1 import check_theorem1
 
 __all__ = ["COLUMNS", "DEFAULT_ENVS", "FULL_SPEC", "QUICK_SPEC", "run"]
@@ -71,7 +67,10 @@ def run(envs: tuple[str, ...] | None, quick: bool, hooks: Hooks) -> Report:
         if not quick and env in CHEAP_TREES_GRIDS:
             setting = setting.replace(grid=CHEAP_TREES_GRIDS[env])
         warm_up(setting)
-        result, sample_seconds = _cheap_trees(setting, spec, hooks)
+        hooks.enter(f"exp3 {env} {spec}")
+        found = run_search(setting, spec, hooks)
+        result = found.result
+        sample_seconds = [t for name, t in found.stages if name.startswith("sample")]
         document = json.loads(result.dumps())
         name = f"exp3-{env.replace('/', '-')}-result.json"
         extra[name] = json.dumps(document, indent=2) + "\n"
@@ -93,26 +92,6 @@ def run(envs: tuple[str, ...] | None, quick: bool, hooks: Hooks) -> Report:
     plots = {f"exp3-{r['env'].replace('/', '-')}.png": _plot(r) for r in rows}
     markdown = _markdown(rows, spec, failures)
     return Report("exp3", COLUMNS, tuple(rows), markdown, plots, extra, tuple(failures))
-
-
-def _cheap_trees(setting: Setting, spec: str, hooks: Hooks) -> tuple[Result, list[float]]:
-    """Algorithm 1 in ``setting``; the final result and each sample search's wall seconds."""
-    environment = make(setting.env)
-    discretiser = resolve_discretiser(spec)
-    assert isinstance(discretiser, CheapTrees)
-    stand_in = ActionSet.of([environment.spec.action_high], environment.spec)
-    _, config = resolve_config(environment, actions=stand_in, **setting.search_arguments())
-    marks: list[float] = []
-
-    def stage(text: str) -> None:
-        marks.append(time.perf_counter())
-        hooks.enter(f"exp3 {setting.env} {text}")
-
-    result = discretiser.run(
-        environment, config, progress=hooks.progress, stage=stage, search=search_pruned
-    )
-    # The last mark starts the final search; each earlier gap is one sample search.
-    return result, [b - a for a, b in itertools.pairwise(marks)]
 
 
 def _row(

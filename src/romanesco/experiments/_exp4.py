@@ -22,10 +22,11 @@ from romanesco.experiments._report import Hooks, Report, markdown_table, number
 from romanesco.experiments._runs import run_search, warm_up
 from romanesco.experiments._settings import FAITHFUL, FAITHFUL_QUICK, PAPER, PAPER_QUICK
 
-__all__ = ["COLUMNS", "DEFAULT_ENVS", "TD3_SPEC", "require", "run"]
+__all__ = ["COLUMNS", "DEFAULT_ENVS", "TD3_QUICK_SPEC", "TD3_SPEC", "require", "run"]
 
 DEFAULT_ENVS = ("MountainCarContinuous-v0", "Pendulum-v1", "CartPoleContinuous-v1")
-TD3_SPEC = "td3:teacher=shipped,seed=0"
+TD3_SPEC = "td3:teacher=shipped,seed=0"  # the paper's 10 states, 5 sets of 8 actions
+TD3_QUICK_SPEC = "td3:teacher=shipped,seed=0,states=2,actions=4,sets=2"
 
 COLUMNS = (
     "env",
@@ -53,9 +54,12 @@ def require(name: str, experiment: str) -> None:
         )
 
 
-def run(envs: tuple[str, ...] | None, quick: bool, hooks: Hooks, *, spec: str = TD3_SPEC) -> Report:
+def run(
+    envs: tuple[str, ...] | None, quick: bool, hooks: Hooks, *, spec: str | None = None
+) -> Report:
     """Run experiment 4 on ``envs`` (default the three faithful environments) and report it."""
     require("td3", "exp4")
+    spec = spec or (TD3_QUICK_SPEC if quick else TD3_SPEC)
     settings = {**(PAPER_QUICK if quick else PAPER), **(FAITHFUL_QUICK if quick else FAITHFUL)}
     chosen = envs or DEFAULT_ENVS
     rows: list[dict[str, Any]] = []
@@ -67,6 +71,7 @@ def run(envs: tuple[str, ...] | None, quick: bool, hooks: Hooks, *, spec: str = 
         best.update(set="best", build_seconds=round(found.build_seconds, 4))
         rows.append(best)
         record = found.result.discretiser or {}
+        set_seconds = [t for name, t in found.stages if name.startswith("set ")]
         for index, entry in enumerate(record.get("sets") or []):
             if isinstance(entry, dict):
                 values = entry.get("actions") or []
@@ -80,6 +85,9 @@ def run(envs: tuple[str, ...] | None, quick: bool, hooks: Hooks, *, spec: str = 
                         "action_values": " ".join(repr(float(v)) for v in values),
                         "score": None if score is None else float(score),
                         "goal": entry.get("goal"),
+                        "wall_seconds": (
+                            round(set_seconds[index], 4) if index < len(set_seconds) else None
+                        ),
                     }
                 )
     plots = {"exp4-scores.png": _plot(rows, chosen)}
@@ -109,7 +117,7 @@ def _markdown(rows: list[dict[str, Any]], envs: tuple[str, ...], spec: str) -> s
             row["n_actions"],
             row["action_values"],
             number(row["score"]),
-            number(row.get("seconds"), 4),
+            number(row.get("seconds", row.get("wall_seconds")), 4),
             number(row.get("build_seconds"), 4),
         ]
         for row in rows

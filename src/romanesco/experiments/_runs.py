@@ -7,11 +7,11 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from romanesco.discretise import synthesise
+from romanesco.discretise import resolve_discretiser, synthesise
 from romanesco.envs import make
 from romanesco.experiments._report import Hooks
 from romanesco.experiments._settings import Setting
-from romanesco.search import Result, evaluate
+from romanesco.search import ActionSet, Result, evaluate, resolve_config, search_pruned
 
 __all__ = ["Run", "episode_lengths", "run_search", "warm_up"]
 
@@ -22,13 +22,16 @@ class Run:
 
     ``wall_seconds`` includes what a discretiser did before the final search
     (sample searches, a teacher's rollouts), so ``build_seconds`` is the time
-    to build the action set.
+    to build the action set. ``stages`` are the wall seconds of each stage a
+    searching discretiser names (``sample 1/8``, ..., ``final``; ``teacher``,
+    ``set 1/5``, ...), in order.
     """
 
     setting: Setting
     actions: str
     result: Result
     wall_seconds: float
+    stages: tuple[tuple[str, float], ...] = ()
 
     @property
     def build_seconds(self) -> float:
@@ -60,16 +63,41 @@ class Run:
 
 
 def run_search(setting: Setting, actions: str, hooks: Hooks, *, prune: bool = True) -> Run:
-    """Search ``setting`` with the action discretiser ``actions`` (any registry spec)."""
+    """Search ``setting`` with the action discretiser ``actions`` (any registry spec).
+
+    A discretiser that runs searches itself (it has a ``run`` method, like
+    ``cheap-trees`` and ``td3``) runs with a stage callback that times each
+    of its stages and names it to ``hooks``.
+    """
     start = time.perf_counter()
-    result = synthesise(
-        setting.env,
-        actions=actions,
-        prune=prune,
-        progress=hooks.progress,
-        **setting.search_arguments(),
+    discretiser = resolve_discretiser(actions)
+    runner = getattr(discretiser, "run", None)
+    if runner is None:
+        result = synthesise(
+            setting.env,
+            actions=actions,
+            prune=prune,
+            progress=hooks.progress,
+            **setting.search_arguments(),
+        )
+        return Run(setting, actions, result, time.perf_counter() - start)
+    environment = make(setting.env)
+    # The discretiser replaces this stand-in with the action sets it builds.
+    stand_in = ActionSet.of([environment.spec.action_high], environment.spec)
+    _, config = resolve_config(
+        environment, actions=stand_in, prune=prune, **setting.search_arguments()
     )
-    return Run(setting, actions, result, time.perf_counter() - start)
+    marks: list[tuple[str, float]] = []
+
+    def stage(text: str) -> None:
+        marks.append((text, time.perf_counter()))
+        hooks.enter(f"{setting.env} {actions}: {text}")
+
+    result = runner(environment, config, progress=hooks.progress, stage=stage, search=search_pruned)
+    end = time.perf_counter()
+    ends = [t for _, t in marks[1:]] + [end]
+    stages = tuple((name, b - a) for (name, a), b in zip(marks, ends, strict=True))
+    return Run(setting, actions, result, end - start, stages)
 
 
 def warm_up(setting: Setting) -> None:
