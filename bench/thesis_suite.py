@@ -14,35 +14,24 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import resource
 import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 import romanesco
 from romanesco._atomic import write_text_atomic
+from romanesco.experiments import PAPER, Setting, machine
 
 RESULTS = Path(__file__).parent / "results" / "thesis_suite.json"
 
-MCC = {
-    "env": "broccoli/mcc", "horizon": 999, "grid": "increment:0.1,0.014",
-    "initial_states": "list:-0.5,0",
-}  # fmt: skip
-PENC = {
-    "env": "broccoli/penc", "horizon": 99, "grid": "increment:0.1,0.1",
-    "initial_states": "list:0.5,0",
-}  # fmt: skip
-CPC = {
-    "env": "broccoli/cpc", "horizon": 99999, "grid": "increment:0.1,0.1,0.05,0.1",
-    "initial_states": "list:-0.05,0.05,0.05,0.05",
-}  # fmt: skip
+MCC = PAPER["broccoli/mcc"]
+PENC = PAPER["broccoli/penc"]
+# In Search of Trees' cart-pole runs 100000 iterations (the paper's Table 1: 10000).
+CPC = PAPER["broccoli/cpc"].replace(horizon=99999)
 
 # name -> (settings, actions, run naive too, the paper's Rust seconds on a machine like this)
-CONFIGURATIONS: dict[str, tuple[dict[str, Any], str, bool, float | None]] = {
+CONFIGURATIONS: dict[str, tuple[Setting, str, bool, float | None]] = {
     "mcc-uniform-4": (MCC, "uniform:4", True, 2.4),
     "mcc-uniform-5": (MCC, "uniform:5", True, 7.4),
     "mcc-uniform-8": (MCC, "uniform:8", False, None),
@@ -53,28 +42,11 @@ CONFIGURATIONS: dict[str, tuple[dict[str, Any], str, bool, float | None]] = {
 }
 
 
-def machine() -> dict[str, Any]:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "platform": platform.platform(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "romanesco": romanesco.__version__,
-    }
-
-
-def run(settings: dict[str, Any], actions: str, prune: bool) -> dict[str, Any]:
+def run(setting: Setting, actions: str, prune: bool) -> dict[str, Any]:
     start = time.perf_counter()
-    result = romanesco.synthesise(depth=2, max_nodes=3, actions=actions, prune=prune, **settings)
+    result = romanesco.synthesise(
+        setting.env, actions=actions, prune=prune, **setting.search_arguments()
+    )
     wall = time.perf_counter() - start
     stats = result.stats
     return {
@@ -97,18 +69,18 @@ def main() -> None:
     parser.add_argument("--skip-naive", action="store_true")
     args = parser.parse_args()
     # Compile the kernels before timing anything.
-    for settings in (MCC, PENC, CPC):
-        romanesco.synthesise(settings["env"], depth=1, actions="uniform:2", grid="count:1",
-                             horizon=5, initial_states=settings["initial_states"])  # fmt: skip
+    for setting in (MCC, PENC, CPC):
+        romanesco.synthesise(setting.env, depth=1, actions="uniform:2", grid="count:1",
+                             horizon=5, initial_states=setting.initial_states)  # fmt: skip
     previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
     rows = previous.get("configurations", {}) if args.only else {}
-    for name, (settings, actions, naive, rust) in CONFIGURATIONS.items():
+    for name, (setting, actions, naive, rust) in CONFIGURATIONS.items():
         if args.only and name not in args.only:
             continue
         row: dict[str, Any] = {
-            "env": settings["env"], "actions": actions, "grid": settings["grid"],
-            "horizon": settings["horizon"], "initial_states": settings["initial_states"],
-            "rust_seconds": rust, "pruned": run(settings, actions, prune=True),
+            "env": setting.env, "actions": actions, "grid": setting.grid,
+            "horizon": setting.horizon, "initial_states": setting.initial_states,
+            "rust_seconds": rust, "pruned": run(setting, actions, prune=True),
         }  # fmt: skip
         pruned = row["pruned"]
         if rust is not None:
@@ -125,7 +97,7 @@ def main() -> None:
             row["naive"] = rows[name]["naive"]
             row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)
         elif naive and not args.skip_naive:
-            row["naive"] = run(settings, actions, prune=False)
+            row["naive"] = run(setting, actions, prune=False)
             assert row["naive"]["score"] == pruned["score"]
             assert row["naive"]["tree"] == pruned["tree"]
             row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)

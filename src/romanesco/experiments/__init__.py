@@ -18,11 +18,13 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from romanesco.errors import SpecError
 from romanesco.experiments import _compare, _exp1, _exp2, _exp3, _exp4
+from romanesco.experiments._machine import machine, machine_text
 from romanesco.experiments._report import Hooks, Report
 from romanesco.experiments._settings import (
     CHEAP_TREES_GRIDS,
@@ -44,6 +46,8 @@ __all__ = [
     "Hooks",
     "Report",
     "Setting",
+    "machine",
+    "machine_text",
     "run_experiment",
 ]
 
@@ -106,5 +110,9 @@ def run_experiment(
     chosen = tuple(dict.fromkeys(envs)) if envs else None
     hooks = hooks or Hooks()
     if name == "exp1":
-        return _exp1.run(chosen, quick, hooks, naive_cap=naive_cap)
-    return experiment.run(chosen, quick, hooks)
+        report = _exp1.run(chosen, quick, hooks, naive_cap=naive_cap)
+    else:
+        report = experiment.run(chosen, quick, hooks)
+    settings = "quick (CI) settings" if quick else "the paper's settings"
+    footer = f"\n---\n\nRun with {settings}. {machine_text()}\n"
+    return dataclasses.replace(report, markdown=report.markdown + footer)
