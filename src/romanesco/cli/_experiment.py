@@ -24,7 +24,6 @@ from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_U
 from romanesco.cli._synth import ProgressBar
 from romanesco.errors import SpecError
 from romanesco.experiments import EXPERIMENTS, Hooks, run_experiment
-from romanesco.search import SearchInterrupted
 
 DEFAULT_OUT = "romanesco-experiments"
 
@@ -82,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     except SpecError as error:
         _close(bar)
         return _usage(_flagged(str(error)))
-    except SearchInterrupted:
+    except KeyboardInterrupt:  # SearchInterrupted too: a partial experiment is no record
         _close(bar)
         print(f"romanesco experiment: interrupted; {args.name} wrote nothing", file=sys.stderr)
         return EXIT_INTERRUPTED

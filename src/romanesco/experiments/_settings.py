@@ -74,10 +74,11 @@ PAPER_QUICK: dict[str, Setting] = {
 }
 
 # The faithful environments, where the teachers are trained: each environment's own
-# horizon and the ten gymnasium start states reset(seed=0..9).
+# horizon, the ten gymnasium start states reset(seed=0..9) and grids that keep one search
+# at 5 actions within minutes (mcc about 2, cart-pole under 1, Pendulum about 5 on 2 cores).
 FAITHFUL: dict[str, Setting] = {
     "MountainCarContinuous-v0": Setting(
-        "MountainCarContinuous-v0", 999, "increment:0.1,0.014", "gym-seeds:0-9"
+        "MountainCarContinuous-v0", 999, "count:9", "gym-seeds:0-9"
     ),
     "Pendulum-v1": Setting("Pendulum-v1", 200, "count:5", "gym-seeds:0-9"),
     "CartPoleContinuous-v1": Setting("CartPoleContinuous-v1", 500, "count:5", "gym-seeds:0-9"),
