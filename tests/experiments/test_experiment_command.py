@@ -181,7 +181,7 @@ def test_exp4_runs_with_td3_or_says_it_is_missing(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "out"
-    env = "MountainCarContinuous-v0"
+    env = "Pendulum-v1"
     code = main(["experiment", "exp4", "--quick", "--quiet", "--env", env, "--out", str(out)])
     if "td3" not in DISCRETISERS:
         assert code == 2
@@ -199,7 +199,7 @@ def test_exp4_runs_with_td3_or_says_it_is_missing(
 
 def test_compare_records_every_discretiser(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    env = "CartPoleContinuous-v1"
+    env = "Pendulum-v1"
     code = main(["experiment", "compare", "--quick", "--quiet", "--env", env, "--out", str(out)])
     assert code == 0
     columns, rows = _csv(out / "compare.csv")

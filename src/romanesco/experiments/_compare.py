@@ -47,13 +47,14 @@ COLUMNS = (
 def discretiser_specs(k: int, quick: bool) -> dict[str, str]:
     """The five discretisers' specs at ``k`` actions (cheap trees: ``k`` per sample)."""
     samples = "k=3,m=2" if quick else "k=8,m=3"
-    teacher = "states=2,sets=2" if quick else "states=10,sets=5"
+    # Quick: 2 teacher states are too few for representative sets of 3 (the default is 8).
+    teacher = "states=2,sets=2" if quick else f"actions={k},states=10,sets=5"
     return {
         "uniform": f"uniform:{k}",
         "geo-progression": f"geo-progression:{k}",
         "geo-recession": f"geo-recession:{k}",
         "cheap-trees": f"cheap-trees:n={k},{samples},seed=0",
-        "td3": f"td3:teacher=shipped,seed=0,actions={k},{teacher}",
+        "td3": f"td3:teacher=shipped,seed=0,{teacher}",
         "critic": f"critic:k={k}",
     }
 

@@ -26,7 +26,7 @@ __all__ = ["COLUMNS", "DEFAULT_ENVS", "TD3_QUICK_SPEC", "TD3_SPEC", "require", "
 
 DEFAULT_ENVS = ("MountainCarContinuous-v0", "Pendulum-v1", "CartPoleContinuous-v1")
 TD3_SPEC = "td3:teacher=shipped,seed=0"  # the paper's 10 states, 5 sets of 8 actions
-TD3_QUICK_SPEC = "td3:teacher=shipped,seed=0,states=2,actions=4,sets=2"
+TD3_QUICK_SPEC = "td3:teacher=shipped,seed=0,states=2,sets=2"
 
 COLUMNS = (
     "env",
