@@ -38,15 +38,18 @@ def register(commands: Any) -> None:
     )
     parser.add_argument("name", choices=list(EXPERIMENTS), help="which experiment")
     parser.add_argument(
-        "--env", action="append", default=None,
+        "--env", action="append", default=None, metavar="ID",
         help="environment ID (repeatable; default: the experiment's own set)",
     )  # fmt: skip
     parser.add_argument("--quick", action="store_true", help="tiny settings, for CI")
     parser.add_argument(
-        "--out", default=None, help=f"output directory (default ./{DEFAULT_OUT}/NAME)"
+        "--out",
+        default=None,
+        metavar="DIR",
+        help=f"output directory (default ./{DEFAULT_OUT}/NAME)",
     )
     parser.add_argument(
-        "--naive-cap", type=_seconds, default=None,
+        "--naive-cap", type=_seconds, default=None, metavar="SECONDS",
         help="exp1: skip naive searches predicted to take longer (seconds; default 600, "
         "no limit with --quick)",
     )  # fmt: skip
