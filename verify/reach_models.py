@@ -1,0 +1,371 @@
+"""Affine models of the environments' steps, operation for operation.
+
+Each model mirrors its kernel in :mod:`romanesco.envs` (the same operations
+in the same order, float32 roundings where the kernel rounds), over
+:class:`~romanesco.verify._interval_affine.Affine` forms instead of floats,
+so that every value the kernel can compute from a state of the set lies in
+the model's result. Comparisons are three-valued: ``True`` or ``False`` when
+they hold for none or every value of the set, ``None`` when the set
+straddles them; a branch that may go either way takes the hull of both
+outcomes.
+
+``MODELS`` maps an environment ID to its :class:`ReachModel`.
+
+Examples
+--------
+>>> from romanesco.verify._interval_affine import Affine
+>>> model = MODELS["broccoli/mcc"]
+>>> state = [Affine.constant(-0.5), Affine.constant(0.0)]
+>>> after, done = model.step(state, 1.0)
+>>> after[0].bounds()[0] <= -0.5 + 0.001 - 0.0025 * math.cos(-1.5) <= after[0].bounds()[1]
+True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from romanesco.envs._kernel import BROCCOLI_TOLERANCE
+from romanesco.envs.broccoli import BroccoliMountainCarParams, BroccoliPendulumParams
+from romanesco.envs.cartpole import CartPoleParams
+from romanesco.envs.mountain_car import MountainCarParams
+from romanesco.envs.pendulum import PendulumParams
+
+from ._interval import cos_bounds, f32, f32_bounds, sin_bounds
+from ._interval_affine import (
+    Affine,
+    add,
+    add_const,
+    clip,
+    cos,
+    div,
+    div_const,
+    hull,
+    mul,
+    mul_const,
+    round32,
+    sin,
+    sub,
+    sub_const,
+)
+
+__all__ = ["MODELS", "Bounds", "ReachModel", "State", "Tri", "at_least", "below", "both", "either"]
+
+State = list[Affine]
+#: ``(lo, hi)`` of one value over a set.
+Bounds = tuple[float, float]
+#: A three-valued truth: True, False, or None for "it depends on the point of the set".
+Tri = bool | None
+
+
+def at_least(x: Affine, value: float) -> Tri:
+    """``x >= value`` over the set."""
+    lo, hi = x.bounds()
+    if lo >= value:
+        return True
+    if hi < value:
+        return False
+    return None
+
+
+def below(x: Affine, value: float) -> Tri:
+    """``x < value`` over the set."""
+    result = at_least(x, value)
+    return None if result is None else not result
+
+
+def above(x: Affine, value: float) -> Tri:
+    """``x > value`` over the set."""
+    lo, hi = x.bounds()
+    if lo > value:
+        return True
+    if hi <= value:
+        return False
+    return None
+
+
+def at_most(x: Affine, value: float) -> Tri:
+    """``x <= value`` over the set."""
+    result = above(x, value)
+    return None if result is None else not result
+
+
+def both(a: Tri, b: Tri) -> Tri:
+    """Three-valued ``and``."""
+    if a is False or b is False:
+        return False
+    if a is True and b is True:
+        return True
+    return None
+
+
+def either(a: Tri, b: Tri) -> Tri:
+    """Three-valued ``or``."""
+    if a is True or b is True:
+        return True
+    if a is False and b is False:
+        return False
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class ReachModel:
+    """An environment's step, observation and start over affine sets.
+
+    ``step(state, action) -> (state, terminated)`` and ``observe(state) ->
+    bounds of each feature``; ``start(state) -> terminated`` says whether an initial state
+    already ends the episode. ``scales`` are typical magnitudes of the state
+    variables, for deciding when a set has grown too wide to be useful.
+    """
+
+    step: Callable[[State, float], tuple[State, Tri]]
+    observe: Callable[[State], list[Bounds]]
+    start: Callable[[State], Tri]
+    scales: tuple[float, ...]
+
+
+def _never(state: State) -> Tri:
+    return False
+
+
+def _identity(state: State) -> list[Bounds]:
+    return [x.bounds() for x in state]
+
+
+def _rounded(state: State) -> list[Bounds]:
+    return [f32_bounds(*x.bounds()) for x in state]
+
+
+# --- MountainCarContinuous-v0 -------------------------------------------------
+
+_MC = MountainCarParams()
+
+
+def _mc_step(state: State, action: float) -> tuple[State, Tri]:
+    p = _MC
+    position, velocity, flag = state
+    stored32 = flag.center != 0.0
+    a = f32(action)
+    angle = round32(mul_const(position, 3.0)) if stored32 else mul_const(position, 3.0)
+    c = mul_const(cos(angle), 0.0025)
+    if a > p.max_action:
+        change = sub_const(p.max_action * p.power, c)
+    elif a < p.min_action:
+        change = sub_const(p.min_action * p.power, c)
+    else:
+        change = round32(sub_const(f32(a * f32(p.power)), round32(c)))
+    if stored32:
+        velocity = round32(add(velocity, round32(change)))
+        speed = f32(p.max_speed)
+        velocity = clip(velocity, -speed, speed)
+        position = round32(add(position, velocity))
+        low = f32(p.min_position)
+        position = clip(position, low, f32(p.max_position))
+        goal = f32(p.goal_position)
+        rounded = False
+    else:
+        velocity = clip(add(velocity, change), -p.max_speed, p.max_speed)
+        position = clip(add(position, velocity), p.min_position, p.max_position)
+        low = p.min_position
+        goal = p.goal_position
+        rounded = True
+    # if position == low and velocity < 0: velocity = 0
+    wall = both(at_most(position, low), below(velocity, 0.0))
+    if wall is True:
+        velocity = Affine.constant(0.0)
+    elif wall is None:
+        velocity = hull(velocity, 0.0)
+    terminated = both(at_least(position, goal), at_least(velocity, p.goal_velocity))
+    if rounded:  # the float32 branch's values are float32 already
+        position, velocity = round32(position), round32(velocity)
+    return [position, velocity, Affine.constant(1.0)], terminated
+
+
+def _mc_observe(state: State) -> list[Bounds]:
+    return [f32_bounds(*state[0].bounds()), f32_bounds(*state[1].bounds())]
+
+
+# --- broccoli/mcc -------------------------------------------------------------
+
+_BMC = BroccoliMountainCarParams()
+
+
+def _bmc_step(state: State, action: float) -> tuple[State, Tri]:
+    p = _BMC
+    x, v = state
+    v = sub(add_const(v, p.power * action), mul_const(cos(mul_const(x, 3.0)), p.gravity))
+    v = clip(v, -p.max_speed, p.max_speed)
+    x = clip(add(x, v), p.min_position, p.max_position)
+    wall = both(at_most(x, p.min_position), below(v, 0.0))
+    if wall is True:
+        v = Affine.constant(0.0)
+    elif wall is None:
+        v = hull(v, 0.0)
+    return [x, v], at_least(x, p.goal_position)
+
+
+def _bmc_start(state: State) -> Tri:
+    return at_least(state[0], _BMC.goal_position)
+
+
+# --- Pendulum-v1 --------------------------------------------------------------
+
+_PEN = PendulumParams()
+
+
+def _pen_step(state: State, action: float) -> tuple[State, Tri]:
+    p = _PEN
+    th, thdot = state
+    u = min(max(f32(action), -p.max_torque), p.max_torque)
+    gravity = 3 * p.g / (2 * p.l)
+    torque = f32(3.0 / (p.m * p.l**2) * u)
+    acceleration = add_const(mul_const(sin(th), gravity), torque)
+    newthdot = add(thdot, mul_const(acceleration, p.dt))
+    newthdot = clip(newthdot, -p.max_speed, p.max_speed)
+    return [add(th, mul_const(newthdot, p.dt)), newthdot], False
+
+
+def _pen_observe(state: State) -> list[Bounds]:
+    theta = state[0].bounds()
+    return [
+        f32_bounds(*cos_bounds(*theta)),
+        f32_bounds(*sin_bounds(*theta)),
+        f32_bounds(*state[1].bounds()),
+    ]
+
+
+# --- broccoli/penc ------------------------------------------------------------
+
+_BPEN = BroccoliPendulumParams()
+
+
+def _within(x: Affine, low: float, high: float) -> Tri:
+    """Broccoli's ``low <= x <= high`` with 1e-6 slack on each side (``within``)."""
+    lo, hi = x.bounds()
+
+    def near(bound: float) -> Tri:
+        # fl(x - bound) is monotone in x, so its range is [fl(lo - bound), fl(hi - bound)].
+        d_lo, d_hi = lo - bound, hi - bound
+        if d_lo >= BROCCOLI_TOLERANCE or d_hi <= -BROCCOLI_TOLERANCE:
+            return False
+        if -BROCCOLI_TOLERANCE < d_lo and d_hi < BROCCOLI_TOLERANCE:
+            return True
+        return None
+
+    return both(either(above(x, low), near(low)), either(below(x, high), near(high)))
+
+
+def _fmod(x: Affine, divisor: float) -> Affine:
+    """The kernel's ``fmod`` for ``|x| < 2 divisor`` (its exact fast path)."""
+    lo, hi = x.bounds()
+    if -divisor < lo and hi < divisor:
+        return x
+    if divisor <= lo and hi < 2.0 * divisor:
+        return add_const(x, -divisor)
+    if -2.0 * divisor < lo and hi <= -divisor:
+        return add_const(x, divisor)
+    if -2.0 * divisor < lo and hi < 2.0 * divisor:
+        # Straddles a wrap: the hull of the pieces' values.
+        pieces = []
+        if lo < divisor and hi > -divisor:
+            pieces.append((max(lo, -divisor), min(hi, divisor)))
+        if hi >= divisor:
+            pieces.append(add_const(Affine.interval(divisor, hi), -divisor).bounds())
+        if lo <= -divisor:
+            pieces.append(add_const(Affine.interval(lo, -divisor), divisor).bounds())
+        return Affine.interval(min(p[0] for p in pieces), max(p[1] for p in pieces))
+    raise OverflowError("an angle left the range the model wraps (|x| < 4 pi)")
+
+
+def _bpen_at_goal(theta: Affine, w: Affine) -> Tri:
+    p = _BPEN
+    return both(_within(theta, -p.goal_angle, p.goal_angle), _within(w, -p.goal_speed, p.goal_speed))
+
+
+def _bpen_step(state: State, action: float) -> tuple[State, Tri]:
+    p = _BPEN
+    theta, w = state
+    push = add_const(mul_const(sin(theta), p.gravity_term), p.torque_term * action)
+    w_next = add(w, mul_const(push, p.dt))
+    w = clip(w_next, -p.max_speed, p.max_speed)
+    theta_next = add(theta, mul_const(w_next, p.dt))
+    theta_next = add_const(_fmod(add_const(theta_next, math.pi), 2.0 * math.pi), -math.pi)
+    return [theta_next, w], _bpen_at_goal(theta_next, w)
+
+
+def _bpen_start(state: State) -> Tri:
+    return _bpen_at_goal(state[0], state[1])
+
+
+# --- cart-pole ----------------------------------------------------------------
+
+_CP = CartPoleParams()
+
+
+def _cartpole_dynamics(state: State, force: float) -> State:
+    p = _CP
+    x, x_dot, theta, theta_dot = state
+    total_mass = p.masspole + p.masscart
+    polemass_length = p.masspole * p.length
+    costheta = cos(theta)
+    sintheta = sin(theta)
+    push = mul(mul_const(mul(theta_dot, theta_dot), polemass_length), sintheta)
+    temp = div_const(add_const(push, force), total_mass)
+    numerator = sub(mul_const(sintheta, p.gravity), mul(costheta, temp))
+    squared = div_const(mul_const(mul(costheta, costheta), p.masspole), total_mass)
+    denominator = mul_const(sub_const(4.0 / 3.0, squared), p.length)
+    thetaacc = div(numerator, denominator)
+    xacc = sub(temp, div_const(mul(mul_const(thetaacc, polemass_length), costheta), total_mass))
+    return [
+        add(x, mul_const(x_dot, p.tau)),
+        add(x_dot, mul_const(xacc, p.tau)),
+        add(theta, mul_const(theta_dot, p.tau)),
+        add(theta_dot, mul_const(thetaacc, p.tau)),
+    ]
+
+
+def _cp_step(state: State, action: float) -> tuple[State, Tri]:
+    p = _CP
+    force = p.force_mag * min(max(f32(action), -1.0), 1.0)
+    out = _cartpole_dynamics(state, force)
+    limit = p.theta_threshold_radians
+    outside = either(
+        either(below(out[0], -p.x_threshold), above(out[0], p.x_threshold)),
+        either(below(out[2], -limit), above(out[2], limit)),
+    )
+    return out, outside
+
+
+def _cpc_inside(state: State) -> Tri:
+    p = _CP
+    limit = p.theta_threshold_radians
+    return both(
+        _within(state[0], -p.x_threshold, p.x_threshold), _within(state[2], -limit, limit)
+    )
+
+
+def _not(value: Tri) -> Tri:
+    return None if value is None else not value
+
+
+def _cpc_step(state: State, action: float) -> tuple[State, Tri]:
+    out = _cartpole_dynamics(state, _CP.force_mag * action)
+    return out, _not(_cpc_inside(out))
+
+
+def _cpc_start(state: State) -> Tri:
+    return _not(_cpc_inside(state))
+
+
+_CARTPOLE_SCALES = (2.4, 1.0, 0.21, 1.0)
+
+MODELS: dict[str, ReachModel] = {
+    "MountainCarContinuous-v0": ReachModel(_mc_step, _mc_observe, _never, (1.8, 0.14, 1.0)),
+    "broccoli/mcc": ReachModel(_bmc_step, _identity, _bmc_start, (1.8, 0.14)),
+    "Pendulum-v1": ReachModel(_pen_step, _pen_observe, _never, (2 * math.pi, 16.0)),
+    "broccoli/penc": ReachModel(_bpen_step, _identity, _bpen_start, (2 * math.pi, 16.0)),
+    "CartPoleContinuous-v1": ReachModel(_cp_step, _rounded, _never, _CARTPOLE_SCALES),
+    "broccoli/cpc": ReachModel(_cpc_step, _identity, _cpc_start, _CARTPOLE_SCALES),
+}
