@@ -12,6 +12,7 @@ from typing import Any
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import c_type_argument, load_tree
 from romanesco.cli._verify_checks import register_property, register_search, register_theorem1
+from romanesco.cli._verify_reach import register_reach
 from romanesco.cli._verify_replay import register_replay
 from romanesco.errors import SpecError
 from romanesco.verify import VERIFIABLE_TARGETS, ExportCheck, check_export, check_exports
@@ -71,6 +72,7 @@ SUBCOMMANDS = (
     register_search,
     register_theorem1,
     register_property,
+    register_reach,
 )
 
 
