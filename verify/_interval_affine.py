@@ -18,6 +18,8 @@ float64 or float32. So for every choice of the symbols the environment's
 value lies in the resulting form. :func:`renormalise` turns private errors
 into fresh shared symbols after each step and folds the smallest symbols
 into errors when there are too many (Girard's reduction), both sound.
+An arithmetic operation on two single floats is the environment's own IEEE
+operation and gives its result exactly, so a single state runs bit for bit.
 
 Examples
 --------
@@ -79,6 +81,8 @@ class Affine:
     @staticmethod
     def constant(value: float) -> Affine:
         """The single value ``value``."""
+        if not math.isfinite(value):
+            raise OverflowError("a value left the finite floats")
         return Affine(float(value), _EMPTY, 0.0)
 
     @staticmethod
@@ -144,35 +148,52 @@ def _finish(center: float, coeffs: np.ndarray, *errors: float) -> Affine:
     return Affine(center, coeffs, upper_sum(form.error, error64(form.magnitude())))
 
 
+def _exact(x: Affine, y: Affine | None = None) -> bool:
+    """Both operands single floats: the environment's IEEE operation is ours, bit for bit."""
+    return x.is_constant() and (y is None or y.is_constant())
+
+
 def add(x: Affine, y: Affine) -> Affine:
     """The environment's float64 ``x + y``."""
+    if _exact(x, y):
+        return Affine.constant(x.center + y.center)
     a, b = _aligned(x.coeffs, y.coeffs)
     return _finish(x.center + y.center, a + b, x.error, y.error)
 
 
 def sub(x: Affine, y: Affine) -> Affine:
     """The environment's float64 ``x - y``."""
+    if _exact(x, y):
+        return Affine.constant(x.center - y.center)
     a, b = _aligned(x.coeffs, y.coeffs)
     return _finish(x.center - y.center, a - b, x.error, y.error)
 
 
 def add_const(x: Affine, value: float) -> Affine:
     """The environment's float64 ``x + value``."""
+    if _exact(x):
+        return Affine.constant(x.center + value)
     return _finish(x.center + value, x.coeffs, x.error)
 
 
 def sub_const(value: float, x: Affine) -> Affine:
     """The environment's float64 ``value - x``."""
+    if _exact(x):
+        return Affine.constant(value - x.center)
     return _finish(value - x.center, -x.coeffs, x.error)
 
 
 def mul_const(x: Affine, value: float) -> Affine:
     """The environment's float64 ``value * x``."""
+    if _exact(x):
+        return Affine.constant(x.center * value)
     return _finish(x.center * value, x.coeffs * value, up(x.error * abs(value)))
 
 
 def div_const(x: Affine, value: float) -> Affine:
     """The environment's float64 ``x / value`` for a nonzero ``value``."""
+    if _exact(x):
+        return Affine.constant(x.center / value)
     # x / value is not x times a float, so each part is divided and rounded on its own.
     return _finish(x.center / value, x.coeffs / value, up(x.error / abs(value)))
 
@@ -184,6 +205,8 @@ def mul(x: Affine, y: Affine) -> Affine:
     parts, of radii ``Rx``, ``Ry``): ``xy = x0 y0 + x0 Y + y0 X`` plus at most
     ``Rx Ry + (|x0| + Rx) ey + (|y0| + Ry) ex + ex ey``.
     """
+    if _exact(x, y):
+        return Affine.constant(x.center * y.center)
     a, b = _aligned(x.coeffs, y.coeffs)
     rx = float(np.abs(a).sum()) * (1.0 + 2.0**-40)
     ry = float(np.abs(b).sum()) * (1.0 + 2.0**-40)
@@ -277,6 +300,8 @@ def div(x: Affine, y: Affine) -> Affine:
     lo, hi = y.bounds()
     if lo <= 0.0 <= hi:
         raise ZeroDivisionError("the divisor's range contains 0")
+    if _exact(x, y):
+        return Affine.constant(x.center / y.center)
     least = min(abs(lo), abs(hi))
     spread = y.radius()
     c = y.center
