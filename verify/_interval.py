@@ -98,7 +98,7 @@ def f32(x: float) -> float:
 
 
 def f32_bounds(lo: float, hi: float) -> tuple[float, float]:
-    """The float32 roundings of ``[lo, hi]``: exactly ``[f32(lo), f32(hi)]`` (rounding is monotone)."""
+    """The float32 roundings of ``[lo, hi]``: exactly ``[f32(lo), f32(hi)]`` (monotone rounding)."""
     return f32(lo), f32(hi)
 
 

@@ -219,7 +219,9 @@ def mul(x: Affine, y: Affine) -> Affine:
     left, right = a * y.center, b * x.center
     # Each coefficient is two products and a sum: the products' roundings are
     # added here, the sum's by _finish.
-    products = float((np.spacing(np.abs(left)) + np.spacing(np.abs(right))).sum()) * (1.0 + 2.0**-40)
+    products = float((np.spacing(np.abs(left)) + np.spacing(np.abs(right))).sum()) * (
+        1.0 + 2.0**-40
+    )
     return _finish(x.center * y.center, left + right, nonlinear, products)
 
 
@@ -334,7 +336,7 @@ def round32(x: Affine) -> Affine:
 
 
 def clip(x: Affine, low: float, high: float) -> Affine:
-    """``min(max(x, low), high)``: exact where the bounds do not bite, their interval where they do."""
+    """``min(max(x, low), high)``: exact where the bounds do not bite, else an interval."""
     lo, hi = x.bounds()
     if low <= lo and hi <= high:
         return x

@@ -257,7 +257,9 @@ def check_reach(
     rng = np.random.default_rng(seed)
     dims = [i for i in range(len(problem.lo)) if problem.lo[i] < problem.hi[i]]
     counter = itertools.count()
-    queue: list[tuple[float, int, tuple[float, ...], tuple[float, ...], int, tuple[float, ...] | None]]
+    queue: list[
+        tuple[float, int, tuple[float, ...], tuple[float, ...], int, tuple[float, ...] | None]
+    ]
     queue = [(-1.0, next(counter), problem.lo, problem.hi, 0, None)]
     boxes: list[ReachBox] = []
     confirmed: dict[tuple[float, ...], str] = {}
@@ -267,7 +269,7 @@ def check_reach(
         if time.monotonic() > deadline and known is None:
             boxes.append(ReachBox(box_lo, box_hi, "unknown", None, "budget ran out", share))
             continue
-        reason = "a counterexample inside"
+        reason: str | None = "a counterexample inside"
         if known is None:
             reason = _prove(problem, box_lo, box_hi, deadline)
             if reason is None:
@@ -289,7 +291,7 @@ def check_reach(
                 confirmed[known] = _confirm(problem, known)
             boxes.append(ReachBox(box_lo, box_hi, "refuted", known, confirmed[known], share))
         else:
-            boxes.append(ReachBox(box_lo, box_hi, "unknown", None, reason, share))
+            boxes.append(ReachBox(box_lo, box_hi, "unknown", None, reason or "", share))
     boxes.sort(key=lambda box: (box.lo, box.hi))
     return ReachReport(
         env=problem.env.spec.id,
@@ -317,16 +319,9 @@ def _problem(
     budget: float,
 ) -> _Problem:
     if env_id not in MODELS:
-        raise SpecError(
-            f"--env: verify reach supports {', '.join(MODELS)}, got {env_id!r}"
-        )
+        raise SpecError(f"--env: verify reach supports {', '.join(MODELS)}, got {env_id!r}")
     env = make(env_id)
     spec = env.spec
-    if tuple(document.features) != tuple(spec.features):
-        raise SpecError(
-            f"TREE: its features must be those of {spec.id} ({', '.join(spec.features)}), "
-            f"got {', '.join(document.features)}"
-        )
     names = spec.state_variables
     lows, highs = tuple(float(v) for v in lo), tuple(float(v) for v in hi)
     if len(lows) != len(names) or len(highs) != len(names):
@@ -342,6 +337,11 @@ def _problem(
     if goal and not spec.goal:
         raise SpecError(
             f"--goal: {spec.id} has no goal (its episodes end by failing); use --safe EXPR"
+        )
+    if tuple(document.features) != tuple(spec.features):
+        raise SpecError(
+            f"TREE: its features must be those of {spec.id} ({', '.join(spec.features)}), "
+            f"got {', '.join(document.features)}"
         )
     formula = None if safe is None else parse_safe(safe, reach_names(env))
     steps = spec.horizon if horizon is None else horizon
@@ -368,8 +368,11 @@ def _splittable(lo: tuple[float, ...], hi: tuple[float, ...], dims: list[int]) -
 
 
 def _relative(
-    lo: tuple[float, ...], hi: tuple[float, ...], outer_lo: tuple[float, ...],
-    outer_hi: tuple[float, ...], dims: list[int],
+    lo: tuple[float, ...],
+    hi: tuple[float, ...],
+    outer_lo: tuple[float, ...],
+    outer_hi: tuple[float, ...],
+    dims: list[int],
 ) -> float:
     share = 1.0
     for i in dims:
@@ -427,7 +430,9 @@ def _set_values(problem: _Problem, state: State) -> list[Bounds]:
     return values
 
 
-def _prove(problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], deadline: float) -> str | None:
+def _prove(
+    problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], deadline: float
+) -> str | None:
     """None when the property is proved for the box, else why the proof stopped."""
     keep = sum(1 for i in range(len(lo)) if lo[i] < hi[i])
     model = problem.model
@@ -532,20 +537,20 @@ def _search(
 ) -> tuple[float, ...] | None:
     """A concrete initial state of the box whose exact rollout fails, or None."""
     dims = [i for i in range(len(lo)) if lo[i] < hi[i]]
-    points = [tuple(lo[i] + (hi[i] - lo[i]) / 2.0 for i in range(len(lo)))]
+    points: list[tuple[float, ...]] = [tuple(lo[i] + (hi[i] - lo[i]) / 2.0 for i in range(len(lo)))]
     if len(dims) <= 4:
         for corner in itertools.product((0, 1), repeat=len(dims)):
-            point = list(lo)
+            values = list(lo)
             for bit, i in zip(corner, dims, strict=True):
-                point[i] = hi[i] if bit else lo[i]
-            points.append(tuple(point))
+                values[i] = hi[i] if bit else lo[i]
+            points.append(tuple(values))
     for _ in range(_SAMPLES):
         points.append(tuple(float(v) for v in rng.uniform(lo, hi)))
     points = [tuple(min(max(v, a), b) for v, a, b in zip(p, lo, hi, strict=True)) for p in points]
     rows = np.array([problem.env.make_state(p) for p in points])
-    for point, reason in zip(points, _failures(problem, rows), strict=True):
+    for candidate, reason in zip(points, _failures(problem, rows), strict=True):
         if reason is not None:
-            return point
+            return candidate
     return None
 
 
@@ -555,7 +560,7 @@ def _confirm(problem: _Problem, point: tuple[float, ...]) -> str:
     from .trace import record_trace
 
     row = problem.env.make_state(point)
-    trace = record_trace(problem.document, problem.env.spec.id, [row], problem.horizon)
+    trace = record_trace(problem.document, problem.env.spec.id, row[None, :], problem.horizon)
     episode = trace.episodes[0]
     states = np.array([episode.initial_state] + [step.state for step in episode.steps])
     flags = [episode.initial_terminated] + [step.terminated for step in episode.steps]

@@ -250,7 +250,7 @@ def _within(x: Affine, low: float, high: float) -> Tri:
         d_lo, d_hi = lo - bound, hi - bound
         if d_lo >= BROCCOLI_TOLERANCE or d_hi <= -BROCCOLI_TOLERANCE:
             return False
-        if -BROCCOLI_TOLERANCE < d_lo and d_hi < BROCCOLI_TOLERANCE:
+        if d_lo > -BROCCOLI_TOLERANCE and d_hi < BROCCOLI_TOLERANCE:
             return True
         return None
 
@@ -281,7 +281,9 @@ def _fmod(x: Affine, divisor: float) -> Affine:
 
 def _bpen_at_goal(theta: Affine, w: Affine) -> Tri:
     p = _BPEN
-    return both(_within(theta, -p.goal_angle, p.goal_angle), _within(w, -p.goal_speed, p.goal_speed))
+    return both(
+        _within(theta, -p.goal_angle, p.goal_angle), _within(w, -p.goal_speed, p.goal_speed)
+    )
 
 
 def _bpen_step(state: State, action: float) -> tuple[State, Tri]:
@@ -341,9 +343,7 @@ def _cp_step(state: State, action: float) -> tuple[State, Tri]:
 def _cpc_inside(state: State) -> Tri:
     p = _CP
     limit = p.theta_threshold_radians
-    return both(
-        _within(state[0], -p.x_threshold, p.x_threshold), _within(state[2], -limit, limit)
-    )
+    return both(_within(state[0], -p.x_threshold, p.x_threshold), _within(state[2], -limit, limit))
 
 
 def _not(value: Tri) -> Tri:

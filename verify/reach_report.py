@@ -1,4 +1,4 @@
-"""Writing a :class:`~romanesco.verify.reach.ReachReport`: ``reach.json``, ``reach.txt``, ``reach.png``.
+"""Writing a :class:`~romanesco.verify.reach.ReachReport`: reach.json, reach.txt, reach.png.
 
 ``reach.json`` stores floats as JSON numbers, Python's shortest text that
 reads back to the same double (as ``result.json`` does); every file is

@@ -73,7 +73,9 @@ def safe_holds(formula: Formula, values: tuple[float, ...]) -> bool:
     return holds(formula, values, 0.0)
 
 
-def _compare(op: str, left: tuple[Fraction | float, ...], right: tuple[Fraction | float, ...]) -> Tri:
+def _compare(
+    op: str, left: tuple[Fraction | float, ...], right: tuple[Fraction | float, ...]
+) -> Tri:
     (a, b), (c, d) = left, right  # left in [a, b], right in [c, d]
     if op in ("<", ">="):
         strict = b < c if op == "<" else a >= d
@@ -116,4 +118,3 @@ def safe_over(formula: Formula, bounds: list[tuple[float, float]]) -> Tri:
         return either(None if premise is None else not premise, walk(node.conclusion))
 
     return walk(formula)
-

@@ -105,9 +105,11 @@ def points_of_forms(draw: st.DrawFn) -> tuple[list[Affine], list[Fraction], list
     forms, values = [], []
     for _ in range(2):
         center = draw(st.floats(-4.0, 4.0))
-        coeffs = [draw(st.sampled_from([0.0, 1e-9, 1e-5, 1e-3, 0.1])) * draw(
-            st.sampled_from([1.0, -1.0, 0.37])
-        ) for _ in range(2)]
+        coeffs = [
+            draw(st.sampled_from([0.0, 1e-9, 1e-5, 1e-3, 0.1]))
+            * draw(st.sampled_from([1.0, -1.0, 0.37]))
+            for _ in range(2)
+        ]
         exact = Fraction(center) + sum(
             (Fraction(a) * e for a, e in zip(coeffs, symbols, strict=True)), Fraction(0)
         )

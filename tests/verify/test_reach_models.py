@@ -47,9 +47,7 @@ def test_every_sampled_rollout_stays_in_the_model_set(
     for symbol, i in enumerate(dims):
         state[i] = Affine.box(float(lo[i]), float(hi[i]), symbol=symbol, symbols=len(dims))
     for action in actions:
-        for bounds, values in zip(
-            model.observe(state), env.observe(states).T, strict=True
-        ):
+        for bounds, values in zip(model.observe(state), env.observe(states).T, strict=True):
             assert np.all(bounds[0] <= values) and np.all(values <= bounds[1])
         state, terminated = model.step(state, action)
         state = renormalise(state, keep=len(dims), most=len(dims) + 6)

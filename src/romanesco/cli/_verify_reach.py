@@ -64,13 +64,19 @@ def register_reach(checks: Any) -> None:
     parser.add_argument("tree", metavar="TREE", help="a romanesco.tree/1 JSON file")
     parser.add_argument("--env", required=True, metavar="ID", help="the environment")
     parser.add_argument(
-        "--box", required=True, metavar="LO:HI,...", help="the initial box, one range per state variable"
+        "--box",
+        required=True,
+        metavar="LO:HI,...",
+        help="the initial box, one range per state variable",
     )
     what = parser.add_mutually_exclusive_group(required=True)
     what.add_argument("--goal", action="store_true", help="prove the goal is reached")
     what.add_argument("--safe", metavar="EXPR", help="prove every visited state satisfies EXPR")
     parser.add_argument(
-        "--horizon", type=whole_number("--horizon"), metavar="H", help="actions (default: the env's)"
+        "--horizon",
+        type=whole_number("--horizon"),
+        metavar="H",
+        help="actions (default: the env's)",
     )
     parser.add_argument(
         "--budget", type=_seconds, default=60.0, metavar="SECONDS", help="time budget (60)"

@@ -1,0 +1,161 @@
+"""``romanesco verify reach``: the files it writes, its exit codes and its errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from romanesco.cli import main
+from romanesco.tree import Leaf, Split, TreeDocument, write_tree
+
+FEATURES = ("position", "velocity")
+SYNTH_TREE = Split(1, 0.0, Leaf(0.0), Split(0, -0.1200000000000001, Leaf(1.0), Leaf(0.0)))
+
+
+@pytest.fixture
+def tree(tmp_path: Path) -> Path:
+    path = tmp_path / "tree.json"
+    write_tree(TreeDocument(SYNTH_TREE, FEATURES), path)
+    return path
+
+
+def test_a_proved_box_exits_0_and_writes_json_text_and_png(
+    tree: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    code = main(
+        [
+            "verify",
+            "reach",
+            str(tree),
+            "--env",
+            "MountainCarContinuous-v0",
+            "--box",
+            "-0.5:-0.4999,0:0",
+            "--goal",
+            "--budget",
+            "20",
+            "--out",
+            str(out),
+        ]
+    )
+    printed = capsys.readouterr().out
+    assert code == 0, printed
+    assert "proved   100.00000 % of the length" in printed
+    data = json.loads((out / "reach.json").read_text(encoding="utf-8"))
+    assert data["format"] == "romanesco.reach/1" and data["proved_fraction"] == 1.0
+    assert data["box"] == {"lo": [-0.5, 0.0], "hi": [-0.4999, 0.0]}
+    for box in data["boxes"]:
+        assert set(box) >= {"lo", "hi", "verdict", "counterexample"}
+        assert box["verdict"] == "proved" and box["counterexample"] is None
+    # Floats are exact: the sub-boxes' bounds tile the box to the last bit.
+    assert data["boxes"][0]["lo"][0] == -0.5 and data["boxes"][-1]["hi"][0] == -0.4999
+    assert (out / "reach.txt").read_text(encoding="utf-8") in printed
+    assert (out / "reach.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_a_refuted_box_exits_1_and_prints_the_counterexample(
+    tree: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    code = main(
+        [
+            "verify",
+            "reach",
+            str(tree),
+            "--env",
+            "MountainCarContinuous-v0",
+            "--box=-0.6:-0.59,0:0",
+            "--goal",
+            "--horizon",
+            "50",
+            "--budget",
+            "5",
+            "--out",
+            str(out),
+        ]
+    )
+    printed = capsys.readouterr().out
+    assert code == 1
+    assert "counterexamples (exact rollouts, replayed):" in printed
+    assert "does not reach the goal within 50 actions" in printed
+    data = json.loads((out / "reach.json").read_text(encoding="utf-8"))
+    refuted = [box for box in data["boxes"] if box["verdict"] == "refuted"]
+    assert refuted and all(len(box["counterexample"]) == 2 for box in refuted)
+    assert data["proved_fraction"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--env", "Acrobot-v1", "--box", "0:1,0:0", "--goal"], "--env: verify reach supports"),
+        (["--env", "Pendulum-v1", "--box", "0:1,0:0", "--goal"], "--goal: Pendulum-v1 has no goal"),
+        (
+            ["--env", "broccoli/mcc", "--box", "0:1", "--goal"],
+            "--box: broccoli/mcc has 2 state variables",
+        ),
+        (
+            ["--env", "broccoli/mcc", "--box", "0;1,0:0", "--goal"],
+            "--box: each range must be LO:HI, got '0;1'",
+        ),
+        (
+            ["--env", "broccoli/mcc", "--box", "a:1,0:0", "--goal"],
+            "--box: LO and HI must be numbers, got 'a:1'",
+        ),
+        (
+            ["--env", "broccoli/mcc", "--box", "1:0,0:0", "--goal"],
+            "--box: each range needs finite LO <= HI, got '1:0'",
+        ),
+        (
+            ["--env", "broccoli/mcc", "--box", "0:1,0:0", "--safe", "position >"],
+            "--safe: expected a feature name",
+        ),
+        (
+            ["--env", "broccoli/mcc", "--box", "0:1,0:0", "--goal", "--budget", "-3"],
+            "--budget must be a number of seconds > 0, got '-3'",
+        ),
+        (
+            ["--env", "broccoli/mcc", "--box", "0:1,0:0", "--goal", "--horizon", "x"],
+            "--horizon must be a whole number, got 'x'",
+        ),
+        (
+            ["--env", "broccoli/mcc", "--box", "0:1,0:0"],
+            "one of the arguments --goal --safe is required",
+        ),
+    ],
+)
+def test_bad_input_exits_2_naming_the_parameter_and_writes_nothing(
+    tree: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    arguments: list[str],
+    message: str,
+) -> None:
+    out = tmp_path / "out"
+    try:
+        code = main(["verify", "reach", str(tree), *arguments, "--out", str(out)])
+    except SystemExit as exit_:  # argparse's own errors
+        code = exit_.code  # type: ignore[assignment]
+    assert code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_missing_tree_file_is_named(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(
+        [
+            "verify",
+            "reach",
+            str(tmp_path / "none.json"),
+            "--env",
+            "broccoli/mcc",
+            "--box",
+            "0:1,0:0",
+            "--goal",
+            "--out",
+            str(tmp_path / "out"),
+        ]
+    )
+    assert code == 2 and "none.json" in capsys.readouterr().err
