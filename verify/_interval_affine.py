@@ -58,6 +58,7 @@ __all__ = [
     "div",
     "div_const",
     "hull",
+    "join",
     "mul",
     "mul_const",
     "renormalise",
@@ -377,3 +378,27 @@ def renormalise(state: list[Affine], *, keep: int, most: int) -> list[Affine]:
     fresh = np.diag(errors)[:, [row for row, error in enumerate(errors) if error > 0.0]]
     matrix = np.hstack([matrix, fresh])
     return [Affine(form.center, matrix[row].copy(), 0.0) for row, form in enumerate(state)]
+
+
+def join(first: list[Affine], second: list[Affine]) -> list[Affine]:
+    """One set containing both sets of states (of the same shared symbols).
+
+    With a fresh symbol ``d`` shared by every variable, each form becomes
+    ``(x + y)/2 + d (cx - cy)/2``: ``d = 1`` gives the first set's value and
+    ``d = -1`` the second's, up to ``sum |a_i - b_i| / 2`` (the coefficients'
+    difference, which a product with ``d`` would need) and the larger private
+    error, both added to the error.
+    """
+    n = max(form.coeffs.shape[0] for form in first + second)
+    joined = []
+    for x, y in zip(first, second, strict=True):
+        a, b = (
+            np.pad(x.coeffs, (0, n - x.coeffs.shape[0])),
+            np.pad(y.coeffs, (0, n - y.coeffs.shape[0])),
+        )
+        center = (x.center + y.center) / 2.0
+        coeffs = np.append((a + b) / 2.0, (x.center - y.center) / 2.0)
+        spread = float(np.abs(a - b).sum()) * (1.0 + 2.0**-40) / 2.0
+        error = upper_sum(_rounding(center, coeffs), up(spread), max(x.error, y.error))
+        joined.append(Affine(center, coeffs, error))
+    return joined

@@ -52,7 +52,7 @@ from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.tree import Leaf, Node, TreeDocument
 
-from ._interval_affine import Affine, renormalise
+from ._interval_affine import Affine, join, renormalise
 from .property import Formula
 from .reach_models import MODELS, Bounds, ReachModel, State
 from .reach_safe import parse_safe, safe_holds, safe_over
@@ -458,7 +458,7 @@ def _prove(
                     if not (terminated is True and not problem.fails_on_termination):
                         successors.append(after)
             if len(successors) > _MAX_SETS:
-                return f"more than {_MAX_SETS} forks at step {step + 1}"
+                successors = _merged(successors, model.scales, _MAX_SETS // 2)
             for current in successors:
                 for x, scale in zip(current, model.scales, strict=False):
                     if x.radius() > _TOO_WIDE * scale:
@@ -469,6 +469,23 @@ def _prove(
     if problem.goal and frontier:
         return f"may not reach the goal within {problem.horizon} actions"
     return None
+
+
+def _merged(sets: list[State], scales: tuple[float, ...], most: int) -> list[State]:
+    """Join the closest sets (centers, relative to the scales) until at most ``most`` remain."""
+    sets = list(sets)
+    while len(sets) > most:
+        best = (math.inf, 0, 1)
+        for i, j in itertools.combinations(range(len(sets)), 2):
+            distance = sum(
+                abs(x.center - y.center) / scale
+                for x, y, scale in zip(sets[i], sets[j], scales, strict=False)
+            )
+            best = min(best, (distance, i, j))
+        _, i, j = best
+        merged = join(sets[i], sets[j])
+        sets = [s for k, s in enumerate(sets) if k not in (i, j)] + [merged]
+    return sets
 
 
 def _admit(problem: _Problem, state: State, terminated: bool | None, step: int) -> str | None:

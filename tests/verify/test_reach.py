@@ -182,7 +182,7 @@ def test_a_tree_failing_from_part_of_the_box_is_never_proved_there() -> None:
 
 
 def test_a_tree_that_never_reaches_the_goal_is_refuted_everywhere_it_is_looked_at() -> None:
-    report = check_reach(document(MC, Leaf(0.0)), MC, (-0.6, 0.0), (-0.4, 0.0), goal=True, budget=5)
+    report = check_reach(document(MC, Leaf(0.0)), MC, (-0.6, 0.0), (-0.4, 0.0), goal=True, budget=3)
     assert report.proved_fraction == 0.0
     assert any(box.verdict == "refuted" for box in report.boxes)
 

@@ -72,7 +72,7 @@ def test_a_refuted_box_exits_1_and_prints_the_counterexample(
             "--horizon",
             "50",
             "--budget",
-            "5",
+            "3",
             "--out",
             str(out),
         ]

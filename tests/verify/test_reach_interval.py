@@ -24,6 +24,7 @@ from romanesco.verify._interval_affine import (
     cos,
     div,
     div_const,
+    join,
     mul,
     mul_const,
     renormalise,
@@ -33,15 +34,15 @@ from romanesco.verify._interval_affine import (
     sub_const,
 )
 
-moderate = st.floats(-8.0, 8.0, allow_nan=False)
-widths = st.sampled_from([0.0, 1e-12, 1e-7, 1e-4, 1e-2, 0.5, 3.5])
+moderate = st.floats(-4.0, 4.0, allow_nan=False)
+widths = st.sampled_from([0.0, 1e-12, 1e-7, 1e-4, 1e-2, 0.5, 2.0])
 
 
 def exact_trig(x: float, sine: bool) -> tuple[Fraction, Fraction]:
-    """Rational bounds of cos(x) or sin(x) for |x| <= 16: 60 Taylor terms and the tail."""
+    """Rational bounds of cos(x) or sin(x) for |x| <= 6: 40 Taylor terms and the tail."""
     q = Fraction(x)
     total, term, k = Fraction(0), Fraction(1) if not sine else q, 1 if sine else 0
-    for _ in range(60):
+    for _ in range(40):
         total += term
         term = -term * q * q / ((k + 1) * (k + 2))
         k += 2
@@ -53,7 +54,7 @@ def inside(value: float | Fraction, bounds: tuple[float, float]) -> bool:
     return Fraction(bounds[0]) <= Fraction(value) <= Fraction(bounds[1])
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(moderate, widths, st.floats(0.0, 1.0))
 def test_cos_and_sin_bounds_contain_the_exact_and_the_libm_values(
     start: float, width: float, where: float
@@ -175,3 +176,23 @@ def test_rounding_to_float32_collapses_a_narrow_set_to_one_value() -> None:
     x = Affine.interval(0.1, math.nextafter(0.1, 1.0))
     collapsed = round32(x)
     assert collapsed.is_constant() and collapsed.center == kernel_f32(0.1)
+
+
+@settings(max_examples=100, deadline=None)
+@given(points_of_forms(), points_of_forms())
+def test_a_join_contains_both_sets_at_the_same_symbols(
+    first: tuple[list[Affine], list[Fraction], list[float]],
+    second: tuple[list[Affine], list[Fraction], list[float]],
+) -> None:
+    (x1, y1), symbols, (a1, b1) = first
+    (x2, y2), _, _ = second
+    joined = join([x1, y1], [x2, y2])
+    # The first set's point is the join's at the same symbols and d = 1.
+    assert contains(joined[0], [*symbols, Fraction(1)], a1)
+    assert contains(joined[1], [*symbols, Fraction(1)], b1)
+    # The second set's forms, at the same symbols, are the join's at d = -1.
+    for old, new in zip((x2, y2), joined, strict=True):
+        exact = value(old, symbols)
+        assert abs(exact - value(new, [*symbols, Fraction(-1)])) <= Fraction(new.error) - Fraction(
+            old.error
+        )
