@@ -191,6 +191,12 @@ class ReachReport:
             lines.append("unknown boxes, why the proof stopped:")
             for reason, count in sorted(reasons.items(), key=lambda item: -item[1]):
                 lines.append(f"  {count} x {reason}")
+            hull = ", ".join(
+                f"{self.state_variables[i]} in [{min(b.lo[i] for b in unknown)!r}, "
+                f"{max(b.hi[i] for b in unknown)!r}]"
+                for i in dims
+            )
+            lines.append(f"  all of them within {hull}")
         return "\n".join(lines) + "\n"
 
 

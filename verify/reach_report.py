@@ -23,7 +23,11 @@ COLOURS = {"proved": "#2e8b57", "refuted": "#c0392b", "unknown": "#b0b0b0"}
 
 
 def reach_png(report: ReachReport) -> bytes:
-    """A map of the initial box coloured by verdict (two widest dimensions, or a bar in 1-D)."""
+    """A map of the initial box coloured by verdict (two widest dimensions, or a bar in 1-D).
+
+    Boxes that are not proved are drawn at least 0.3 % of an axis wide, so
+    that a tiny unknown or refuted region still shows.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -34,15 +38,22 @@ def reach_png(report: ReachReport) -> bytes:
     dims = [i for i in range(len(report.lo)) if report.lo[i] < report.hi[i]]
     dims.sort(key=lambda i: -(report.hi[i] - report.lo[i]))
     figure, axes = pyplot.subplots(figsize=(8, 2.4 if len(dims) < 2 else 6))
-    for box in report.boxes:
+    # Proved boxes first; the others on top, at least 0.3 % of an axis wide so they show.
+    ordered = sorted(report.boxes, key=lambda box: box.verdict != "proved")
+    for box in ordered:
         colour = COLOURS[box.verdict]
-        if len(dims) >= 2:
-            x, y = dims[0], dims[1]
-            xy = (box.lo[x], box.lo[y])
-            size = (box.hi[x] - box.lo[x], box.hi[y] - box.lo[y])
-        elif dims:
-            x = dims[0]
-            xy, size = (box.lo[x], 0.0), (box.hi[x] - box.lo[x], 1.0)
+        spans = []
+        for i in dims[:2]:
+            lo, hi = box.lo[i], box.hi[i]
+            least = 0.003 * (report.hi[i] - report.lo[i]) if box.verdict != "proved" else 0.0
+            if hi - lo < least:
+                middle = lo + (hi - lo) / 2
+                lo, hi = middle - least / 2, middle + least / 2
+            spans.append((lo, hi - lo))
+        if len(spans) == 2:
+            xy, size = (spans[0][0], spans[1][0]), (spans[0][1], spans[1][1])
+        elif spans:
+            xy, size = (spans[0][0], 0.0), (spans[0][1], 1.0)
         else:
             xy, size = (0.0, 0.0), (1.0, 1.0)
         # Boxes thinner than a pixel still show: a zero-width edge in the verdict's colour.
@@ -63,7 +74,7 @@ def reach_png(report: ReachReport) -> bytes:
     extra = f" (projection of {len(dims)} dimensions)" if len(dims) > 2 else ""
     axes.set_title(
         f"{report.env}: {100 * report.proved_fraction:.5f} % proved{extra}"
-        + (f"\n{fixed}" if fixed else ""),
+        " (boxes not proved drawn at least 0.3 % wide)" + (f"\n{fixed}" if fixed else ""),
         fontsize=10,
     )
     axes.legend(
