@@ -4,7 +4,8 @@ The tree is the one ``romanesco synth`` finds with its defaults
 (``MountainCarContinuous-v0``, depth 2, initial states ``gym-seeds:0-9``);
 the initial box is gymnasium's whole start distribution, position in
 [-0.6, -0.4] with velocity 0, and the property is reaching the goal within
-the environment's 999 actions. Prints the proved share and the run time.
+the environment's 999 actions. Prints the proved share and the run times
+and writes them to ``figures.json`` beside the report.
 
     python bench/reach.py [--budget SECONDS]
 """
@@ -17,6 +18,7 @@ import time
 from pathlib import Path
 
 from romanesco import synthesise
+from romanesco._atomic import write_text_atomic
 from romanesco.tree import TreeDocument, write_tree
 from romanesco.verify.reach import check_reach
 from romanesco.verify.reach_report import write_reach
@@ -51,6 +53,7 @@ def main() -> None:
         "proved_fraction": report.proved_fraction,
         "boxes": len(report.boxes),
     }
+    write_text_atomic(OUT / "figures.json", json.dumps(figures, indent=1) + "\n")
     print(report.text(), end="")
     print(json.dumps(figures))
 

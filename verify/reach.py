@@ -11,8 +11,10 @@ a verdict:
     sub-box through the environment as one set of affine forms with outward
     rounding (:mod:`romanesco.verify.reach_models`), forking it where it
     straddles a tree threshold (each fork takes one leaf's action, with the
-    whole set: an over-approximation) and failing when it grows too wide or
-    forks too often.
+    whole set: an over-approximation; cutting an affine set at the threshold
+    would turn it into intervals and cost the correlations that keep it
+    narrow), joining the closest forks when there are more than 32, and
+    failing when a set grows wider than a quarter of a variable's scale.
 ``refuted``
     a concrete initial state of the sub-box (``counterexample``) whose exact
     rollout, with the environment's kernels and the tree IR, fails; it is
