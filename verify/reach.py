@@ -26,16 +26,18 @@ a verdict:
 A sub-box the proof fails on is searched for a counterexample (its center,
 its corners and random points) and bisected along its relatively widest
 dimension: ``[lo, mid]`` and ``[next float after mid, hi]``, disjoint, so
-that a counterexample belongs to one box only. Larger boxes go first, so the
+that a counterexample belongs to one box only; the right half holds every
+float of ``(mid, hi]`` and is measured so, so the shares add up to 1. Larger boxes go first, so the
 map is refined evenly while the budget lasts.
 
 Examples
 --------
 >>> from romanesco.tree import Leaf, Split, TreeDocument
->>> tree = TreeDocument(Split(1, 0.0, Leaf(-1.0), Leaf(1.0)), ("position", "velocity"))
->>> report = check_reach(tree, "broccoli/mcc", (-0.52, 0.0), (-0.5, 0.0), goal=True, budget=20)
->>> report.proved_fraction
-1.0
+>>> root = Split(1, 0.0, Leaf(0.0), Split(0, -0.12, Leaf(1.0), Leaf(0.0)))
+>>> tree = TreeDocument(root, ("position", "velocity"))
+>>> report = check_reach(tree, "broccoli/mcc", (-0.52, 0.0), (-0.5, 0.0), goal=True, budget=60)
+>>> round(report.proved_fraction, 12), [box.verdict for box in report.boxes]
+(1.0, ['proved', 'proved'])
 """
 
 from __future__ import annotations
@@ -286,11 +288,11 @@ def check_reach(
             known = _search(problem, box_lo, box_hi, rng)
         splittable = _splittable(box_lo, box_hi, dims)
         if splittable and (known is None or depth < _REFUTE_DEPTH) and reason != "budget ran out":
-            for child_lo, child_hi in _halves(problem, box_lo, box_hi, dims):
+            for child_lo, child_hi, part in _halves(problem, box_lo, box_hi, dims):
                 inside = known is not None and all(
                     a <= v <= b for a, v, b in zip(child_lo, known, child_hi, strict=True)
                 )
-                child_share = share * _relative(child_lo, child_hi, box_lo, box_hi, dims)
+                child_share = share * part
                 entry = (-child_share, next(counter), child_lo, child_hi, depth + 1)
                 heapq.heappush(queue, (*entry, known if inside else None))
             continue
@@ -375,22 +377,9 @@ def _splittable(lo: tuple[float, ...], hi: tuple[float, ...], dims: list[int]) -
     return any(math.nextafter(lo[i], math.inf) < hi[i] for i in dims)
 
 
-def _relative(
-    lo: tuple[float, ...],
-    hi: tuple[float, ...],
-    outer_lo: tuple[float, ...],
-    outer_hi: tuple[float, ...],
-    dims: list[int],
-) -> float:
-    share = 1.0
-    for i in dims:
-        share *= (hi[i] - lo[i]) / (outer_hi[i] - outer_lo[i])
-    return share
-
-
 def _halves(
     problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], dims: list[int]
-) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+) -> list[tuple[tuple[float, ...], tuple[float, ...], float]]:
     def width(i: int) -> float:
         if math.nextafter(lo[i], math.inf) >= hi[i]:
             return -1.0
@@ -402,7 +391,10 @@ def _halves(
     left_hi[axis] = mid
     right_lo = list(lo)
     right_lo[axis] = math.nextafter(mid, math.inf)
-    return [(lo, tuple(left_hi)), (tuple(right_lo), hi)]
+    # The right half holds every float of (mid, hi]: it is measured from mid, so
+    # that the halves' shares add up to the parent's.
+    left = (mid - lo[axis]) / (hi[axis] - lo[axis])
+    return [(lo, tuple(left_hi), left), (tuple(right_lo), hi, 1.0 - left)]
 
 
 def _actions(node: Node, observation: list[Bounds]) -> list[float]:

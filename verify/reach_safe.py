@@ -12,7 +12,7 @@ Examples
 >>> formula = parse_safe("position >= -1.2 and velocity < 0.07", names)
 >>> safe_holds(formula, (-0.5, 0.0))
 True
->>> safe_over(formula, [(-0.5, -0.4), (-0.08, 0.0)]) is None
+>>> safe_over(formula, [(-0.5, -0.4), (0.0, 0.08)]) is None
 True
 """
 
