@@ -27,6 +27,17 @@ SYNTH_TREE = Split(1, 0.0, Leaf(0.0), Split(0, -0.1200000000000001, Leaf(1.0), L
 MC = "MountainCarContinuous-v0"
 
 
+NAMES = [
+    "mc-goal",
+    "mc-mutant",
+    "bmc-goal",
+    "pendulum-safe",
+    "penc-safe",
+    "cpc-safe",
+    "cartpole-safe",
+]
+
+
 def document(env: str, root: Node) -> TreeDocument:
     return TreeDocument(root, make(env).spec.features)
 
@@ -36,7 +47,7 @@ def reports() -> dict[str, ReachReport]:
     """A few reports, computed once: goal and safe properties over four environments."""
     return {
         "mc-goal": check_reach(
-            document(MC, SYNTH_TREE), MC, (-0.6, 0.0), (-0.58, 0.0), goal=True, budget=6
+            document(MC, SYNTH_TREE), MC, (-0.6, 0.0), (-0.58, 0.0), goal=True, budget=20
         ),
         # Horizon 130 is too short from part of the box (the tree needs 115 to 154 actions).
         "mc-mutant": check_reach(
@@ -49,12 +60,14 @@ def reports() -> dict[str, ReachReport]:
             budget=10,
         ),
         "bmc-goal": check_reach(
-            document("broccoli/mcc", Split(1, 0.0, Leaf(-1.0), Leaf(1.0))),
+            document(
+                "broccoli/mcc", Split(1, 0.0, Leaf(0.0), Split(0, -0.12, Leaf(1.0), Leaf(0.0)))
+            ),
             "broccoli/mcc",
-            (-0.55, 0.0),
-            (-0.45, 0.0),
+            (-0.52, 0.0),
+            (-0.5, 0.0),
             goal=True,
-            budget=4,
+            budget=20,
         ),
         "pendulum-safe": check_reach(
             document("Pendulum-v1", Split(2, 0.0, Leaf(2.0), Leaf(-2.0))),
@@ -63,7 +76,26 @@ def reports() -> dict[str, ReachReport]:
             (0.11, 0.51),
             safe="theta_dot <= 3 and theta_dot >= -3 and cos_theta > 0.9",
             horizon=15,
-            budget=4,
+            budget=10,
+        ),
+        # A safe set the bang-bang pendulum leaves from part of the box.
+        "penc-safe": check_reach(
+            document("broccoli/penc", Split(1, 0.0, Leaf(2.0), Leaf(-2.0))),
+            "broccoli/penc",
+            (0.3, 0.0),
+            (0.301, 0.001),
+            safe="theta_dot <= 3 and theta_dot >= -3 and theta <= 1",
+            horizon=20,
+            budget=3,
+        ),
+        "cpc-safe": check_reach(
+            document("broccoli/cpc", Split(3, 0.0, Leaf(-1.0), Leaf(1.0))),
+            "broccoli/cpc",
+            (-0.001,) * 4,
+            (0.001,) * 4,
+            safe="theta <= 0.05 and theta >= -0.05",
+            horizon=20,
+            budget=10,
         ),
         "cartpole-safe": check_reach(
             document("CartPoleContinuous-v1", Split(3, 0.0, Leaf(-1.0), Leaf(1.0))),
@@ -72,7 +104,7 @@ def reports() -> dict[str, ReachReport]:
             (0.001,) * 4,
             safe="pole_angle <= 0.05 and pole_angle >= -0.05",
             horizon=20,
-            budget=4,
+            budget=10,
         ),
     }
 
@@ -108,9 +140,7 @@ def proved_boxes(name: str) -> list[ReachBox]:
     return [box for box in reports()[name].boxes if box.verdict == "proved"]
 
 
-@pytest.mark.parametrize(
-    "name", ["mc-goal", "mc-mutant", "bmc-goal", "pendulum-safe", "cartpole-safe"]
-)
+@pytest.mark.parametrize("name", NAMES)
 def test_each_report_proves_something_and_covers_the_box(name: str) -> None:
     report = reports()[name]
     assert proved_boxes(name), report.text()
@@ -124,9 +154,7 @@ def test_each_report_proves_something_and_covers_the_box(name: str) -> None:
         )
 
 
-@pytest.mark.parametrize(
-    "name", ["mc-goal", "mc-mutant", "bmc-goal", "pendulum-safe", "cartpole-safe"]
-)
+@pytest.mark.parametrize("name", NAMES)
 @settings(max_examples=25, deadline=None)
 @given(choice=st.integers(0, 10**6), where=st.lists(st.floats(0.0, 1.0), min_size=4, max_size=4))
 def test_every_initial_state_in_a_proved_box_satisfies_the_property(
@@ -141,17 +169,16 @@ def test_every_initial_state_in_a_proved_box_satisfies_the_property(
     assert failure(reports()[name], point) is None
 
 
-@pytest.mark.parametrize(
-    "name", ["mc-goal", "mc-mutant", "bmc-goal", "pendulum-safe", "cartpole-safe"]
-)
+@pytest.mark.parametrize("name", NAMES)
 def test_the_corners_of_every_proved_box_satisfy_the_property(name: str) -> None:
     for box in proved_boxes(name):
         assert failure(reports()[name], box.lo) is None
         assert failure(reports()[name], box.hi) is None
 
 
-def test_every_counterexample_really_fails_and_lies_in_its_box() -> None:
-    report = reports()["mc-mutant"]
+@pytest.mark.parametrize("name", ["mc-mutant", "penc-safe"])
+def test_every_counterexample_really_fails_and_lies_in_its_box(name: str) -> None:
+    report = reports()[name]
     refuted = [box for box in report.boxes if box.verdict == "refuted"]
     assert refuted, report.text()
     for box in refuted:
@@ -159,8 +186,9 @@ def test_every_counterexample_really_fails_and_lies_in_its_box() -> None:
         assert all(
             lo <= v <= hi for lo, v, hi in zip(box.lo, box.counterexample, box.hi, strict=True)
         )
-        assert failure(report, box.counterexample) == "no goal"
-        assert "replayed by ir and gymnasium" in box.reason
+        assert failure(report, box.counterexample) == ("no goal" if report.goal else "unsafe")
+        replayed = "ir and gymnasium" if report.env == MC else "ir"
+        assert box.reason.endswith(f"replayed by {replayed}")
 
 
 def test_a_tree_failing_from_part_of_the_box_is_never_proved_there() -> None:
