@@ -117,6 +117,7 @@ class ReachReport:
     budget: float
     seconds: float
     boxes: tuple[ReachBox, ...]
+    max_boxes: int | None = None
 
     def share(self, verdict: str) -> float:
         """The share of the initial box's measure with this verdict."""
@@ -147,6 +148,7 @@ class ReachReport:
             "box": {"lo": list(self.lo), "hi": list(self.hi)},
             "property": {"goal": self.goal, "safe": self.safe, "horizon": self.horizon},
             "budget_seconds": self.budget,
+            "max_boxes": self.max_boxes,
             "seconds": self.seconds,
             "proved_fraction": self.proved_fraction,
             "refuted_fraction": self.share("refuted"),
@@ -235,6 +237,7 @@ def check_reach(
     safe: str | None = None,
     horizon: int | None = None,
     budget: float = 60.0,
+    max_boxes: int | None = None,
     seed: int = 0,
 ) -> ReachReport:
     """Prove or refute, box by box, that the tree's rollouts from ``[lo, hi]`` satisfy the property.
@@ -258,10 +261,19 @@ def check_reach(
         Actions per rollout (default: the environment's horizon).
     budget : float
         Seconds to spend; boxes left when it runs out are ``unknown``.
+    max_boxes : int, optional
+        At most this many proof attempts (one per sub-box tried), a budget
+        that, unlike seconds, gives the same report on every machine; boxes
+        left when it runs out are ``unknown``.
     seed : int
         Seed of the random points tried for counterexamples.
     """
     problem = _problem(document, env, lo, hi, goal, safe, horizon, budget)
+    if max_boxes is not None and (
+        isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1
+    ):
+        raise SpecError(f"--max-boxes must be a whole number >= 1, got {max_boxes!r}")
+    attempts = 0
     started = time.monotonic()
     deadline = started + budget
     rng = np.random.default_rng(seed)
@@ -279,8 +291,12 @@ def check_reach(
         if time.monotonic() > deadline and known is None:
             boxes.append(ReachBox(box_lo, box_hi, "unknown", None, "budget ran out", share))
             continue
+        if max_boxes is not None and attempts >= max_boxes and known is None:
+            boxes.append(ReachBox(box_lo, box_hi, "unknown", None, "box limit reached", share))
+            continue
         reason: str | None = "a counterexample inside"
         if known is None:
+            attempts += 1
             reason = _prove(problem, box_lo, box_hi, deadline)
             if reason is None:
                 boxes.append(ReachBox(box_lo, box_hi, "proved", None, "", share))
@@ -315,6 +331,7 @@ def check_reach(
         budget=float(budget),
         seconds=time.monotonic() - started,
         boxes=tuple(boxes),
+        max_boxes=max_boxes,
     )
 
 

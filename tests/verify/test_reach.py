@@ -44,10 +44,14 @@ def document(env: str, root: Node) -> TreeDocument:
 
 @functools.cache
 def reports() -> dict[str, ReachReport]:
-    """A few reports, computed once: goal and safe properties over four environments."""
+    """A few reports, computed once: goal and safe properties over six environments.
+
+    Every report but the mutant's finishes by itself well inside its budget; the
+    mutant's is cut by a box limit, so the reports do not depend on the machine's load.
+    """
     return {
         "mc-goal": check_reach(
-            document(MC, SYNTH_TREE), MC, (-0.6, 0.0), (-0.58, 0.0), goal=True, budget=20
+            document(MC, SYNTH_TREE), MC, (-0.6, 0.0), (-0.58, 0.0), goal=True, budget=600
         ),
         # Horizon 130 is too short from part of the box (the tree needs 115 to 154 actions).
         "mc-mutant": check_reach(
@@ -57,7 +61,8 @@ def reports() -> dict[str, ReachReport]:
             (-0.4, 0.0),
             goal=True,
             horizon=130,
-            budget=10,
+            budget=600,
+            max_boxes=100,  # deterministic: the same boxes however loaded the machine
         ),
         "bmc-goal": check_reach(
             document(
@@ -67,7 +72,7 @@ def reports() -> dict[str, ReachReport]:
             (-0.52, 0.0),
             (-0.5, 0.0),
             goal=True,
-            budget=20,
+            budget=600,
         ),
         "pendulum-safe": check_reach(
             document("Pendulum-v1", Split(2, 0.0, Leaf(2.0), Leaf(-2.0))),
@@ -76,7 +81,7 @@ def reports() -> dict[str, ReachReport]:
             (0.11, 0.51),
             safe="theta_dot <= 3 and theta_dot >= -3 and cos_theta > 0.9",
             horizon=15,
-            budget=10,
+            budget=600,
         ),
         # A safe set the bang-bang pendulum leaves from part of the box.
         "penc-safe": check_reach(
@@ -86,7 +91,7 @@ def reports() -> dict[str, ReachReport]:
             (0.301, 0.001),
             safe="theta_dot <= 3 and theta_dot >= -3 and theta <= 1",
             horizon=20,
-            budget=3,
+            budget=600,
         ),
         "cpc-safe": check_reach(
             document("broccoli/cpc", Split(3, 0.0, Leaf(-1.0), Leaf(1.0))),
@@ -95,7 +100,7 @@ def reports() -> dict[str, ReachReport]:
             (0.001,) * 4,
             safe="theta <= 0.05 and theta >= -0.05",
             horizon=20,
-            budget=10,
+            budget=600,
         ),
         "cartpole-safe": check_reach(
             document("CartPoleContinuous-v1", Split(3, 0.0, Leaf(-1.0), Leaf(1.0))),
@@ -104,7 +109,7 @@ def reports() -> dict[str, ReachReport]:
             (0.001,) * 4,
             safe="pole_angle <= 0.05 and pole_angle >= -0.05",
             horizon=20,
-            budget=10,
+            budget=600,
         ),
     }
 
@@ -210,13 +215,17 @@ def test_a_tree_failing_from_part_of_the_box_is_never_proved_there() -> None:
 
 
 def test_a_tree_that_never_reaches_the_goal_is_refuted_everywhere_it_is_looked_at() -> None:
-    report = check_reach(document(MC, Leaf(0.0)), MC, (-0.6, 0.0), (-0.4, 0.0), goal=True, budget=3)
+    report = check_reach(
+        document(MC, Leaf(0.0)), MC, (-0.6, 0.0), (-0.4, 0.0), goal=True, max_boxes=8, budget=600
+    )
     assert report.proved_fraction == 0.0
     assert any(box.verdict == "refuted" for box in report.boxes)
 
 
 def test_a_degenerate_box_is_measured_by_its_length_and_a_point_by_itself() -> None:
-    point = check_reach(document(MC, SYNTH_TREE), MC, (-0.5, 0.0), (-0.5, 0.0), goal=True, budget=5)
+    point = check_reach(
+        document(MC, SYNTH_TREE), MC, (-0.5, 0.0), (-0.5, 0.0), goal=True, budget=600
+    )
     assert point.proved_fraction == 1.0 and len(point.boxes) == 1
     assert "of the point" in point.text()
     assert "of the length" in reports()["mc-goal"].text()
@@ -236,6 +245,8 @@ def test_a_degenerate_box_is_measured_by_its_length_and_a_point_by_itself() -> N
         ({"safe": "position > 0"}, "exactly one of --goal and --safe"),
         ({"horizon": -1}, "--horizon must be a whole number >= 0, got -1"),
         ({"budget": 0.0}, "--budget must be a number of seconds > 0, got 0.0"),
+        ({"max_boxes": 0}, "--max-boxes must be a whole number >= 1, got 0"),
+        ({"max_boxes": 2.5}, "--max-boxes must be a whole number >= 1, got 2.5"),
     ],
 )
 def test_bad_arguments_name_the_parameter_and_the_value(
@@ -257,3 +268,12 @@ def test_goal_needs_an_environment_with_a_goal_and_safe_a_state_expression() -> 
         check_reach(tree, "Pendulum-v1", (0.0, 0.0), (0.1, 0.0), safe="action > 0")
     with pytest.raises(SpecError, match=r"--safe: unknown feature 'x' .*\n.*\n\s*\^"):
         check_reach(tree, "Pendulum-v1", (0.0, 0.0), (0.1, 0.0), safe="x > 0")
+
+
+def test_a_box_limit_gives_the_same_report_whatever_the_time() -> None:
+    arguments: dict[str, object] = {"goal": True, "horizon": 130, "max_boxes": 12}
+    first = check_reach(document(MC, SYNTH_TREE), MC, (-0.6, 0.0), (-0.4, 0.0), **arguments)
+    again = check_reach(document(MC, SYNTH_TREE), MC, (-0.6, 0.0), (-0.4, 0.0), **arguments)
+    assert [b.to_json() for b in first.boxes] == [b.to_json() for b in again.boxes]
+    assert any(box.reason == "box limit reached" for box in first.boxes)
+    assert first.to_json()["max_boxes"] == 12

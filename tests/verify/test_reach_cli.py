@@ -117,6 +117,10 @@ def test_a_refuted_box_exits_1_and_prints_the_counterexample(
             "--budget must be a number of seconds > 0, got '-3'",
         ),
         (
+            ["--env", "broccoli/mcc", "--box", "0:1,0:0", "--goal", "--max-boxes", "0"],
+            "--max-boxes must be a whole number >= 1, got 0",
+        ),
+        (
             ["--env", "broccoli/mcc", "--box", "0:1,0:0", "--goal", "--horizon", "x"],
             "--horizon must be a whole number, got 'x'",
         ),

@@ -82,6 +82,12 @@ def register_reach(checks: Any) -> None:
         "--budget", type=_seconds, default=60.0, metavar="SECONDS", help="time budget (60)"
     )
     parser.add_argument(
+        "--max-boxes",
+        type=whole_number("--max-boxes"),
+        metavar="N",
+        help="at most N proof attempts, the same on every machine (default: no limit)",
+    )
+    parser.add_argument(
         "--out", default="romanesco-out", metavar="DIR", help="output directory (romanesco-out)"
     )
     parser.set_defaults(run=run_reach)
@@ -102,6 +108,7 @@ def run_reach(args: argparse.Namespace) -> int:
         safe=args.safe,
         horizon=args.horizon,
         budget=args.budget,
+        max_boxes=args.max_boxes,
     )
     try:
         paths = write_reach(report, args.out)
