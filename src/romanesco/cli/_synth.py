@@ -15,9 +15,12 @@ findings go to ``OUT/verify-report.json``; a failed check exits with 1.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
+import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -27,7 +30,10 @@ from romanesco.discretise import DISCRETISERS, CheapTrees, resolve_discretiser
 from romanesco.envs import make
 from romanesco.errors import SpecError
 from romanesco.search import (
+    EXECUTORS,
     ActionSet,
+    Checkpoint,
+    CheckpointWriter,
     Progress,
     Result,
     SearchInterrupted,
@@ -35,6 +41,7 @@ from romanesco.search import (
     search_naive,
     search_pruned,
 )
+from romanesco.search._parallel import AUTO_MIN_TREES
 from romanesco.tree import format_tree
 from romanesco.verify import self_check
 
@@ -91,9 +98,27 @@ def register(commands: Any) -> None:
         "--oracle", action="store_true",
         help="run the reference naive search written for clarity (slow)",
     )  # fmt: skip
+    parser.add_argument("--out", default=None, help=f"output directory (default ./{DEFAULT_OUT})")
     parser.add_argument(
-        "--out", default=DEFAULT_OUT, help=f"output directory (default ./{DEFAULT_OUT})"
-    )
+        "--workers", type=worker_count, default=None,
+        help="processes to search with (default: every core; a space of under "
+        f"{AUTO_MIN_TREES:,} trees runs in this process alone); with --executor ray, "
+        "Ray tasks at a time (default: every CPU of the cluster)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--executor", choices=EXECUTORS, default="process",
+        help="where the shards run: local processes (default) or a Ray cluster "
+        "(ray.init(): RAY_ADDRESS, else a local one; needs the extra dist)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--checkpoint-every", type=seconds("--checkpoint-every"), default=60.0,
+        metavar="SECONDS",
+        help="write OUT/checkpoint this often, and on Ctrl-C (default 60; 0: never)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--resume", default=None, metavar="OUT",
+        help="continue the search checkpointed in OUT (same settings), writing to OUT",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print the result JSON to stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -124,27 +149,42 @@ def run(args: argparse.Namespace) -> int:
             aggregate=args.aggregate,
         )
     except SpecError as error:
-        print(f"romanesco synth: error: {_flagged(str(error))}", file=sys.stderr)
-        return EXIT_USAGE
-    out = Path(args.out)
+        return _usage(_flagged(str(error)))
+    if args.resume is not None and args.out is not None and Path(args.out) != Path(args.resume):
+        return _usage(f"--out must be the --resume directory or absent, got {args.out!r}")
+    out = Path(args.resume or args.out or DEFAULT_OUT)
     if out.exists() and not out.is_dir():
-        print(
-            f"romanesco synth: error: --out must be a directory, got {args.out!r}", file=sys.stderr
-        )
-        return EXIT_USAGE
+        return _usage(f"--out must be a directory, got {str(out)!r}")
+    staged = isinstance(discretiser, CheapTrees) or args.oracle
+    resume = None
+    if args.resume is not None:
+        if staged:
+            return _usage("--resume works with a single pruned search, not --oracle or cheap-trees")
+        try:
+            resume = Checkpoint.read(out)
+            resume.require_config(config)
+        except SpecError as error:
+            return _usage(str(error).replace("resume:", "--resume:", 1))
+    writer = None
+    if args.checkpoint_every > 0 and not staged:
+        writer = CheckpointWriter(out, args.checkpoint_every)
     bar = None if args.quiet else ProgressBar(sys.stderr)
-    search = search_naive if args.oracle else search_pruned
+    options = {"workers": args.workers, "executor": args.executor}
     try:
         if isinstance(discretiser, CheapTrees):
             stage = None if bar is None else bar.set_stage
+            search = search_naive if args.oracle else functools.partial(search_pruned, **options)
             result = discretiser.run(env, config, progress=bar, stage=stage, search=search)
+        elif args.oracle:
+            result = search_naive(env, config, progress=bar)
         else:
-            result = search(env, config, progress=bar)
+            result = search_pruned(
+                env, config, progress=bar, checkpoint=writer, resume=resume, **options
+            )
     except SpecError as error:
         if bar is not None:
             bar.close()
-        print(f"romanesco synth: error: {_flagged(str(error))}", file=sys.stderr)
-        return EXIT_USAGE
+        return _usage(_flagged(str(error)))
     except SearchInterrupted as interrupted:
         if bar is not None:
             bar.close()
@@ -153,13 +193,45 @@ def run(args: argparse.Namespace) -> int:
             return EXIT_INTERRUPTED
         _report(interrupted.result, out, args)
         print("romanesco synth: interrupted; wrote the best tree so far", file=sys.stderr)
+        if writer is not None:
+            print(f"romanesco synth: continue with --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     if bar is not None:
         bar.close()
     _report(result, out, args)
+    if writer is not None:
+        writer.remove()
     if args.no_verify:
         return EXIT_OK
     return _self_check(result, out, sys.stderr if args.json else sys.stdout)
+
+
+def _usage(message: str) -> int:
+    print(f"romanesco synth: error: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def worker_count(text: str) -> int:
+    """``--workers``: a whole number >= 1."""
+    value = whole_number("--workers")(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--workers must be >= 1, got {text!r}")
+    return value
+
+
+def seconds(flag: str) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite number of seconds >= 0, its errors naming ``flag``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number, got {text!r}") from None
+        if not (math.isfinite(value) and value >= 0):
+            raise argparse.ArgumentTypeError(f"{flag} must be >= 0, got {text!r}")
+        return value
+
+    return parse
 
 
 def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
@@ -203,6 +275,8 @@ _FLAGS = {
     "horizon": "--horizon",
     "env": "--env",
     "aggregate": "--aggregate",
+    "workers": "--workers",
+    "executor": "--executor",
 }
 
 

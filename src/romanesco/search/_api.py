@@ -87,6 +87,8 @@ def synthesise(
     aggregate: str = "min",
     naive: bool = False,
     progress: ProgressCallback | None = None,
+    workers: int | None = None,
+    executor: str = "process",
 ) -> Result:
     """Find the optimal tree: the best of depth <= ``depth`` with <= ``max_nodes`` splits.
 
@@ -95,7 +97,12 @@ def synthesise(
     ``initial_states`` to the environment's default; ``horizon`` to its
     horizon (maximum actions per rollout). ``prune=False`` rolls out every
     tree in the compiled kernel; ``naive=True`` runs the reference search
-    written for clarity instead (slow; the oracle).
+    written for clarity instead (slow; the oracle). ``workers`` shards the
+    search over processes (None: every core, or this process alone for a
+    space of fewer than 5 million trees; 1: this process alone), or with
+    ``executor="ray"`` over a Ray cluster (every CPU of it for None); the
+    result is the same tree and score for any number of workers. The naive
+    search ignores both.
 
     Examples
     --------
@@ -118,5 +125,6 @@ def synthesise(
         prune=prune,
         aggregate=aggregate,
     )
-    search = search_naive if naive else search_pruned
-    return search(environment, config, progress=progress)
+    if naive:
+        return search_naive(environment, config, progress=progress)
+    return search_pruned(environment, config, progress=progress, workers=workers, executor=executor)

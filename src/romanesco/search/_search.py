@@ -1,47 +1,36 @@
 """The naive search (the oracle) and the pruned search.
 
 Both walk the canonical order of :mod:`romanesco.search._space` and keep
-the first tree that no later tree beats, so they return the same tree.
+the first tree that no later tree beats, so they return the same tree. The
+pruned search runs in this process or sharded (:mod:`romanesco.search._parallel`),
+and can write checkpoints and resume from them (:mod:`romanesco.search._checkpoint`).
 """
 
 from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from romanesco import __version__
-from romanesco.envs import Environment, KernelEnvironment
-from romanesco.errors import RomanescoError
-from romanesco.search import _kernel
+from romanesco.envs import Environment
+from romanesco.errors import RomanescoError, SpecError
+from romanesco.search import _kernel, _parallel
+from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
+from romanesco.search._parallel import Outcome
+from romanesco.search._problem import Found, Position, Problem, found_from, merge
 from romanesco.search._result import Result, SearchConfig, SearchStats
 from romanesco.search._rollout import aggregate, evaluate, evaluate_block, first_best
 from romanesco.search._space import SearchSpace, Shape
+from romanesco.search._tracker import Prefix, Progress, ProgressCallback, Tracker
 from romanesco.tree import Node, TreeDocument
 
-__all__ = ["Progress", "SearchInterrupted", "search_naive", "search_pruned"]
+__all__ = ["Progress", "ProgressCallback", "SearchInterrupted", "search_naive", "search_pruned"]
 
 # Trees per naive batch: large enough for numpy to pay off, small enough for memory.
 _NAIVE_BATCH = 4096
-# The pruned search returns to Python about this often (seconds), for progress and Ctrl-C.
-_CHUNK_SECONDS = 0.2
-
-
-@dataclass(frozen=True, slots=True)
-class Progress:
-    """A progress report: trees rolled out so far out of the space's size, best score, seconds."""
-
-    trees_considered: int
-    space_size: int
-    best_score: float | None
-    seconds: float
-
-
-ProgressCallback = Callable[[Progress], None]
 
 
 class SearchInterrupted(KeyboardInterrupt):
@@ -123,7 +112,7 @@ def search_naive(
                     progress(Progress(trees, size, best.score, time.perf_counter() - start))
     assert best is not None  # every space holds the single-leaf trees
     stats = SearchStats(trees, trees * len(initial), steps, time.perf_counter() - start)
-    return _result(env, config, best, stats, proven_optimal=True)
+    return _result(env, config, best.tree(), best.goal, best.score, stats, True)
 
 
 def search_pruned(
@@ -132,6 +121,11 @@ def search_pruned(
     *,
     progress: ProgressCallback | None = None,
     scores: list[tuple[bool, float]] | None = None,
+    workers: int | None = 1,
+    executor: str = "process",
+    checkpoint: CheckpointWriter | None = None,
+    resume: Checkpoint | None = None,
+    unit_trees: int | None = None,
 ) -> Result:
     """Broccoli's search with trace-based threshold pruning (``config.prune``).
 
@@ -140,139 +134,117 @@ def search_pruned(
     ``config.prune`` False every tree is rolled out (the paper's naive search,
     compiled). Ctrl-C raises :class:`SearchInterrupted` with the best tree so far.
     ``scores``, if given, receives ``(goal, score)`` of every tree rolled out,
-    in order (for tests of the pruning rules; it needs memory for the whole space).
+    in order (for tests of the pruning rules; it needs memory for the whole
+    space, and one worker).
+
+    ``workers`` shards the search: over this process and ``workers - 1``
+    worker processes (``executor="process"``), or over at most ``workers``
+    Ray tasks at a time (``executor="ray"``). None means every core (every
+    CPU of the Ray cluster), and this process alone for a space of fewer
+    than :data:`romanesco.search._parallel.AUTO_MIN_TREES` trees. Every
+    number of workers returns the same tree and score. ``unit_trees`` is the
+    size of a unit of sharded work in trees before pruning (default: about
+    64 units per worker). ``checkpoint`` writes the finished prefix of the
+    search now and then and on Ctrl-C; ``resume`` continues from such a
+    checkpoint, which must be of this ``config``.
     """
-    space = _space(config)
-    initial = np.ascontiguousarray(config.initial_state_array)
-    grid_values, grid_sizes = config.grid.padded()
-    action_values = np.array(config.actions.values, dtype=np.float64)
-    run, kernels = _kernels(env)
-    incumbent = np.zeros(3)
-    stats = np.zeros(3, dtype=np.int64)
-    size = space.count()
-    recorded = np.zeros((size if scores is not None else 0, 2))
-    best: _Best | None = None
-    start = time.perf_counter()
-    interrupted = False
-    try:
-        for shape in space.shapes:
-            le = np.array(shape.le, dtype=np.int64)
-            gt = np.array(shape.gt, dtype=np.int64)
-            best_codes = np.zeros(1 + shape.size, dtype=np.int64)
-            n_codes = len(action_values) ** shape.n_leaves
-            for features in space.feature_assignments(shape):
-                feature_array = np.array(features, dtype=np.int64)
-                code, chunk = 0, 1
-                while code < n_codes:
-                    stop = min(n_codes, code + chunk)
-                    began = time.perf_counter()
-                    improved = run(
-                        kernels[0], kernels[1], kernels[2], kernels[3],
-                        initial, config.horizon, env.spec.goal, config.aggregate == "mean",
-                        le, gt, feature_array, grid_values, grid_sizes, action_values,
-                        code, stop, config.prune, incumbent, best_codes, stats, recorded,
-                    )  # fmt: skip
-                    if improved:
-                        best = _decode(incumbent, shape, features, best_codes, config)
-                    code = stop
-                    took = time.perf_counter() - began
-                    chunk = max(1, int(chunk * min(4.0, _CHUNK_SECONDS / max(took, 1e-6))))
-                    if progress is not None:
-                        progress(
-                            Progress(
-                                int(stats[_kernel.TREES]),
-                                size,
-                                None if best is None else best.score,
-                                time.perf_counter() - start,
-                            )
-                        )
-    except KeyboardInterrupt:
-        interrupted = True
-    if scores is not None:
-        count = int(stats[_kernel.TREES])
-        scores.extend((bool(goal), float(score)) for goal, score in recorded[:count])
-    totals = SearchStats(
-        int(stats[_kernel.TREES]),
-        int(stats[_kernel.ROLLOUTS]),
-        int(stats[_kernel.STEPS]),
-        time.perf_counter() - start,
+    problem = Problem(env, config)
+    if resume is not None:
+        resume.require_config(config)
+    tracker = Tracker(problem, progress, checkpoint, resume)
+    count = _parallel.resolve_workers(workers, executor, problem, tracker.prefix.position)
+    if scores is not None and (count > 1 or executor != "process"):
+        raise SpecError(
+            f"scores needs workers=1 and executor='process', got workers={workers!r} "
+            f"and executor={executor!r}"
+        )
+    if executor == "process" and count == 1:
+        outcome = _search_here(problem, tracker, scores)
+    else:
+        outcome = _parallel.search_sharded(problem, tracker, count, executor, unit_trees)
+    if outcome.interrupted:
+        tracker.checkpoint()
+    prefix = tracker.prefix
+    trees, rollouts, steps = outcome.extra_stats
+    stats = SearchStats(
+        prefix.trees + trees, prefix.rollouts + rollouts, prefix.steps + steps, tracker.seconds()
     )
-    result = None if best is None else _result(env, config, best, totals, not interrupted)
-    if interrupted:
+    best = merge(prefix.found, outcome.extra_found)
+    result = None
+    if best is not None:
+        tree = problem.tree(best)
+        result = _result(env, config, tree, best.goal, best.score, stats, not outcome.interrupted)
+    if outcome.interrupted:
         raise SearchInterrupted(result)
     assert result is not None  # every space holds the single-leaf trees
     return result
+
+
+def _search_here(
+    problem: Problem, tracker: Tracker, scores: list[tuple[bool, float]] | None
+) -> Outcome:
+    """The search in this process, in canonical order, from the tracker's prefix on."""
+    prefix = tracker.prefix
+    incumbent = np.zeros(3)
+    found: Found | None = prefix.found
+    if found is not None:
+        incumbent[:] = (1.0, float(found.goal), found.score)
+    stats = np.array([prefix.trees, prefix.rollouts, prefix.steps], dtype=np.int64)
+    recorded = np.zeros((problem.size() if scores is not None else 0, 2))
+    try:
+        for block, first in problem.blocks_from(prefix.position):
+            best_codes = np.zeros(1 + block.shape.size, dtype=np.int64)
+            code, chunk = first, 1
+            while code < block.n_codes:
+                stop = min(block.n_codes, code + chunk)
+                began = time.perf_counter()
+                # One process: the incumbent is the bound (the best tree so far).
+                improved = problem.run(
+                    block, code, stop, incumbent, best_codes, stats, recorded, incumbent
+                )
+                if improved:
+                    found = found_from(incumbent, block, best_codes)
+                code = stop
+                chunk = _parallel.next_chunk(chunk, time.perf_counter() - began)
+                tracker.advance(
+                    Prefix(Position(block.index, code), found, *(int(v) for v in stats))
+                )
+                tracker.tick()
+    except KeyboardInterrupt:
+        return Outcome(True)
+    finally:
+        if scores is not None:
+            count = int(stats[_kernel.TREES])
+            scores.extend(
+                (bool(goal), float(score)) for goal, score in recorded[prefix.trees : count]
+            )
+    return Outcome(False)
 
 
 def _space(config: SearchConfig) -> SearchSpace:
     return SearchSpace(config.grid, config.actions, config.depth, config.max_nodes)
 
 
-def _decode(
-    incumbent: np.ndarray,
-    shape: Shape,
-    features: tuple[int, ...],
-    codes: np.ndarray,
-    config: SearchConfig,
-) -> _Best:
-    n_actions = len(config.actions.values)
-    rest = int(codes[0])
-    digits = []
-    for _ in range(shape.n_leaves):
-        digits.append(rest % n_actions)
-        rest //= n_actions
-    actions = tuple(config.actions.values[d] for d in reversed(digits))
-    thresholds = tuple(
-        config.grid.thresholds[f][int(i)] for f, i in zip(features, codes[1:], strict=True)
-    )
-    return _Best(
-        bool(incumbent[_kernel.BEST_GOAL]),
-        float(incumbent[_kernel.BEST_SCORE]),
-        shape,
-        features,
-        thresholds,
-        actions,
-    )
-
-
-def _kernels(env: Environment) -> tuple[Callable[..., bool], tuple[Any, Any, Any, Any]]:
-    """The kernel to run and its environment arguments (step, observe, start, params)."""
-    if isinstance(env, KernelEnvironment):
-        kernels = env.kernels()
-        run = _kernel.search_block_compiled if kernels.compiled else _kernel.search_block
-        return run, (kernels.step_one, kernels.observe_one, kernels.start_one, env.params)
-
-    def step_one(state: np.ndarray, action: float, params: Any, out: np.ndarray) -> Any:
-        step = env.step(state[None, :], np.array([action]))
-        out[:] = step.states[0]
-        return float(step.rewards[0]), bool(step.terminated[0])
-
-    def observe_one(state: np.ndarray, params: Any, out: np.ndarray) -> None:
-        out[:] = env.observe(state[None, :])[0]
-
-    def start_one(state: np.ndarray, params: Any) -> Any:
-        returns, terminated = env.start(state[None, :])
-        return float(returns[0]), bool(terminated[0])
-
-    return _kernel.search_block, (step_one, observe_one, start_one, None)
-
-
 def _result(
-    env: Environment, config: SearchConfig, best: _Best, stats: SearchStats, proven_optimal: bool
+    env: Environment,
+    config: SearchConfig,
+    tree: Node,
+    kernel_goal: bool,
+    kernel_score: float,
+    stats: SearchStats,
+    proven_optimal: bool,
 ) -> Result:
-    tree = best.tree()
     # Roll the winner out again with the reference rollout: the kernel's score must match.
     check = evaluate(env, [tree], config.initial_state_array, config.horizon)
     returns = tuple(float(r) for r in check.returns[0])
     reached = tuple(bool(t) and env.spec.goal for t in check.terminated[0])
     score = aggregate(check.returns[0], config.aggregate == "mean")
     goal = all(reached) and env.spec.goal
-    if not (
-        goal == best.goal and (score == best.score or (score != score and best.score != best.score))
-    ):
+    same_score = score == kernel_score or (score != score and kernel_score != kernel_score)
+    if not (goal == kernel_goal and same_score):
         raise RomanescoError(
-            f"internal error: the search scored its best tree {best.score!r} "
-            f"(goal {best.goal}) but a fresh rollout gives {score!r} (goal {goal})"
+            f"internal error: the search scored its best tree {kernel_score!r} "
+            f"(goal {kernel_goal}) but a fresh rollout gives {score!r} (goal {goal})"
         )
     return Result(
         config=config,

@@ -1,0 +1,390 @@
+"""The pruned search sharded over processes or a Ray cluster.
+
+The rest of the canonical order is cut into units (:meth:`Problem.plan`:
+ranges of leaf-action codes of one block, about 64 per worker, so that the
+work balances). Idle workers take the next unit (dynamic scheduling). Each
+unit is searched with its own incumbent, so within a unit the first best
+tree wins as in the sequential search; the results are then merged in
+canonical order, a later unit's tree winning only if strictly better. That
+is exactly the sequential search's tree, score and (trees rolled out being
+independent of the incumbent) stats.
+
+The workers share a *bound*, ``(have, goal, score)``: the best score any
+unit has found so far. A pruning rule may skip trees that cannot reach it
+(``>= bound``: a tree that ties it may still come first in canonical
+order); it never stands in for a unit's incumbent.
+
+``executor="process"``: this process works too, on units of its own
+between looking after the others, so ``workers=N`` starts ``N - 1``
+processes (from a fork server, else spawned: never forked from this
+process, whose numba state a fork could break). Each started process
+imports romanesco and compiles the kernel for its environment before its
+first unit, about 2-4 s. ``executor="ray"`` runs units as Ray tasks
+(``pip install 'romanesco[dist]'``), on the cluster ``ray.init()`` joins
+(``RAY_ADDRESS``) or a local one; each task gets the bound known when it
+was submitted.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import time
+from collections import deque
+from collections.abc import Iterable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from romanesco.envs import ENVIRONMENTS, Environment, make
+from romanesco.errors import SpecError
+from romanesco.search import _kernel
+from romanesco.search._checkpoint import config_digest
+from romanesco.search._problem import (
+    Found,
+    Position,
+    Problem,
+    Unit,
+    UnitResult,
+    found_from,
+    merge,
+)
+from romanesco.search._result import SearchConfig
+from romanesco.search._tracker import Tracker
+
+__all__ = [
+    "AUTO_MIN_TREES",
+    "EXECUTORS",
+    "Outcome",
+    "cpu_count",
+    "next_chunk",
+    "resolve_workers",
+    "search_sharded",
+]
+
+EXECUTORS = ("process", "ray")
+#: ``workers=None`` searches spaces of fewer trees (before pruning) in this process alone:
+#: starting and compiling worker processes would cost more than they save.
+AUTO_MIN_TREES = 5_000_000
+_UNITS_PER_WORKER = 64
+_MAX_UNIT_TREES = 2_000_000
+# Units queued per worker process, so that none waits for the next.
+_QUEUED_PER_WORKER = 2
+# How often (seconds) the coordinating loop looks up when it has no unit of its own.
+_POLL_SECONDS = 0.1
+# A unit's chunks in this process take about this long (seconds), for progress and Ctrl-C.
+_CHUNK_SECONDS = 0.2
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    """How a search ended: Ctrl-C or not, and the work done past the tracker's prefix.
+
+    ``extra_found`` and ``extra_stats`` are the first best tree and the
+    stats of units finished (or partly searched) beyond the finished prefix;
+    only an interrupted search leaves any.
+    """
+
+    interrupted: bool
+    extra_found: Found | None = None
+    extra_stats: tuple[int, int, int] = (0, 0, 0)
+
+
+def cpu_count() -> int:
+    """The cores this process may run on."""
+    count = getattr(os, "process_cpu_count", None)
+    if count is not None:  # Python 3.13
+        return max(1, count() or 1)
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def next_chunk(chunk: int, seconds: float) -> int:
+    """The next chunk of codes: scaled toward :data:`_CHUNK_SECONDS`, at most 4 times larger."""
+    return max(1, int(chunk * min(4.0, _CHUNK_SECONDS / max(seconds, 1e-6))))
+
+
+def _shardable(env: Environment) -> bool:
+    """Whether a worker can rebuild ``env`` from its ID (a built-in environment)."""
+    return type(env) is ENVIRONMENTS.get(env.spec.id)
+
+
+def resolve_workers(
+    workers: int | None, executor: str, problem: Problem, position: Position
+) -> int:
+    """The number of workers to run; 0 for Ray's default (every CPU of the cluster)."""
+    if executor not in EXECUTORS:
+        raise SpecError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise SpecError(f"workers must be an integer >= 1 or None (every core), got {workers!r}")
+    shardable = _shardable(problem.env)
+    if executor == "ray" or (workers is not None and workers > 1):
+        if not shardable:
+            raise SpecError(
+                f"workers > 1 and executor 'ray' need a built-in environment (one of "
+                f"{', '.join(ENVIRONMENTS)}), got {problem.env!r}"
+            )
+        return 0 if workers is None else workers
+    if workers is None:
+        if not shardable or problem.trees_from(position) < AUTO_MIN_TREES:
+            return 1
+        return cpu_count()
+    return workers
+
+
+def search_sharded(
+    problem: Problem, tracker: Tracker, workers: int, executor: str, unit_trees: int | None
+) -> Outcome:
+    """Search the rest of the space (after the tracker's prefix) sharded over ``workers``."""
+    if unit_trees is not None and (
+        isinstance(unit_trees, bool) or not isinstance(unit_trees, int) or unit_trees < 1
+    ):
+        raise SpecError(f"unit_trees must be an integer >= 1, got {unit_trees!r}")
+    if executor == "ray":
+        return _search_ray(problem, tracker, workers, unit_trees)
+    return _search_processes(problem, tracker, workers, unit_trees)
+
+
+def _plan(problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None) -> list[Unit]:
+    position = tracker.prefix.position
+    if unit_trees is None:
+        share = problem.trees_from(position) // (workers * _UNITS_PER_WORKER)
+        unit_trees = min(_MAX_UNIT_TREES, max(1, share))
+    return problem.plan(position, unit_trees)
+
+
+class _Merger:
+    """Unit results in, the tracker's prefix advanced in canonical order."""
+
+    def __init__(self, tracker: Tracker, units: list[Unit]) -> None:
+        self.tracker = tracker
+        self.units = units
+        self.queue = deque(units)
+        self.waiting: dict[int, UnitResult] = {}
+        self.next = 0
+
+    @property
+    def finished(self) -> bool:
+        return self.next == len(self.units)
+
+    def add(self, result: UnitResult) -> None:
+        self.waiting[result.unit] = result
+        while self.next in self.waiting:
+            self.tracker.add(self.units[self.next].end, self.waiting.pop(self.next))
+            self.next += 1
+
+    def beyond(
+        self, partial: Iterable[UnitResult] = ()
+    ) -> tuple[Found | None, tuple[int, int, int]]:
+        """The first best tree and the stats of the results past the prefix, and ``partial``."""
+        results = sorted([*self.waiting.values(), *partial], key=lambda r: r.unit)
+        found = None
+        for result in results:
+            found = merge(found, result.found)
+        stats = (
+            sum(r.trees for r in results),
+            sum(r.rollouts for r in results),
+            sum(r.steps for r in results),
+        )
+        return found, stats
+
+    def tick(self, partial: Iterable[UnitResult] = ()) -> None:
+        found, stats = self.beyond(partial)
+        self.tracker.tick(stats[0], found)
+
+    def interrupted(self, partial: Iterable[UnitResult] = ()) -> Outcome:
+        found, stats = self.beyond(partial)
+        return Outcome(True, found, stats)
+
+
+# The shared bound: a shared array (have, goal, score) with its lock.
+_Bound = Any
+
+
+def _offer(bound: _Bound, found: Found | None) -> None:
+    """Raise the shared bound to ``found`` if it is better."""
+    if found is None:
+        return
+    with bound.get_lock():
+        if bound[0] == 0.0 or _kernel.better(found.goal, found.score, bound[1] != 0.0, bound[2]):
+            bound[0], bound[1], bound[2] = 1.0, float(found.goal), found.score
+
+
+def _snapshot(bound: _Bound) -> np.ndarray:
+    """A private copy of the bound for one kernel call (no torn reads)."""
+    with bound.get_lock():
+        return np.array(bound[:], dtype=np.float64)
+
+
+class _LocalUnit:
+    """A unit this process searches in chunks, between looking after the workers."""
+
+    def __init__(self, problem: Problem, unit: Unit) -> None:
+        self.problem = problem
+        self.unit = unit
+        self.code = unit.start
+        self.chunk = 1
+        self.incumbent = np.zeros(3)
+        self.best_codes = np.zeros(1 + unit.block.shape.size, dtype=np.int64)
+        self.stats = np.zeros(3, dtype=np.int64)
+        self.found: Found | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.code >= self.unit.stop
+
+    def step(self, bound: _Bound) -> None:
+        stop = min(self.unit.stop, self.code + self.chunk)
+        began = time.perf_counter()
+        improved = self.problem.run(
+            self.unit.block, self.code, stop, self.incumbent, self.best_codes, self.stats,
+            np.zeros((0, 2)), _snapshot(bound),
+        )  # fmt: skip
+        self.chunk = next_chunk(self.chunk, time.perf_counter() - began)
+        self.code = stop
+        if improved:
+            self.found = found_from(self.incumbent, self.unit.block, self.best_codes)
+            _offer(bound, self.found)
+
+    def result(self) -> UnitResult:
+        s = self.stats
+        return UnitResult(self.unit.index, self.found, int(s[0]), int(s[1]), int(s[2]))
+
+
+# A worker process's search, set up once by _start_worker.
+_WORKER: tuple[Problem, _Bound] | None = None
+
+
+def _start_worker(env_id: str, compiled: bool, config: SearchConfig, bound: _Bound) -> None:
+    """Set up a worker process: Ctrl-C is the coordinator's business."""
+    global _WORKER
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _WORKER = (Problem(make(env_id, compiled=compiled), config), bound)
+
+
+def _work(unit: Unit) -> UnitResult:
+    """Search one unit in a worker process and raise the shared bound to its best."""
+    assert _WORKER is not None, "worker not set up"
+    problem, bound = _WORKER
+    result = problem.run_unit(unit, _snapshot(bound))
+    _offer(bound, result.found)
+    return result
+
+
+def _context() -> multiprocessing.context.BaseContext:
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        # The fork server imports romanesco once; each worker forked from it skips that.
+        context.set_forkserver_preload(["romanesco.search._parallel"])
+        return context
+    return multiprocessing.get_context("spawn")
+
+
+def _compiled(env: Environment) -> bool:
+    return bool(getattr(env, "compiled", True))
+
+
+def _search_processes(
+    problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None
+) -> Outcome:
+    context = _context()
+    bound = context.Array("d", 3)
+    _offer(bound, tracker.prefix.found)
+    merger = _Merger(tracker, _plan(problem, tracker, workers, unit_trees))
+    pool = ProcessPoolExecutor(
+        workers - 1, mp_context=context, initializer=_start_worker,
+        initargs=(problem.env.spec.id, _compiled(problem.env), problem.config, bound),
+    )  # fmt: skip
+    running: dict[Future[UnitResult], Unit] = {}
+    local: _LocalUnit | None = None
+    try:
+        while not merger.finished:
+            while merger.queue and len(running) < _QUEUED_PER_WORKER * (workers - 1):
+                unit = merger.queue.popleft()
+                running[pool.submit(_work, unit)] = unit
+            for future in [f for f in running if f.done()]:
+                del running[future]
+                merger.add(future.result())
+            if local is None and merger.queue:
+                local = _LocalUnit(problem, merger.queue.popleft())
+            if local is not None:
+                local.step(bound)
+                if local.done:
+                    merger.add(local.result())
+                    local = None
+            elif running:
+                wait(running, timeout=_POLL_SECONDS, return_when=FIRST_COMPLETED)
+            merger.tick([] if local is None else [local.result()])
+    except KeyboardInterrupt:
+        done = [f.result() for f in running if f.done() and not f.cancelled() and not f.exception()]
+        return merger.interrupted([*done, *([] if local is None else [local.result()])])
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+    return Outcome(False)
+
+
+# A Ray worker's problems, by config digest: built (and compiled) once per worker process.
+_RAY_PROBLEMS: dict[str, Problem] = {}
+
+
+def _ray_unit(
+    env_id: str, compiled: bool, config: SearchConfig, unit: Unit, bound: tuple[float, ...]
+) -> UnitResult:
+    """One unit as a Ray task."""
+    key = f"{env_id}:{compiled}:{config_digest(config)}"
+    problem = _RAY_PROBLEMS.get(key)
+    if problem is None:
+        problem = _RAY_PROBLEMS[key] = Problem(make(env_id, compiled=compiled), config)
+    return problem.run_unit(unit, np.array(bound, dtype=np.float64))
+
+
+def _search_ray(
+    problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None
+) -> Outcome:
+    try:
+        import ray
+    except ImportError:
+        raise SpecError(
+            "executor 'ray' needs Ray, the optional extra dist: pip install 'romanesco[dist]'"
+        ) from None
+    started = not ray.is_initialized()
+    if started:
+        ray.init(log_to_driver=False)
+    try:
+        if workers == 0:
+            workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        merger = _Merger(tracker, _plan(problem, tracker, workers, unit_trees))
+        task = ray.remote(num_cpus=1)(_ray_unit)
+        config = ray.put(problem.config)
+        known: Found | None = tracker.prefix.found
+        running: dict[Any, Unit] = {}
+        try:
+            while not merger.finished:
+                while merger.queue and len(running) < _QUEUED_PER_WORKER * workers:
+                    unit = merger.queue.popleft()
+                    bound = (0.0, 0.0, 0.0) if known is None else (1.0, known.goal, known.score)
+                    ref = task.remote(
+                        problem.env.spec.id, _compiled(problem.env), config, unit, bound
+                    )
+                    running[ref] = unit
+                ready, _ = ray.wait(list(running), num_returns=1, timeout=_POLL_SECONDS)
+                for ref in ready:
+                    del running[ref]
+                    result = ray.get(ref)
+                    known = merge(known, result.found)
+                    merger.add(result)
+                merger.tick()
+        except KeyboardInterrupt:
+            for ref in running:
+                ray.cancel(ref)
+            return merger.interrupted()
+        return Outcome(False)
+    finally:
+        if started:
+            ray.shutdown()

@@ -1,0 +1,270 @@
+"""One search's kernel inputs, its blocks in canonical order and its work units.
+
+A *block* is one shape with fixed split features; its trees are the leaf
+action codes ``0 .. n_codes - 1`` (each with every threshold combination).
+Blocks are numbered in canonical order, so a :class:`Position` ``(block,
+code)`` names a point of the canonical order: every tree before it is in an
+earlier block or has a smaller code. A :class:`Unit` is a range of codes of
+one block, the piece of work a process or a Ray task searches on its own.
+
+:class:`Problem` holds what the kernel reads and makes the one call to it
+(:meth:`Problem.run`); the sequential search, the worker processes and the
+Ray tasks all go through it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from romanesco.envs import Environment, KernelEnvironment
+from romanesco.search import _kernel
+from romanesco.search._result import SearchConfig
+from romanesco.search._space import SearchSpace, Shape
+from romanesco.tree import Node
+
+__all__ = ["Block", "Found", "Position", "Problem", "Unit", "UnitResult", "merge"]
+
+
+@dataclass(frozen=True, slots=True)
+class Position:
+    """A point of the canonical order: code ``code`` of block ``block``."""
+
+    block: int
+    code: int
+
+
+@dataclass(frozen=True, slots=True)
+class Block:
+    """One shape with fixed split features: ``n_codes`` leaf-action codes."""
+
+    index: int
+    shape_index: int
+    shape: Shape
+    features: tuple[int, ...]
+    n_codes: int
+    trees_per_code: int
+
+    @property
+    def trees(self) -> int:
+        """Trees in the block, before any pruning."""
+        return self.n_codes * self.trees_per_code
+
+
+@dataclass(frozen=True, slots=True)
+class Unit:
+    """Codes ``start .. stop - 1`` of one block: one piece of sharded work.
+
+    ``index`` is the unit's place in its plan, which is canonical order.
+    """
+
+    index: int
+    block: Block
+    start: int
+    stop: int
+
+    @property
+    def end(self) -> Position:
+        """The position right after the unit."""
+        return Position(self.block.index, self.stop)
+
+
+@dataclass(frozen=True, slots=True)
+class Found:
+    """A tree the search rolled out: its goal flag and score, block and codes.
+
+    ``codes`` is the kernel's ``(leaf-action code, threshold index per split)``.
+    """
+
+    goal: bool
+    score: float
+    block: int
+    codes: tuple[int, ...]
+
+
+def merge(earlier: Found | None, later: Found | None) -> Found | None:
+    """The first best of two trees, ``earlier`` before ``later`` in canonical order.
+
+    ``later`` wins only if strictly better (goal, then score): ties go to
+    the tree that comes first, as in the sequential search.
+    """
+    if earlier is None:
+        return later
+    if later is None:
+        return earlier
+    if _kernel.better(later.goal, later.score, earlier.goal, earlier.score):
+        return later
+    return earlier
+
+
+@dataclass(frozen=True, slots=True)
+class UnitResult:
+    """A unit's first best tree (None if it rolled out none) and its stats."""
+
+    unit: int
+    found: Found | None
+    trees: int
+    rollouts: int
+    steps: int
+
+
+class Problem:
+    """The kernel's inputs for one search, built once per process.
+
+    Examples
+    --------
+    >>> from romanesco.search import resolve_config
+    >>> env, config = resolve_config("broccoli/mcc", depth=1, actions="uniform:2",
+    ...                              grid="count:2", initial_states="list:-0.5,0")
+    >>> problem = Problem(env, config)
+    >>> [(b.features, b.n_codes, b.trees_per_code) for b in problem.blocks]
+    [((), 2, 1), ((0,), 4, 2), ((1,), 4, 2)]
+    """
+
+    def __init__(self, env: Environment, config: SearchConfig) -> None:
+        self.env = env
+        self.config = config
+        self.space = SearchSpace(config.grid, config.actions, config.depth, config.max_nodes)
+        self.initial = np.ascontiguousarray(config.initial_state_array)
+        self.grid_values, self.grid_sizes = config.grid.padded()
+        self.action_values = np.array(config.actions.values, dtype=np.float64)
+        self.mean = config.aggregate == "mean"
+        self.kernel, self.env_kernels = _kernels(env)
+        self.shape_arrays: list[tuple[np.ndarray, np.ndarray]] = []
+        blocks: list[Block] = []
+        n_actions = len(config.actions.values)
+        for shape_index, shape in enumerate(self.space.shapes):
+            self.shape_arrays.append(
+                (np.array(shape.le, dtype=np.int64), np.array(shape.gt, dtype=np.int64))
+            )
+            for features in self.space.feature_assignments(shape):
+                per_code = math.prod(len(config.grid.thresholds[f]) for f in features)
+                n_codes = n_actions**shape.n_leaves
+                blocks.append(Block(len(blocks), shape_index, shape, features, n_codes, per_code))
+        self.blocks: tuple[Block, ...] = tuple(blocks)
+
+    def size(self) -> int:
+        """Trees in the space, before any pruning."""
+        return sum(block.trees for block in self.blocks)
+
+    def trees_from(self, position: Position) -> int:
+        """Trees from ``position`` to the end, before any pruning."""
+        if position.block >= len(self.blocks):
+            return 0
+        first = self.blocks[position.block]
+        rest = sum(block.trees for block in self.blocks[position.block + 1 :])
+        return rest + (first.n_codes - min(position.code, first.n_codes)) * first.trees_per_code
+
+    def run(
+        self,
+        block: Block,
+        start: int,
+        stop: int,
+        incumbent: np.ndarray,
+        best_codes: np.ndarray,
+        stats: np.ndarray,
+        recorded: np.ndarray,
+        bound: np.ndarray,
+    ) -> bool:
+        """Search codes ``start .. stop - 1`` of ``block``: the one call to the kernel.
+
+        ``incumbent`` ``(have, goal, score)`` is this range's first best so
+        far, replaced only by a strictly better tree; on replacement
+        ``best_codes`` gets its codes and the call returns True. ``bound``
+        ``(have, goal, score)`` is a score some tree of the space reaches
+        (possibly in another shard, possibly later in canonical order): a
+        pruning rule may skip trees that cannot reach ``>= bound``, never
+        replace the incumbent with it. ``stats`` accumulates trees, rollouts
+        and steps; ``recorded`` the outcomes (see :func:`_kernel.search_block`).
+        """
+        le, gt = self.shape_arrays[block.shape_index]
+        k = self.env_kernels
+        improved = self.kernel(
+            k[0], k[1], k[2], k[3],
+            self.initial, self.config.horizon, self.env.spec.goal, self.mean,
+            le, gt, np.array(block.features, dtype=np.int64),
+            self.grid_values, self.grid_sizes, self.action_values,
+            start, stop, self.config.prune, incumbent, best_codes, stats, recorded,
+        )  # fmt: skip
+        return bool(improved)
+
+    def run_unit(self, unit: Unit, bound: np.ndarray) -> UnitResult:
+        """Search one unit from scratch: its own incumbent, so ties go to its first tree."""
+        incumbent = np.zeros(3)
+        best_codes = np.zeros(1 + unit.block.shape.size, dtype=np.int64)
+        stats = np.zeros(3, dtype=np.int64)
+        improved = self.run(
+            unit.block, unit.start, unit.stop, incumbent, best_codes, stats, np.zeros((0, 2)), bound
+        )
+        found = found_from(incumbent, unit.block, best_codes) if improved else None
+        return UnitResult(unit.index, found, int(stats[0]), int(stats[1]), int(stats[2]))
+
+    def blocks_from(self, position: Position) -> Iterator[tuple[Block, int]]:
+        """The blocks from ``position`` on, each with its first code to search."""
+        for block in self.blocks[position.block :]:
+            yield block, position.code if block.index == position.block else 0
+
+    def plan(self, position: Position, unit_trees: int) -> list[Unit]:
+        """Units of about ``unit_trees`` trees (before pruning) from ``position``, in order.
+
+        A unit never spans two blocks; a block's codes are cut into ranges
+        of at least one code.
+        """
+        units: list[Unit] = []
+        for block, first in self.blocks_from(position):
+            step = max(1, unit_trees // block.trees_per_code)
+            for start in range(first, block.n_codes, step):
+                units.append(Unit(len(units), block, start, min(block.n_codes, start + step)))
+        return units
+
+    def tree(self, found: Found) -> Node:
+        """The tree ``found`` names."""
+        block = self.blocks[found.block]
+        values = self.config.actions.values
+        rest = found.codes[0]
+        digits = []
+        for _ in range(block.shape.n_leaves):
+            digits.append(rest % len(values))
+            rest //= len(values)
+        actions = tuple(values[d] for d in reversed(digits))
+        thresholds = tuple(
+            self.config.grid.thresholds[f][i]
+            for f, i in zip(block.features, found.codes[1:], strict=True)
+        )
+        return block.shape.build(block.features, thresholds, actions)
+
+
+def found_from(incumbent: np.ndarray, block: Block, best_codes: np.ndarray) -> Found:
+    """The :class:`Found` of a kernel's incumbent and best codes in ``block``."""
+    return Found(
+        bool(incumbent[_kernel.BEST_GOAL]),
+        float(incumbent[_kernel.BEST_SCORE]),
+        block.index,
+        tuple(int(c) for c in best_codes),
+    )
+
+
+def _kernels(env: Environment) -> tuple[Callable[..., bool], tuple[Any, Any, Any, Any]]:
+    """The kernel to run and its environment arguments (step, observe, start, params)."""
+    if isinstance(env, KernelEnvironment):
+        kernels = env.kernels()
+        run = _kernel.search_block_compiled if kernels.compiled else _kernel.search_block
+        return run, (kernels.step_one, kernels.observe_one, kernels.start_one, env.params)
+
+    def step_one(state: np.ndarray, action: float, params: Any, out: np.ndarray) -> Any:
+        step = env.step(state[None, :], np.array([action]))
+        out[:] = step.states[0]
+        return float(step.rewards[0]), bool(step.terminated[0])
+
+    def observe_one(state: np.ndarray, params: Any, out: np.ndarray) -> None:
+        out[:] = env.observe(state[None, :])[0]
+
+    def start_one(state: np.ndarray, params: Any) -> Any:
+        returns, terminated = env.start(state[None, :])
+        return float(returns[0]), bool(terminated[0])
+
+    return _kernel.search_block, (step_one, observe_one, start_one, None)
