@@ -13,7 +13,7 @@ from romanesco.search._actions import ACTION_SPECS, ActionSet, uniform_actions
 from romanesco.search._api import resolve_config, synthesise
 from romanesco.search._checkpoint import CHECKPOINT_FORMAT, Checkpoint, CheckpointWriter
 from romanesco.search._grid import PredicateGrid
-from romanesco.search._parallel import EXECUTORS
+from romanesco.search._parallel import EXECUTORS, ShardPool
 from romanesco.search._result import RESULT_FORMAT, Result, SearchConfig, SearchStats
 from romanesco.search._rollout import Evaluation, evaluate
 from romanesco.search._search import Progress, SearchInterrupted, search_naive, search_pruned
@@ -36,6 +36,7 @@ __all__ = [
     "SearchSpace",
     "SearchStats",
     "Shape",
+    "ShardPool",
     "evaluate",
     "resolve_config",
     "search_naive",

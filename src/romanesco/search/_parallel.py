@@ -59,6 +59,7 @@ __all__ = [
     "AUTO_MIN_TREES",
     "EXECUTORS",
     "Outcome",
+    "ShardPool",
     "cpu_count",
     "next_chunk",
     "resolve_workers",
@@ -139,7 +140,12 @@ def resolve_workers(
 
 
 def search_sharded(
-    problem: Problem, tracker: Tracker, workers: int, executor: str, unit_trees: int | None
+    problem: Problem,
+    tracker: Tracker,
+    workers: int,
+    executor: str,
+    unit_trees: int | None,
+    pool: ShardPool | None = None,
 ) -> Outcome:
     """Search the rest of the space (after the tracker's prefix) sharded over ``workers``."""
     if unit_trees is not None and (
@@ -148,7 +154,7 @@ def search_sharded(
         raise SpecError(f"unit_trees must be an integer >= 1, got {unit_trees!r}")
     if executor == "ray":
         return _search_ray(problem, tracker, workers, unit_trees)
-    return _search_processes(problem, tracker, workers, unit_trees)
+    return _search_processes(problem, tracker, workers, unit_trees, pool)
 
 
 def _plan(problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None) -> list[Unit]:
@@ -203,23 +209,80 @@ class _Merger:
         return Outcome(True, found, stats)
 
 
-# The shared bound: a shared array (have, goal, score) with its lock.
+# The shared bound: a shared array (search, have, goal, score) with its lock. ``search``
+# numbers the searches of a pool, so that a unit still running from an interrupted
+# search cannot raise the bound of the next.
 _Bound = Any
 
 
-def _offer(bound: _Bound, found: Found | None) -> None:
-    """Raise the shared bound to ``found`` if it is better."""
+def _offer(bound: _Bound, search: int, found: Found | None) -> None:
+    """Raise the shared bound of search ``search`` to ``found`` if it is better."""
     if found is None:
         return
     with bound.get_lock():
-        if bound[0] == 0.0 or _kernel.better(found.goal, found.score, bound[1] != 0.0, bound[2]):
-            bound[0], bound[1], bound[2] = 1.0, float(found.goal), found.score
+        if bound[0] != search:
+            return
+        if bound[1] == 0.0 or _kernel.better(found.goal, found.score, bound[2] != 0.0, bound[3]):
+            bound[1], bound[2], bound[3] = 1.0, float(found.goal), found.score
 
 
 def _snapshot(bound: _Bound) -> np.ndarray:
-    """A private copy of the bound for one kernel call (no torn reads)."""
+    """A private ``(have, goal, score)`` copy of the bound for one kernel call (no torn reads)."""
     with bound.get_lock():
-        return np.array(bound[:], dtype=np.float64)
+        return np.array(bound[1:], dtype=np.float64)
+
+
+class ShardPool:
+    """Worker processes for sharded searches, kept across searches (one at a time).
+
+    ``workers`` counts this process, which searches units too: the pool
+    starts ``workers - 1`` processes. With ``search_here`` False this
+    process only hands out units and merges, and the pool starts
+    ``workers`` processes (the tests use it, so that every unit is a shard
+    of its own). Each process compiles the kernel for an environment the
+    first time a unit of it arrives. A search starts a pool of its own
+    unless given one; tests give one to many searches.
+
+    Examples
+    --------
+    >>> from romanesco.search import resolve_config, search_pruned
+    >>> env, config = resolve_config("broccoli/mcc", depth=1, actions="uniform:2",
+    ...                              grid="count:2", initial_states="list:-0.5,0")
+    >>> with ShardPool(2) as pool:  # doctest: +SKIP
+    ...     result = search_pruned(env, config, pool=pool, unit_trees=1)
+    """
+
+    def __init__(self, workers: int, *, search_here: bool = True) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 2:
+            raise SpecError(f"a ShardPool needs workers >= 2, got {workers!r}")
+        self.workers = workers
+        self.search_here = search_here
+        self.processes = workers - 1 if search_here else workers
+        context = _context()
+        self.bound = context.Array("d", 4)
+        self.searches = 0
+        self.executor = ProcessPoolExecutor(
+            self.processes, mp_context=context, initializer=_start_worker,
+            initargs=(self.bound,),
+        )  # fmt: skip
+
+    def begin(self, found: Found | None) -> int:
+        """Number a new search and set the bound to its prefix's best tree."""
+        self.searches += 1
+        with self.bound.get_lock():
+            self.bound[:] = [float(self.searches), 0.0, 0.0, 0.0]
+        _offer(self.bound, self.searches, found)
+        return self.searches
+
+    def close(self) -> None:
+        """Stop the processes; units still running finish first (they are short)."""
+        self.executor.shutdown(wait=False, cancel_futures=True)
+
+    def __enter__(self) -> ShardPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 class _LocalUnit:
@@ -239,7 +302,7 @@ class _LocalUnit:
     def done(self) -> bool:
         return self.code >= self.unit.stop
 
-    def step(self, bound: _Bound) -> None:
+    def step(self, bound: _Bound, search: int) -> None:
         stop = min(self.unit.stop, self.code + self.chunk)
         began = time.perf_counter()
         improved = self.problem.run(
@@ -250,30 +313,40 @@ class _LocalUnit:
         self.code = stop
         if improved:
             self.found = found_from(self.incumbent, self.unit.block, self.best_codes)
-            _offer(bound, self.found)
+            _offer(bound, search, self.found)
 
     def result(self) -> UnitResult:
         s = self.stats
         return UnitResult(self.unit.index, self.found, int(s[0]), int(s[1]), int(s[2]))
 
 
-# A worker process's search, set up once by _start_worker.
-_WORKER: tuple[Problem, _Bound] | None = None
+# A worker process's shared bound, set by _start_worker, and its last problem.
+_WORKER_BOUND: _Bound | None = None
+_PROBLEM: tuple[str, Problem] | None = None
 
 
-def _start_worker(env_id: str, compiled: bool, config: SearchConfig, bound: _Bound) -> None:
+def _problem(env_id: str, compiled: bool, config: SearchConfig) -> Problem:
+    """The problem of a unit, built (and its kernel compiled) once per worker and config."""
+    global _PROBLEM
+    key = f"{env_id}:{compiled}:{config_digest(config)}"
+    if _PROBLEM is None or _PROBLEM[0] != key:
+        _PROBLEM = (key, Problem(make(env_id, compiled=compiled), config))
+    return _PROBLEM[1]
+
+
+def _start_worker(bound: _Bound) -> None:
     """Set up a worker process: Ctrl-C is the coordinator's business."""
-    global _WORKER
+    global _WORKER_BOUND
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _WORKER = (Problem(make(env_id, compiled=compiled), config), bound)
+    _WORKER_BOUND = bound
 
 
-def _work(unit: Unit) -> UnitResult:
+def _work(env_id: str, compiled: bool, config: SearchConfig, search: int, unit: Unit) -> UnitResult:
     """Search one unit in a worker process and raise the shared bound to its best."""
-    assert _WORKER is not None, "worker not set up"
-    problem, bound = _WORKER
-    result = problem.run_unit(unit, _snapshot(bound))
-    _offer(bound, result.found)
+    bound = _WORKER_BOUND
+    assert bound is not None, "worker not set up"
+    result = _problem(env_id, compiled, config).run_unit(unit, _snapshot(bound))
+    _offer(bound, search, result.found)
     return result
 
 
@@ -291,30 +364,41 @@ def _compiled(env: Environment) -> bool:
 
 
 def _search_processes(
-    problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None
+    problem: Problem,
+    tracker: Tracker,
+    workers: int,
+    unit_trees: int | None,
+    pool: ShardPool | None,
 ) -> Outcome:
-    context = _context()
-    bound = context.Array("d", 3)
-    _offer(bound, tracker.prefix.found)
-    merger = _Merger(tracker, _plan(problem, tracker, workers, unit_trees))
-    pool = ProcessPoolExecutor(
-        workers - 1, mp_context=context, initializer=_start_worker,
-        initargs=(problem.env.spec.id, _compiled(problem.env), problem.config, bound),
-    )  # fmt: skip
+    own = pool is None
+    shards = ShardPool(workers) if pool is None else pool
+    try:
+        return _search_pool(problem, tracker, shards, unit_trees)
+    finally:
+        if own:
+            shards.close()
+
+
+def _search_pool(
+    problem: Problem, tracker: Tracker, pool: ShardPool, unit_trees: int | None
+) -> Outcome:
+    search = pool.begin(tracker.prefix.found)
+    merger = _Merger(tracker, _plan(problem, tracker, pool.workers, unit_trees))
+    task = (problem.env.spec.id, _compiled(problem.env), problem.config, search)
     running: dict[Future[UnitResult], Unit] = {}
     local: _LocalUnit | None = None
     try:
         while not merger.finished:
-            while merger.queue and len(running) < _QUEUED_PER_WORKER * (workers - 1):
+            while merger.queue and len(running) < _QUEUED_PER_WORKER * pool.processes:
                 unit = merger.queue.popleft()
-                running[pool.submit(_work, unit)] = unit
+                running[pool.executor.submit(_work, *task, unit)] = unit
             for future in [f for f in running if f.done()]:
                 del running[future]
                 merger.add(future.result())
-            if local is None and merger.queue:
+            if local is None and merger.queue and pool.search_here:
                 local = _LocalUnit(problem, merger.queue.popleft())
             if local is not None:
-                local.step(bound)
+                local.step(pool.bound, search)
                 if local.done:
                     merger.add(local.result())
                     local = None
@@ -322,25 +406,20 @@ def _search_processes(
                 wait(running, timeout=_POLL_SECONDS, return_when=FIRST_COMPLETED)
             merger.tick([] if local is None else [local.result()])
     except KeyboardInterrupt:
-        done = [f.result() for f in running if f.done() and not f.cancelled() and not f.exception()]
-        return merger.interrupted([*done, *([] if local is None else [local.result()])])
+        done = [f for f in running if f.done() and not f.cancelled() and f.exception() is None]
+        partial = [] if local is None else [local.result()]
+        return merger.interrupted([*(f.result() for f in done), *partial])
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        for future in running:
+            future.cancel()
     return Outcome(False)
-
-
-# A Ray worker's problems, by config digest: built (and compiled) once per worker process.
-_RAY_PROBLEMS: dict[str, Problem] = {}
 
 
 def _ray_unit(
     env_id: str, compiled: bool, config: SearchConfig, unit: Unit, bound: tuple[float, ...]
 ) -> UnitResult:
     """One unit as a Ray task."""
-    key = f"{env_id}:{compiled}:{config_digest(config)}"
-    problem = _RAY_PROBLEMS.get(key)
-    if problem is None:
-        problem = _RAY_PROBLEMS[key] = Problem(make(env_id, compiled=compiled), config)
+    problem = _problem(env_id, compiled, config)
     return problem.run_unit(unit, np.array(bound, dtype=np.float64))
 
 

@@ -19,7 +19,7 @@ from romanesco.envs import Environment
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import _kernel, _parallel
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
-from romanesco.search._parallel import Outcome
+from romanesco.search._parallel import Outcome, ShardPool
 from romanesco.search._problem import Found, Position, Problem, found_from, merge
 from romanesco.search._result import Result, SearchConfig, SearchStats
 from romanesco.search._rollout import aggregate, evaluate, evaluate_block, first_best
@@ -126,6 +126,7 @@ def search_pruned(
     checkpoint: CheckpointWriter | None = None,
     resume: Checkpoint | None = None,
     unit_trees: int | None = None,
+    pool: ShardPool | None = None,
 ) -> Result:
     """Broccoli's search with trace-based threshold pruning (``config.prune``).
 
@@ -146,12 +147,16 @@ def search_pruned(
     size of a unit of sharded work in trees before pruning (default: about
     64 units per worker). ``checkpoint`` writes the finished prefix of the
     search now and then and on Ctrl-C; ``resume`` continues from such a
-    checkpoint, which must be of this ``config``.
+    checkpoint, which must be of this ``config``. ``pool``, a
+    :class:`~romanesco.search._parallel.ShardPool`, shards the search over
+    its processes instead of starting new ones (``workers`` is then the pool's).
     """
     problem = Problem(env, config)
     if resume is not None:
         resume.require_config(config)
     tracker = Tracker(problem, progress, checkpoint, resume)
+    if pool is not None:
+        workers, executor = pool.workers, "process"
     count = _parallel.resolve_workers(workers, executor, problem, tracker.prefix.position)
     if scores is not None and (count > 1 or executor != "process"):
         raise SpecError(
@@ -161,7 +166,7 @@ def search_pruned(
     if executor == "process" and count == 1:
         outcome = _search_here(problem, tracker, scores)
     else:
-        outcome = _parallel.search_sharded(problem, tracker, count, executor, unit_trees)
+        outcome = _parallel.search_sharded(problem, tracker, count, executor, unit_trees, pool)
     if outcome.interrupted:
         tracker.checkpoint()
     prefix = tracker.prefix

@@ -1,0 +1,175 @@
+"""The sharded search returns the unsharded (and the naive) search's tree; checkpoints resume it."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from romanesco.envs import from_gymnasium
+from romanesco.errors import SpecError
+from romanesco.search import (
+    Checkpoint,
+    CheckpointWriter,
+    Progress,
+    Result,
+    SearchInterrupted,
+    ShardPool,
+    resolve_config,
+    search_naive,
+    search_pruned,
+)
+from romanesco.search._problem import Position, Problem
+from romanesco.verify.search_checks import check_same_result
+
+from .strategies import Instance, instances
+
+SMALL = {
+    "depth": 2, "actions": "uniform:2", "grid": "count:2", "initial_states": "list:-0.5,0",
+    "horizon": 200,
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def pool() -> Iterator[ShardPool]:
+    # Two worker processes for every example, each compiling each environment's kernel once;
+    # this process only hands out the units, so that every unit is a shard of its own.
+    with ShardPool(2, search_here=False) as shards:
+        yield shards
+
+
+def _same_stats(a: Result, b: Result) -> None:
+    # Trees rolled out do not depend on the incumbent (trace pruning), so sharding keeps them.
+    assert (a.stats.trees_considered, a.stats.rollouts, a.stats.env_steps) == (
+        b.stats.trees_considered,
+        b.stats.rollouts,
+        b.stats.env_steps,
+    )
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(instance=instances(), unit_trees=st.integers(1, 40))
+def test_sharded_search_equals_unsharded_and_naive(
+    pool: ShardPool, instance: Instance, unit_trees: int
+) -> None:
+    env, config = instance.env, instance.config
+    units = len(Problem(env, config).plan(Position(0, 0), unit_trees))
+    event(f"units: {'1' if units == 1 else '2-9' if units < 10 else '10+'}")
+    sharded = search_pruned(env, config, pool=pool, unit_trees=unit_trees)
+    unsharded = search_pruned(env, config)
+    check_same_result(sharded, search_naive(env, config), label="sharded")
+    check_same_result(sharded, unsharded, label="sharded")
+    _same_stats(sharded, unsharded)
+
+
+class _CtrlCAfter:
+    """A progress callback that presses Ctrl-C at its ``calls``-th report."""
+
+    def __init__(self, calls: int) -> None:
+        self.calls = calls
+
+    def __call__(self, progress: Progress) -> None:
+        self.calls -= 1
+        if self.calls == 0:
+            raise KeyboardInterrupt
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    instance=instances(),
+    reports=st.integers(1, 8),
+    sharded=st.booleans(),
+    unit_trees=st.integers(1, 40),
+)
+def test_search_resumed_from_its_checkpoint_equals_the_uninterrupted_one(
+    pool: ShardPool,
+    tmp_path_factory: pytest.TempPathFactory,
+    instance: Instance,
+    reports: int,
+    sharded: bool,
+    unit_trees: int,
+) -> None:
+    env, config = instance.env, instance.config
+    out = tmp_path_factory.mktemp("out")
+    options = {"pool": pool, "unit_trees": unit_trees} if sharded else {}
+    whole = search_pruned(env, config)
+    try:
+        result = search_pruned(
+            env, config, progress=_CtrlCAfter(reports), checkpoint=CheckpointWriter(out, None),
+            **options,
+        )  # fmt: skip
+        event("finished before Ctrl-C")
+    except SearchInterrupted:
+        checkpoint = Checkpoint.read(out)
+        assert checkpoint.trees <= whole.stats.trees_considered
+        event("resumed" if checkpoint.trees else "resumed from the start")
+        # Resume sharded what ran unsharded and the other way round: any mix gives the same.
+        other = {} if sharded else {"pool": pool, "unit_trees": unit_trees}
+        result = search_pruned(env, config, resume=checkpoint, **other)
+    check_same_result(result, whole, label="resumed")
+    _same_stats(result, whole)
+
+
+def test_a_checkpoint_records_the_finished_prefix(tmp_path: Path) -> None:
+    env, config = resolve_config("broccoli/mcc", **SMALL)  # type: ignore[arg-type]
+    result = search_pruned(env, config, checkpoint=CheckpointWriter(tmp_path, 0))
+    data = json.loads((tmp_path / "checkpoint").read_text())
+    assert data["format"] == "romanesco.checkpoint/1"
+    assert data["config"] == config.to_json()
+    assert data["stats"]["trees_considered"] == result.stats.trees_considered
+    checkpoint = Checkpoint.from_json(data)
+    problem = Problem(env, config)
+    assert checkpoint.position == Position(len(problem.blocks) - 1, problem.blocks[-1].n_codes)
+    assert checkpoint.found is not None
+    assert float.fromhex(data["best"]["score"]) == result.score
+    assert problem.tree(checkpoint.found) == result.tree.root
+    # Resuming a finished search rolls out nothing more.
+    again = search_pruned(env, config, resume=checkpoint)
+    assert again.tree == result.tree
+    assert again.stats.trees_considered == result.stats.trees_considered
+
+
+def test_a_checkpoint_of_another_search_is_refused(tmp_path: Path) -> None:
+    env, config = resolve_config("broccoli/mcc", **SMALL)  # type: ignore[arg-type]
+    search_pruned(env, config, checkpoint=CheckpointWriter(tmp_path, 0))
+    checkpoint = Checkpoint.read(tmp_path)
+    other = dataclasses.replace(config, horizon=199)
+    with pytest.raises(SpecError, match=r"resume: the checkpoint belongs to a different search "
+                       r"\(it differs in horizon\)"):  # fmt: skip
+        search_pruned(env, other, resume=checkpoint)
+    with pytest.raises(SpecError, match="resume: no checkpoint at"):
+        Checkpoint.read(tmp_path / "nothing")
+    (tmp_path / "checkpoint").write_text('{"format": "romanesco.result/1"}')
+    with pytest.raises(SpecError, match=r"checkpoint must have format 'romanesco\.checkpoint/1'"):
+        Checkpoint.read(tmp_path)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"workers": 0}, "workers must be an integer >= 1 or None (every core), got 0"),
+        ({"workers": True}, "workers must be an integer >= 1 or None (every core), got True"),
+        ({"workers": 2.0}, "workers must be an integer >= 1 or None (every core), got 2.0"),
+        ({"executor": "dask"}, "executor must be one of process, ray, got 'dask'"),
+        ({"workers": 2, "unit_trees": 0}, "unit_trees must be an integer >= 1, got 0"),
+    ],
+)
+def test_bad_shard_options_are_refused(options: dict[str, object], message: str) -> None:
+    env, config = resolve_config("broccoli/mcc", **SMALL)  # type: ignore[arg-type]
+    with pytest.raises(SpecError) as error:
+        search_pruned(env, config, **options)  # type: ignore[arg-type]
+    assert str(error.value) == message
+
+
+def test_an_environment_workers_cannot_rebuild_runs_in_one_process() -> None:
+    env = from_gymnasium("MountainCarContinuous-v0")
+    _, config = resolve_config(env, depth=1, actions="uniform:2", grid="count:1", horizon=5)
+    with pytest.raises(SpecError, match="workers > 1 and executor 'ray' need a built-in"):
+        search_pruned(env, config, workers=2)
+    # The default (every core) falls back to this process.
+    assert search_pruned(env, config, workers=None).proven_optimal
