@@ -30,11 +30,13 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
 import time
 from collections import deque
 from collections.abc import Iterable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -263,7 +265,7 @@ class ShardPool:
         self.searches = 0
         self.executor = ProcessPoolExecutor(
             self.processes, mp_context=context, initializer=_start_worker,
-            initargs=(self.bound,),
+            initargs=(self.bound, os.getpid()),
         )  # fmt: skip
 
     def begin(self, found: Found | None) -> int:
@@ -334,11 +336,31 @@ def _problem(env_id: str, compiled: bool, config: SearchConfig) -> Problem:
     return _PROBLEM[1]
 
 
-def _start_worker(bound: _Bound) -> None:
-    """Set up a worker process: Ctrl-C is the coordinator's business."""
+def _start_worker(bound: _Bound, coordinator: int) -> None:
+    """Set up a worker process: Ctrl-C is the coordinator's business, and so is its end."""
     global _WORKER_BOUND
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _WORKER_BOUND = bound
+    threading.Thread(target=_end_with, args=(coordinator,), daemon=True).start()
+
+
+def _end_with(coordinator: int) -> None:
+    """Exit once the coordinating process is gone (killed, say), which no pipe tells a worker."""
+    while _alive(coordinator):
+        time.sleep(_POLL_SECONDS * 10)
+    os._exit(1)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, PermissionError):  # gone, or the PID is another user's now
+        return False
+    try:  # Linux: a killed process nobody has reaped yet is a zombie, gone all the same
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return True
+    return state != "Z"
 
 
 def _work(env_id: str, compiled: bool, config: SearchConfig, search: int, unit: Unit) -> UnitResult:
