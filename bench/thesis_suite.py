@@ -5,9 +5,16 @@ each configuration and writes them, with a description of the machine, to
 ``bench/results/thesis_suite.json``. The naive runs roll out every tree in
 the same compiled kernel with pruning off (the paper's naive search).
 
-Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive]``; with
-``--only`` the other configurations keep their recorded figures, and with
-``--skip-naive`` so do the naive runs.
+Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive] [--workers N]``;
+with ``--only`` the other configurations keep their recorded figures, and with
+``--skip-naive`` so do the naive runs. ``--workers`` shards the searches (default 1:
+this process alone, as the recorded figures; the worker processes start and compile
+their kernels inside the timed run).
+
+Peak memory per run: ``peak_rss_mib`` is the largest sum of the resident sets of
+this process and its descendants (the worker processes), sampled every 50 ms
+during the run; ``maxrss_self_mib`` and ``maxrss_children_mib`` are
+``getrusage``'s high-water marks so far (this process; its largest reaped child).
 """
 
 from __future__ import annotations
@@ -17,6 +24,7 @@ import json
 import os
 import platform
 import resource
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -72,9 +80,61 @@ def machine() -> dict[str, Any]:
     }
 
 
-def run(settings: dict[str, Any], actions: str, prune: bool) -> dict[str, Any]:
+class TreeMemory:
+    """The peak resident set of this process and its descendants, sampled in a thread."""
+
+    def __init__(self, every: float = 0.05) -> None:
+        self.every = every
+        self.peak = 0
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._sample, daemon=True)
+
+    def __enter__(self) -> TreeMemory:
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop.set()
+        self.thread.join()
+
+    def _sample(self) -> None:
+        while True:
+            self.peak = max(self.peak, tree_rss(os.getpid()))
+            if self.stop.wait(self.every):
+                return
+
+
+def tree_rss(root: int) -> int:
+    """Resident bytes of process ``root`` and all its descendants (Linux /proc)."""
+    parents: dict[int, int] = {}
+    rss: dict[int, int] = {}
+    page = os.sysconf("SC_PAGE_SIZE")
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            resident = int((entry / "statm").read_text().split()[1])
+        except (OSError, IndexError, ValueError):
+            continue
+        parents[int(entry.name)] = int(fields[1])
+        rss[int(entry.name)] = resident * page
+    total = 0
+    for pid in rss:
+        walk = pid
+        while walk not in (root, 0, 1) and walk in parents:
+            walk = parents[walk]
+        if walk == root:
+            total += rss[pid]
+    return total
+
+
+def run(settings: dict[str, Any], actions: str, prune: bool, workers: int) -> dict[str, Any]:
     start = time.perf_counter()
-    result = romanesco.synthesise(depth=2, max_nodes=3, actions=actions, prune=prune, **settings)
+    with TreeMemory() as memory:
+        result = romanesco.synthesise(
+            depth=2, max_nodes=3, actions=actions, prune=prune, workers=workers, **settings
+        )
     wall = time.perf_counter() - start
     stats = result.stats
     return {
@@ -87,7 +147,12 @@ def run(settings: dict[str, Any], actions: str, prune: bool) -> dict[str, Any]:
         "seconds": round(stats.seconds, 3),
         "wall_seconds": round(wall, 3),
         "trees_per_second": round(stats.trees_considered / stats.seconds),
-        "peak_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "workers": workers,
+        "peak_rss_mib": round(memory.peak / 2**20, 1),
+        "maxrss_self_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "maxrss_children_mib": round(
+            resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, 1
+        ),
     }
 
 
@@ -95,6 +160,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="*", choices=list(CONFIGURATIONS), default=None)
     parser.add_argument("--skip-naive", action="store_true")
+    parser.add_argument("--workers", type=int, default=1, help="processes per search (1)")
     args = parser.parse_args()
     # Compile the kernels before timing anything.
     for settings in (MCC, PENC, CPC):
@@ -108,14 +174,15 @@ def main() -> None:
         row: dict[str, Any] = {
             "env": settings["env"], "actions": actions, "grid": settings["grid"],
             "horizon": settings["horizon"], "initial_states": settings["initial_states"],
-            "rust_seconds": rust, "pruned": run(settings, actions, prune=True),
+            "rust_seconds": rust, "pruned": run(settings, actions, True, args.workers),
         }  # fmt: skip
         pruned = row["pruned"]
         if rust is not None:
             row["speedup_vs_rust"] = round(rust / pruned["seconds"], 2)
         line = (
             f"{name:<15} score {pruned['score']!r:<20} {pruned['trees_considered']:>11,} trees "
-            f"{pruned['env_steps']:>15,} steps {pruned['seconds']:>9.2f} s"
+            f"{pruned['env_steps']:>15,} steps {pruned['seconds']:>9.2f} s "
+            f"{pruned['peak_rss_mib']:>7.1f} MiB"
         )
         if rust is not None:
             line += f"  (Rust {rust} s: x{row['speedup_vs_rust']})"
@@ -125,7 +192,7 @@ def main() -> None:
             row["naive"] = rows[name]["naive"]
             row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)
         elif naive and not args.skip_naive:
-            row["naive"] = run(settings, actions, prune=False)
+            row["naive"] = run(settings, actions, False, args.workers)
             assert row["naive"]["score"] == pruned["score"]
             assert row["naive"]["tree"] == pruned["tree"]
             row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)

@@ -53,13 +53,15 @@ def _same_stats(a: Result, b: Result) -> None:
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(instance=instances(), unit_trees=st.integers(1, 40))
+@given(instance=instances(), unit_trees=st.integers(1, 40), search_here=st.booleans())
 def test_sharded_search_equals_unsharded_and_naive(
-    pool: ShardPool, instance: Instance, unit_trees: int
+    pool: ShardPool, instance: Instance, unit_trees: int, search_here: bool
 ) -> None:
     env, config = instance.env, instance.config
     units = len(Problem(env, config).plan(Position(0, 0), unit_trees))
     event(f"units: {'1' if units == 1 else '2-9' if units < 10 else '10+'}")
+    # This process searches units too, and units still out with a worker once none is left.
+    pool.search_here = search_here
     sharded = search_pruned(env, config, pool=pool, unit_trees=unit_trees)
     unsharded = search_pruned(env, config)
     check_same_result(sharded, search_naive(env, config), label="sharded")
@@ -97,6 +99,7 @@ def test_search_resumed_from_its_checkpoint_equals_the_uninterrupted_one(
     env, config = instance.env, instance.config
     out = tmp_path_factory.mktemp("out")
     options = {"pool": pool, "unit_trees": unit_trees} if sharded else {}
+    pool.search_here = False
     whole = search_pruned(env, config)
     try:
         result = search_pruned(

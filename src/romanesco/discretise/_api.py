@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -37,13 +38,16 @@ def synthesise(
     aggregate: str = "min",
     naive: bool = False,
     progress: ProgressCallback | None = None,
+    workers: int | None = None,
+    executor: str = "process",
 ) -> Result:
     """:func:`romanesco.search.synthesise`, with ``actions`` any discretiser spec.
 
     A ``cheap-trees`` spec runs its sample searches and then the final
     search (each the reference search when ``naive``); its randomness
     comes from the spec's ``seed=``, and the result records the samples and
-    the Theorem 1 certificate under ``discretiser``.
+    the Theorem 1 certificate under ``discretiser``. ``workers`` and
+    ``executor`` shard each search (see :func:`romanesco.search.synthesise`).
 
     Examples
     --------
@@ -71,7 +75,11 @@ def synthesise(
                 prune=prune,
                 aggregate=aggregate,
             )
-            search = search_naive if naive else search_pruned
+            search = (
+                search_naive
+                if naive
+                else functools.partial(search_pruned, workers=workers, executor=executor)
+            )
             return discretiser.run(environment, config, progress=progress, search=search)
         actions = discretiser.action_set(environment.spec)
     return search_synthesise(
@@ -86,4 +94,6 @@ def synthesise(
         aggregate=aggregate,
         naive=naive,
         progress=progress,
+        workers=workers,
+        executor=executor,
     )

@@ -181,7 +181,13 @@ class _Merger:
     def finished(self) -> bool:
         return self.next == len(self.units)
 
+    def has(self, unit: int) -> bool:
+        """Whether the result of unit ``unit`` is in (a unit may run twice, see below)."""
+        return unit < self.next or unit in self.waiting
+
     def add(self, result: UnitResult) -> None:
+        if self.has(result.unit):
+            return  # the same unit's other run came first: identical, counted once
         self.waiting[result.unit] = result
         while self.next in self.waiting:
             self.tracker.add(self.units[self.next].end, self.waiting.pop(self.next))
@@ -191,7 +197,11 @@ class _Merger:
         self, partial: Iterable[UnitResult] = ()
     ) -> tuple[Found | None, tuple[int, int, int]]:
         """The first best tree and the stats of the results past the prefix, and ``partial``."""
-        results = sorted([*self.waiting.values(), *partial], key=lambda r: r.unit)
+        extra: dict[int, UnitResult] = {}
+        for result in partial:
+            if not self.has(result.unit):
+                extra[result.unit] = result
+        results = sorted([*self.waiting.values(), *extra.values()], key=lambda r: r.unit)
         found = None
         for result in results:
             found = merge(found, result.found)
@@ -241,9 +251,9 @@ class ShardPool:
     starts ``workers - 1`` processes. With ``search_here`` False this
     process only hands out units and merges, and the pool starts
     ``workers`` processes (the tests use it, so that every unit is a shard
-    of its own). Each process compiles the kernel for an environment the
-    first time a unit of it arrives. A search starts a pool of its own
-    unless given one; tests give one to many searches.
+    of its own; it may change between searches). Each process compiles the
+    kernel for an environment the first time a unit of it arrives. A search
+    starts a pool of its own unless given one; tests give one to many searches.
 
     Examples
     --------
@@ -404,21 +414,38 @@ def _search_processes(
 def _search_pool(
     problem: Problem, tracker: Tracker, pool: ShardPool, unit_trees: int | None
 ) -> Outcome:
+    """Hand out units to the pool, search some here, merge; see :class:`ShardPool`.
+
+    Until the first unit comes back from the pool (its processes start and
+    compile meanwhile), each process gets one unit, not two. When no unit
+    is left to hand out, this process searches the first one still out with
+    a worker as well: whichever run ends first counts (the runs are
+    identical), so the search never waits on a process still starting up.
+    """
     search = pool.begin(tracker.prefix.found)
     merger = _Merger(tracker, _plan(problem, tracker, pool.workers, unit_trees))
     task = (problem.env.spec.id, _compiled(problem.env), problem.config, search)
     running: dict[Future[UnitResult], Unit] = {}
     local: _LocalUnit | None = None
+    queued = 1
     try:
         while not merger.finished:
-            while merger.queue and len(running) < _QUEUED_PER_WORKER * pool.processes:
+            while merger.queue and len(running) < queued * pool.processes:
                 unit = merger.queue.popleft()
                 running[pool.executor.submit(_work, *task, unit)] = unit
             for future in [f for f in running if f.done()]:
                 del running[future]
                 merger.add(future.result())
-            if local is None and merger.queue and pool.search_here:
-                local = _LocalUnit(problem, merger.queue.popleft())
+                queued = _QUEUED_PER_WORKER
+            if local is not None and merger.has(local.unit.index):
+                local = None
+            if local is None and pool.search_here:
+                if merger.queue:
+                    local = _LocalUnit(problem, merger.queue.popleft())
+                else:
+                    out = [u for u in running.values() if not merger.has(u.index)]
+                    if out:
+                        local = _LocalUnit(problem, min(out, key=lambda u: u.index))
             if local is not None:
                 local.step(pool.bound, search)
                 if local.done:
