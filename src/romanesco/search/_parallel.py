@@ -255,13 +255,8 @@ class ShardPool:
     kernel for an environment the first time a unit of it arrives. A search
     starts a pool of its own unless given one; tests give one to many searches.
 
-    Examples
-    --------
-    >>> from romanesco.search import resolve_config, search_pruned
-    >>> env, config = resolve_config("broccoli/mcc", depth=1, actions="uniform:2",
-    ...                              grid="count:2", initial_states="list:-0.5,0")
-    >>> with ShardPool(2) as pool:  # doctest: +SKIP
-    ...     result = search_pruned(env, config, pool=pool, unit_trees=1)
+    For example, ``with ShardPool(2) as pool: search_pruned(env, config,
+    pool=pool)`` for many configs in turn.
     """
 
     def __init__(self, workers: int, *, search_here: bool = True) -> None:
