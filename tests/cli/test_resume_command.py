@@ -97,8 +97,9 @@ def test_ctrl_c_leaves_a_checkpoint_to_resume(
     assert f"continue with --resume {out}" in capsys.readouterr().err
     assert json.loads((out / "checkpoint").read_text())["format"] == "romanesco.checkpoint/1"
     monkeypatch.undo()
-    assert main(["synth", *SMALL, "--resume", str(out), "--json"]) == 0
+    assert main(["synth", *SMALL, "--resume", str(out), "--json", "--checkpoint-every", "0"]) == 0
     resumed = json.loads(capsys.readouterr().out)
+    assert not (out / "checkpoint").exists()  # the result replaces it, checkpoints on or off
     assert main(["synth", *SMALL, "--out", str(tmp_path / "whole"), "--json"]) == 0
     whole = json.loads(capsys.readouterr().out)
     assert resumed["tree"] == whole["tree"] and resumed["score"] == whole["score"]

@@ -41,6 +41,7 @@ from romanesco.search import (
     search_naive,
     search_pruned,
 )
+from romanesco.search._checkpoint import CHECKPOINT_NAME
 from romanesco.search._parallel import AUTO_MIN_TREES
 from romanesco.tree import format_tree
 from romanesco.verify import self_check
@@ -199,8 +200,9 @@ def run(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     _report(result, out, args)
-    if writer is not None:
-        writer.remove()
+    if writer is not None or resume is not None:
+        # The result replaces the checkpoint it was resumed from or wrote.
+        (out / CHECKPOINT_NAME).unlink(missing_ok=True)
     if args.no_verify:
         return EXIT_OK
     return _self_check(result, out, sys.stderr if args.json else sys.stdout)

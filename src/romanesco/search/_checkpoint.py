@@ -187,7 +187,3 @@ class CheckpointWriter:
         write_text_atomic(self.path, json.dumps(checkpoint.to_json(), indent=2) + "\n")
         self.last = time.perf_counter()
         self.written += 1
-
-    def remove(self) -> None:
-        """Remove the checkpoint (the search finished and its result is written)."""
-        self.path.unlink(missing_ok=True)
