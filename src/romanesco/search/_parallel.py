@@ -19,10 +19,8 @@ between looking after the others, so ``workers=N`` starts ``N - 1``
 processes (from a fork server, else spawned: never forked from this
 process, whose numba state a fork could break). Each started process
 imports romanesco and compiles the kernel for its environment before its
-first unit, about 2-4 s. ``executor="ray"`` runs units as Ray tasks
-(``pip install 'romanesco[dist]'``), on the cluster ``ray.init()`` joins
-(``RAY_ADDRESS``) or a local one; each task gets the bound known when it
-was submitted.
+first unit, about 4-5 s on a quiet machine. ``executor="ray"`` runs the
+units as Ray tasks (:mod:`romanesco.search._ray`).
 """
 
 from __future__ import annotations
@@ -60,10 +58,16 @@ from romanesco.search._tracker import Tracker
 __all__ = [
     "AUTO_MIN_TREES",
     "EXECUTORS",
+    "POLL_SECONDS",
+    "QUEUED_PER_WORKER",
+    "Merger",
     "Outcome",
     "ShardPool",
+    "compiled_kernels",
     "cpu_count",
     "next_chunk",
+    "plan_units",
+    "problem_for",
     "resolve_workers",
     "search_sharded",
 ]
@@ -75,9 +79,9 @@ AUTO_MIN_TREES = 5_000_000
 _UNITS_PER_WORKER = 64
 _MAX_UNIT_TREES = 2_000_000
 # Units queued per worker process, so that none waits for the next.
-_QUEUED_PER_WORKER = 2
+QUEUED_PER_WORKER = 2
 # How often (seconds) the coordinating loop looks up when it has no unit of its own.
-_POLL_SECONDS = 0.1
+POLL_SECONDS = 0.1
 # A unit's chunks in this process take about this long (seconds), for progress and Ctrl-C.
 _CHUNK_SECONDS = 0.2
 
@@ -155,11 +159,16 @@ def search_sharded(
     ):
         raise SpecError(f"unit_trees must be an integer >= 1, got {unit_trees!r}")
     if executor == "ray":
-        return _search_ray(problem, tracker, workers, unit_trees)
+        from romanesco.search._ray import search_ray
+
+        return search_ray(problem, tracker, workers, unit_trees)
     return _search_processes(problem, tracker, workers, unit_trees, pool)
 
 
-def _plan(problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None) -> list[Unit]:
+def plan_units(
+    problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None
+) -> list[Unit]:
+    """The units after the tracker's prefix: about 64 per worker unless ``unit_trees`` is given."""
     position = tracker.prefix.position
     if unit_trees is None:
         share = problem.trees_from(position) // (workers * _UNITS_PER_WORKER)
@@ -167,8 +176,8 @@ def _plan(problem: Problem, tracker: Tracker, workers: int, unit_trees: int | No
     return problem.plan(position, unit_trees)
 
 
-class _Merger:
-    """Unit results in, the tracker's prefix advanced in canonical order."""
+class Merger:
+    """Unit results in, the tracker's prefix advanced in canonical order; the units to hand out."""
 
     def __init__(self, tracker: Tracker, units: list[Unit]) -> None:
         self.tracker = tracker
@@ -332,7 +341,7 @@ _WORKER_BOUND: _Bound | None = None
 _PROBLEM: tuple[str, Problem] | None = None
 
 
-def _problem(env_id: str, compiled: bool, config: SearchConfig) -> Problem:
+def problem_for(env_id: str, compiled: bool, config: SearchConfig) -> Problem:
     """The problem of a unit, built (and its kernel compiled) once per worker and config."""
     global _PROBLEM
     key = f"{env_id}:{compiled}:{config_digest(config)}"
@@ -352,7 +361,7 @@ def _start_worker(bound: _Bound, coordinator: int) -> None:
 def _end_with(coordinator: int) -> None:
     """Exit once the coordinating process is gone (killed, say), which no pipe tells a worker."""
     while _alive(coordinator):
-        time.sleep(_POLL_SECONDS * 10)
+        time.sleep(POLL_SECONDS * 10)
     os._exit(1)
 
 
@@ -372,7 +381,7 @@ def _work(env_id: str, compiled: bool, config: SearchConfig, search: int, unit: 
     """Search one unit in a worker process and raise the shared bound to its best."""
     bound = _WORKER_BOUND
     assert bound is not None, "worker not set up"
-    result = _problem(env_id, compiled, config).run_unit(unit, _snapshot(bound))
+    result = problem_for(env_id, compiled, config).run_unit(unit, _snapshot(bound))
     _offer(bound, search, result.found)
     return result
 
@@ -386,7 +395,8 @@ def _context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("spawn")
 
 
-def _compiled(env: Environment) -> bool:
+def compiled_kernels(env: Environment) -> bool:
+    """Whether ``env`` runs compiled kernels (a worker rebuilds it the same way)."""
     return bool(getattr(env, "compiled", True))
 
 
@@ -418,8 +428,8 @@ def _search_pool(
     identical), so the search never waits on a process still starting up.
     """
     search = pool.begin(tracker.prefix.found)
-    merger = _Merger(tracker, _plan(problem, tracker, pool.workers, unit_trees))
-    task = (problem.env.spec.id, _compiled(problem.env), problem.config, search)
+    merger = Merger(tracker, plan_units(problem, tracker, pool.workers, unit_trees))
+    task = (problem.env.spec.id, compiled_kernels(problem.env), problem.config, search)
     running: dict[Future[UnitResult], Unit] = {}
     local: _LocalUnit | None = None
     queued = 1
@@ -431,7 +441,7 @@ def _search_pool(
             for future in [f for f in running if f.done()]:
                 del running[future]
                 merger.add(future.result())
-                queued = _QUEUED_PER_WORKER
+                queued = QUEUED_PER_WORKER
             if local is not None and merger.has(local.unit.index):
                 local = None
             if local is None and pool.search_here:
@@ -447,7 +457,7 @@ def _search_pool(
                     merger.add(local.result())
                     local = None
             elif running:
-                wait(running, timeout=_POLL_SECONDS, return_when=FIRST_COMPLETED)
+                wait(running, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
             merger.tick([] if local is None else [local.result()])
     except KeyboardInterrupt:
         done = [f for f in running if f.done() and not f.cancelled() and f.exception() is None]
@@ -457,57 +467,3 @@ def _search_pool(
         for future in running:
             future.cancel()
     return Outcome(False)
-
-
-def _ray_unit(
-    env_id: str, compiled: bool, config: SearchConfig, unit: Unit, bound: tuple[float, ...]
-) -> UnitResult:
-    """One unit as a Ray task."""
-    problem = _problem(env_id, compiled, config)
-    return problem.run_unit(unit, np.array(bound, dtype=np.float64))
-
-
-def _search_ray(
-    problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None
-) -> Outcome:
-    try:
-        import ray
-    except ImportError:
-        raise SpecError(
-            "executor 'ray' needs Ray, the optional extra dist: pip install 'romanesco[dist]'"
-        ) from None
-    started = not ray.is_initialized()
-    if started:
-        ray.init(log_to_driver=False)
-    try:
-        if workers == 0:
-            workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        merger = _Merger(tracker, _plan(problem, tracker, workers, unit_trees))
-        task = ray.remote(num_cpus=1)(_ray_unit)
-        config = ray.put(problem.config)
-        known: Found | None = tracker.prefix.found
-        running: dict[Any, Unit] = {}
-        try:
-            while not merger.finished:
-                while merger.queue and len(running) < _QUEUED_PER_WORKER * workers:
-                    unit = merger.queue.popleft()
-                    bound = (0.0, 0.0, 0.0) if known is None else (1.0, known.goal, known.score)
-                    ref = task.remote(
-                        problem.env.spec.id, _compiled(problem.env), config, unit, bound
-                    )
-                    running[ref] = unit
-                ready, _ = ray.wait(list(running), num_returns=1, timeout=_POLL_SECONDS)
-                for ref in ready:
-                    del running[ref]
-                    result = ray.get(ref)
-                    known = merge(known, result.found)
-                    merger.add(result)
-                merger.tick()
-        except KeyboardInterrupt:
-            for ref in running:
-                ray.cancel(ref)
-            return merger.interrupted()
-        return Outcome(False)
-    finally:
-        if started:
-            ray.shutdown()
