@@ -44,7 +44,6 @@ def pool() -> Iterator[ShardPool]:
 
 
 def _same_stats(a: Result, b: Result) -> None:
-    # Trees rolled out do not depend on the incumbent (trace pruning), so sharding keeps them.
     assert (a.stats.trees_considered, a.stats.rollouts, a.stats.env_steps) == (
         b.stats.trees_considered,
         b.stats.rollouts,
@@ -63,8 +62,23 @@ def test_sharded_search_equals_unsharded_and_naive(
     # This process searches units too, and units still out with a worker once none is left.
     pool.search_here = search_here
     sharded = search_pruned(env, config, pool=pool, unit_trees=unit_trees)
-    unsharded = search_pruned(env, config)
-    check_same_result(sharded, search_naive(env, config), label="sharded")
+    naive = search_naive(env, config)
+    check_same_result(sharded, naive, label="sharded")
+    check_same_result(sharded, search_pruned(env, config), label="sharded")
+    # Which trees a shard skips may depend on the bound and on where its unit starts.
+    assert 0 < sharded.stats.trees_considered <= naive.stats.trees_considered
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(instance=instances(max_trees=1500), unit_trees=st.integers(1, 40))
+def test_sharded_stats_add_up_to_the_unsharded_ones(
+    pool: ShardPool, instance: Instance, unit_trees: int
+) -> None:
+    # Without pruning every tree is rolled out whoever searches it: the stats must add up.
+    config = dataclasses.replace(instance.config, prune=False)
+    pool.search_here = False
+    sharded = search_pruned(instance.env, config, pool=pool, unit_trees=unit_trees)
+    unsharded = search_pruned(instance.env, config)
     check_same_result(sharded, unsharded, label="sharded")
     _same_stats(sharded, unsharded)
 
@@ -86,6 +100,7 @@ class _CtrlCAfter:
     instance=instances(),
     reports=st.integers(1, 8),
     sharded=st.booleans(),
+    resume_sharded=st.booleans(),
     unit_trees=st.integers(1, 40),
 )
 def test_search_resumed_from_its_checkpoint_equals_the_uninterrupted_one(
@@ -94,28 +109,31 @@ def test_search_resumed_from_its_checkpoint_equals_the_uninterrupted_one(
     instance: Instance,
     reports: int,
     sharded: bool,
+    resume_sharded: bool,
     unit_trees: int,
 ) -> None:
     env, config = instance.env, instance.config
     out = tmp_path_factory.mktemp("out")
-    options = {"pool": pool, "unit_trees": unit_trees} if sharded else {}
     pool.search_here = False
+    shards = {"pool": pool, "unit_trees": unit_trees}
     whole = search_pruned(env, config)
     try:
         result = search_pruned(
             env, config, progress=_CtrlCAfter(reports), checkpoint=CheckpointWriter(out, None),
-            **options,
+            **(shards if sharded else {}),
         )  # fmt: skip
         event("finished before Ctrl-C")
     except SearchInterrupted:
         checkpoint = Checkpoint.read(out)
         assert checkpoint.trees <= whole.stats.trees_considered
         event("resumed" if checkpoint.trees else "resumed from the start")
-        # Resume sharded what ran unsharded and the other way round: any mix gives the same.
-        other = {} if sharded else {"pool": pool, "unit_trees": unit_trees}
-        result = search_pruned(env, config, resume=checkpoint, **other)
+        # Any mix of sharded and unsharded runs gives the same tree.
+        result = search_pruned(env, config, resume=checkpoint, **(shards if resume_sharded else {}))
     check_same_result(result, whole, label="resumed")
-    _same_stats(result, whole)
+    if not (sharded or resume_sharded):
+        # A checkpoint ends with a whole block, so the resumed run starts each block as
+        # the uninterrupted one does, with the same incumbent: the same trees in all.
+        _same_stats(result, whole)
 
 
 def test_a_checkpoint_records_the_finished_prefix(tmp_path: Path) -> None:

@@ -1,8 +1,8 @@
 """Checkpoints of a running search: ``romanesco.checkpoint/1`` JSON.
 
 A checkpoint records a prefix of the canonical order that the search has
-finished: the position right after it, the first best tree in it, and the
-stats of the trees rolled out in it. A search resumed from it searches the
+finished, up to the end of a block: the position right after it, the first
+best tree in it, and the stats of the trees rolled out in it. A search resumed from it searches the
 rest and merges, so it returns the same tree as an uninterrupted run. The
 config's digest ties a checkpoint to its search.
 

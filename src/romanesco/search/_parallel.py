@@ -6,8 +6,10 @@ work balances). Idle workers take the next unit (dynamic scheduling). Each
 unit is searched with its own incumbent, so within a unit the first best
 tree wins as in the sequential search; the results are then merged in
 canonical order, a later unit's tree winning only if strictly better. That
-is exactly the sequential search's tree, score and (trees rolled out being
-independent of the incumbent) stats.
+is exactly the sequential search's tree and score. The stats are the sum of
+the units'; they equal the sequential search's while no pruning rule reads
+the bound or carries state from one code of a block to the next
+(:meth:`Problem.new_block_state`), and may differ from them otherwise.
 
 The workers share a *bound*, ``(have, goal, score)``: the best score any
 unit has found so far. A pruning rule may skip trees that cannot reach it
@@ -312,6 +314,7 @@ class _LocalUnit:
         self.incumbent = np.zeros(3)
         self.best_codes = np.zeros(1 + unit.block.shape.size, dtype=np.int64)
         self.stats = np.zeros(3, dtype=np.int64)
+        self.state = problem.new_block_state(unit.block)
         self.found: Found | None = None
 
     @property
@@ -323,7 +326,7 @@ class _LocalUnit:
         began = time.perf_counter()
         improved = self.problem.run(
             self.unit.block, self.code, stop, self.incumbent, self.best_codes, self.stats,
-            np.zeros((0, 2)), _snapshot(bound),
+            np.zeros((0, 2)), _snapshot(bound), self.state,
         )  # fmt: skip
         self.chunk = next_chunk(self.chunk, time.perf_counter() - began)
         self.code = stop

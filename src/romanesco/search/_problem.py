@@ -169,6 +169,7 @@ class Problem:
         stats: np.ndarray,
         recorded: np.ndarray,
         bound: np.ndarray,
+        state: tuple[Any, ...] = (),
     ) -> bool:
         """Search codes ``start .. stop - 1`` of ``block``: the one call to the kernel.
 
@@ -180,6 +181,8 @@ class Problem:
         pruning rule may skip trees that cannot reach ``>= bound``, never
         replace the incumbent with it. ``stats`` accumulates trees, rollouts
         and steps; ``recorded`` the outcomes (see :func:`_kernel.search_block`).
+        ``state`` is :meth:`new_block_state`'s, carried over the calls of one
+        run of consecutive codes of the block.
         """
         le, gt = self.shape_arrays[block.shape_index]
         k = self.env_kernels
@@ -189,8 +192,18 @@ class Problem:
             le, gt, np.array(block.features, dtype=np.int64),
             self.grid_values, self.grid_sizes, self.action_values,
             start, stop, self.config.prune, incumbent, best_codes, stats, recorded,
+            *state,
         )  # fmt: skip
         return bool(improved)
+
+    def new_block_state(self, block: Block) -> tuple[Any, ...]:
+        """Kernel state kept over consecutive calls within one block (none yet).
+
+        The sequential search makes one per block, a unit one of its own: a
+        pruning rule may carry what it learnt from earlier codes, but the
+        trees it skips then depend on where a run of codes starts.
+        """
+        return ()
 
     def run_unit(self, unit: Unit, bound: np.ndarray) -> UnitResult:
         """Search one unit from scratch: its own incumbent, so ties go to its first tree."""
@@ -198,8 +211,9 @@ class Problem:
         best_codes = np.zeros(1 + unit.block.shape.size, dtype=np.int64)
         stats = np.zeros(3, dtype=np.int64)
         improved = self.run(
-            unit.block, unit.start, unit.stop, incumbent, best_codes, stats, np.zeros((0, 2)), bound
-        )
+            unit.block, unit.start, unit.stop, incumbent, best_codes, stats, np.zeros((0, 2)),
+            bound, self.new_block_state(unit.block),
+        )  # fmt: skip
         found = found_from(incumbent, unit.block, best_codes) if improved else None
         return UnitResult(unit.index, found, int(stats[0]), int(stats[1]), int(stats[2]))
 

@@ -199,13 +199,14 @@ def _search_here(
     try:
         for block, first in problem.blocks_from(prefix.position):
             best_codes = np.zeros(1 + block.shape.size, dtype=np.int64)
+            state = problem.new_block_state(block)
             code, chunk = first, 1
             while code < block.n_codes:
                 stop = min(block.n_codes, code + chunk)
                 began = time.perf_counter()
                 # One process: the incumbent is the bound (the best tree so far).
                 improved = problem.run(
-                    block, code, stop, incumbent, best_codes, stats, recorded, incumbent
+                    block, code, stop, incumbent, best_codes, stats, recorded, incumbent, state
                 )
                 if improved:
                     found = found_from(incumbent, block, best_codes)

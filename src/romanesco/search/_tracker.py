@@ -65,6 +65,8 @@ class Tracker:
         if resume is not None:
             _require_same_enumeration(problem, resume)
         self.prefix = Prefix(start.position, start.found, start.trees, start.rollouts, start.steps)
+        # What a checkpoint records: the prefix up to the end of its last finished block.
+        self.whole_blocks = self.prefix
         self.seconds_before = start.seconds
         self.started = time.perf_counter()
 
@@ -75,16 +77,20 @@ class Tracker:
     def advance(self, prefix: Prefix) -> None:
         """The finished prefix is now ``prefix`` (one assignment: Ctrl-C cannot split it)."""
         self.prefix = prefix
+        if prefix.position.code == self.problem.blocks[prefix.position.block].n_codes:
+            self.whole_blocks = prefix
 
     def add(self, unit_end: Position, result: UnitResult) -> None:
         """Append the unit that starts where the prefix ends."""
         p = self.prefix
-        self.prefix = Prefix(
-            unit_end,
-            merge(p.found, result.found),
-            p.trees + result.trees,
-            p.rollouts + result.rollouts,
-            p.steps + result.steps,
+        self.advance(
+            Prefix(
+                unit_end,
+                merge(p.found, result.found),
+                p.trees + result.trees,
+                p.rollouts + result.rollouts,
+                p.steps + result.steps,
+            )
         )
 
     def tick(self, extra_trees: int = 0, extra_best: Found | None = None) -> None:
@@ -108,10 +114,15 @@ class Tracker:
             self.checkpoint()
 
     def checkpoint(self) -> None:
-        """Write the prefix as a checkpoint now (if checkpoints are on)."""
+        """Write a checkpoint now (if checkpoints are on): the prefix of whole blocks.
+
+        A block's last codes are searched again on resume, so that a
+        resumed search starts each block as an uninterrupted one does (with
+        fresh :meth:`Problem.new_block_state`) and rolls out the same trees.
+        """
         if self.writer is None:
             return
-        p = self.prefix
+        p = self.whole_blocks
         blocks = self.problem.blocks
         key = None
         if p.position.block < len(blocks):
