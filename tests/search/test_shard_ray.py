@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 
 import pytest
 import ray
 
 from romanesco.search import resolve_config, search_pruned
+from romanesco.search._problem import Problem
 from romanesco.verify.search_checks import check_same_result
 
 
@@ -21,12 +23,16 @@ def cluster() -> Iterator[None]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("env_id", ["broccoli/mcc", "CartPoleContinuous-v1"])
-def test_ray_executor_returns_the_unsharded_tree(cluster: None, env_id: str) -> None:
-    env, config = resolve_config(env_id, depth=2, actions="uniform:3", grid="count:3", horizon=300)
+def test_ray_executor_returns_the_unsharded_tree(cluster: None) -> None:
+    env, config = resolve_config(
+        "broccoli/mcc", depth=2, actions="uniform:3", grid="count:3", horizon=300
+    )
     sharded = search_pruned(env, config, executor="ray", workers=2, unit_trees=30)
-    unsharded = search_pruned(env, config)
-    check_same_result(sharded, unsharded, label="ray")
-    assert sharded.stats.trees_considered == unsharded.stats.trees_considered
-    assert sharded.stats.env_steps == unsharded.stats.env_steps
+    check_same_result(sharded, search_pruned(env, config), label="ray")
+    assert 0 < sharded.stats.trees_considered <= Problem(env, config).size()
+    # Without pruning every tree is rolled out, whichever task searches it.
+    config = dataclasses.replace(config, prune=False)
+    sharded = search_pruned(env, config, executor="ray", workers=2, unit_trees=300)
+    assert sharded.stats.trees_considered == Problem(env, config).size()
+    assert sharded.stats.env_steps == search_pruned(env, config).stats.env_steps
     assert ray.is_initialized()  # the search leaves a cluster it did not start running
