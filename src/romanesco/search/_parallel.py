@@ -1,0 +1,472 @@
+"""The pruned search sharded over processes or a Ray cluster.
+
+The rest of the canonical order is cut into units (:meth:`Problem.plan`:
+ranges of leaf-action codes of one block, about 64 per worker, so that the
+work balances). Idle workers take the next unit (dynamic scheduling). Each
+unit is searched with its own incumbent, so within a unit the first best
+tree wins as in the sequential search; the results are then merged in
+canonical order, a later unit's tree winning only if strictly better. That
+is exactly the sequential search's tree and score. The stats are the sum of
+the units'; they equal the sequential search's while no pruning rule reads
+the bound or carries state from one code of a block to the next
+(:meth:`Problem.new_block_state`), and may differ from them otherwise.
+
+The workers share a *bound*, ``(have, goal, score)``: the best score any
+unit has found so far. A pruning rule may skip trees that cannot reach it
+(``>= bound``: a tree that ties it may still come first in canonical
+order); it never stands in for a unit's incumbent.
+
+``executor="process"``: this process works too, on units of its own
+between looking after the others, so ``workers=N`` starts ``N - 1``
+processes (from a fork server, else spawned: never forked from this
+process, whose numba state a fork could break). Each started process
+imports romanesco and compiles the kernel for its environment before its
+first unit, about 4-5 s on a quiet machine. ``executor="ray"`` runs the
+units as Ray tasks (:mod:`romanesco.search._ray`).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import threading
+import time
+from collections import deque
+from collections.abc import Iterable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from romanesco.envs import ENVIRONMENTS, Environment, make
+from romanesco.errors import SpecError
+from romanesco.search import _kernel
+from romanesco.search._checkpoint import config_digest
+from romanesco.search._problem import (
+    Found,
+    Position,
+    Problem,
+    Unit,
+    UnitResult,
+    found_from,
+    merge,
+)
+from romanesco.search._result import SearchConfig
+from romanesco.search._tracker import Tracker
+
+__all__ = [
+    "AUTO_MIN_TREES",
+    "EXECUTORS",
+    "POLL_SECONDS",
+    "QUEUED_PER_WORKER",
+    "Merger",
+    "Outcome",
+    "ShardPool",
+    "compiled_kernels",
+    "cpu_count",
+    "next_chunk",
+    "plan_units",
+    "problem_for",
+    "resolve_workers",
+    "search_sharded",
+]
+
+EXECUTORS = ("process", "ray")
+#: ``workers=None`` searches spaces of fewer trees (before pruning) in this process alone:
+#: starting and compiling worker processes would cost more than they save.
+AUTO_MIN_TREES = 5_000_000
+_UNITS_PER_WORKER = 64
+_MAX_UNIT_TREES = 2_000_000
+# Units queued per worker process, so that none waits for the next.
+QUEUED_PER_WORKER = 2
+# How often (seconds) the coordinating loop looks up when it has no unit of its own.
+POLL_SECONDS = 0.1
+# A unit's chunks in this process take about this long (seconds), for progress and Ctrl-C.
+_CHUNK_SECONDS = 0.2
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    """How a search ended: Ctrl-C or not, and the work done past the tracker's prefix.
+
+    ``extra_found`` and ``extra_stats`` are the first best tree and the
+    stats of units finished (or partly searched) beyond the finished prefix;
+    only an interrupted search leaves any.
+    """
+
+    interrupted: bool
+    extra_found: Found | None = None
+    extra_stats: tuple[int, int, int] = (0, 0, 0)
+
+
+def cpu_count() -> int:
+    """The cores this process may run on."""
+    count = getattr(os, "process_cpu_count", None)
+    if count is not None:  # Python 3.13
+        return max(1, count() or 1)
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def next_chunk(chunk: int, seconds: float) -> int:
+    """The next chunk of codes: scaled toward :data:`_CHUNK_SECONDS`, at most 4 times larger."""
+    return max(1, int(chunk * min(4.0, _CHUNK_SECONDS / max(seconds, 1e-6))))
+
+
+def _shardable(env: Environment) -> bool:
+    """Whether a worker can rebuild ``env`` from its ID (a built-in environment)."""
+    return type(env) is ENVIRONMENTS.get(env.spec.id)
+
+
+def resolve_workers(
+    workers: int | None, executor: str, problem: Problem, position: Position
+) -> int:
+    """The number of workers to run; 0 for Ray's default (every CPU of the cluster)."""
+    if executor not in EXECUTORS:
+        raise SpecError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise SpecError(f"workers must be an integer >= 1 or None (every core), got {workers!r}")
+    shardable = _shardable(problem.env)
+    if executor == "ray" or (workers is not None and workers > 1):
+        if not shardable:
+            raise SpecError(
+                f"workers > 1 and executor 'ray' need a built-in environment (one of "
+                f"{', '.join(ENVIRONMENTS)}), got {problem.env!r}"
+            )
+        return 0 if workers is None else workers
+    if workers is None:
+        if not shardable or problem.trees_from(position) < AUTO_MIN_TREES:
+            return 1
+        return cpu_count()
+    return workers
+
+
+def search_sharded(
+    problem: Problem,
+    tracker: Tracker,
+    workers: int,
+    executor: str,
+    unit_trees: int | None,
+    pool: ShardPool | None = None,
+) -> Outcome:
+    """Search the rest of the space (after the tracker's prefix) sharded over ``workers``."""
+    if unit_trees is not None and (
+        isinstance(unit_trees, bool) or not isinstance(unit_trees, int) or unit_trees < 1
+    ):
+        raise SpecError(f"unit_trees must be an integer >= 1, got {unit_trees!r}")
+    if executor == "ray":
+        from romanesco.search._ray import search_ray
+
+        return search_ray(problem, tracker, workers, unit_trees)
+    return _search_processes(problem, tracker, workers, unit_trees, pool)
+
+
+def plan_units(
+    problem: Problem, tracker: Tracker, workers: int, unit_trees: int | None
+) -> list[Unit]:
+    """The units after the tracker's prefix: about 64 per worker unless ``unit_trees`` is given."""
+    position = tracker.prefix.position
+    if unit_trees is None:
+        share = problem.trees_from(position) // (workers * _UNITS_PER_WORKER)
+        unit_trees = min(_MAX_UNIT_TREES, max(1, share))
+    return problem.plan(position, unit_trees)
+
+
+class Merger:
+    """Unit results in, the tracker's prefix advanced in canonical order; the units to hand out."""
+
+    def __init__(self, tracker: Tracker, units: list[Unit]) -> None:
+        self.tracker = tracker
+        self.units = units
+        self.queue = deque(units)
+        self.waiting: dict[int, UnitResult] = {}
+        self.next = 0
+
+    @property
+    def finished(self) -> bool:
+        return self.next == len(self.units)
+
+    def has(self, unit: int) -> bool:
+        """Whether the result of unit ``unit`` is in (a unit may run twice, see below)."""
+        return unit < self.next or unit in self.waiting
+
+    def add(self, result: UnitResult) -> None:
+        if self.has(result.unit):
+            return  # the same unit's other run came first: identical, counted once
+        self.waiting[result.unit] = result
+        while self.next in self.waiting:
+            self.tracker.add(self.units[self.next].end, self.waiting.pop(self.next))
+            self.next += 1
+
+    def beyond(
+        self, partial: Iterable[UnitResult] = ()
+    ) -> tuple[Found | None, tuple[int, int, int]]:
+        """The first best tree and the stats of the results past the prefix, and ``partial``."""
+        extra: dict[int, UnitResult] = {}
+        for result in partial:
+            if not self.has(result.unit):
+                extra[result.unit] = result
+        results = sorted([*self.waiting.values(), *extra.values()], key=lambda r: r.unit)
+        found = None
+        for result in results:
+            found = merge(found, result.found)
+        stats = (
+            sum(r.trees for r in results),
+            sum(r.rollouts for r in results),
+            sum(r.steps for r in results),
+        )
+        return found, stats
+
+    def tick(self, partial: Iterable[UnitResult] = ()) -> None:
+        found, stats = self.beyond(partial)
+        self.tracker.tick(stats[0], found)
+
+    def interrupted(self, partial: Iterable[UnitResult] = ()) -> Outcome:
+        found, stats = self.beyond(partial)
+        return Outcome(True, found, stats)
+
+
+# The shared bound: a shared array (search, have, goal, score) with its lock. ``search``
+# numbers the searches of a pool, so that a unit still running from an interrupted
+# search cannot raise the bound of the next.
+_Bound = Any
+
+
+def _offer(bound: _Bound, search: int, found: Found | None) -> None:
+    """Raise the shared bound of search ``search`` to ``found`` if it is better."""
+    if found is None:
+        return
+    with bound.get_lock():
+        if bound[0] != search:
+            return
+        if bound[1] == 0.0 or _kernel.better(found.goal, found.score, bound[2] != 0.0, bound[3]):
+            bound[1], bound[2], bound[3] = 1.0, float(found.goal), found.score
+
+
+def _snapshot(bound: _Bound) -> np.ndarray:
+    """A private ``(have, goal, score)`` copy of the bound for one kernel call (no torn reads)."""
+    with bound.get_lock():
+        return np.array(bound[1:], dtype=np.float64)
+
+
+class ShardPool:
+    """Worker processes for sharded searches, kept across searches (one at a time).
+
+    ``workers`` counts this process, which searches units too: the pool
+    starts ``workers - 1`` processes. With ``search_here`` False this
+    process only hands out units and merges, and the pool starts
+    ``workers`` processes (the tests use it, so that every unit is a shard
+    of its own; it may change between searches). Each process compiles the
+    kernel for an environment the first time a unit of it arrives. A search
+    starts a pool of its own unless given one; tests give one to many searches.
+
+    For example, ``with ShardPool(2) as pool: search_pruned(env, config,
+    pool=pool)`` for many configs in turn.
+    """
+
+    def __init__(self, workers: int, *, search_here: bool = True) -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 2:
+            raise SpecError(f"a ShardPool needs workers >= 2, got {workers!r}")
+        self.workers = workers
+        self.search_here = search_here
+        self.processes = workers - 1 if search_here else workers
+        context = _context()
+        self.bound = context.Array("d", 4)
+        self.searches = 0
+        self.executor = ProcessPoolExecutor(
+            self.processes, mp_context=context, initializer=_start_worker,
+            initargs=(self.bound, os.getpid()),
+        )  # fmt: skip
+
+    def begin(self, found: Found | None) -> int:
+        """Number a new search and set the bound to its prefix's best tree."""
+        self.searches += 1
+        with self.bound.get_lock():
+            self.bound[:] = [float(self.searches), 0.0, 0.0, 0.0]
+        _offer(self.bound, self.searches, found)
+        return self.searches
+
+    def close(self) -> None:
+        """Stop the processes; units still running finish first (they are short)."""
+        self.executor.shutdown(wait=False, cancel_futures=True)
+
+    def __enter__(self) -> ShardPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class _LocalUnit:
+    """A unit this process searches in chunks, between looking after the workers."""
+
+    def __init__(self, problem: Problem, unit: Unit) -> None:
+        self.problem = problem
+        self.unit = unit
+        self.code = unit.start
+        self.chunk = 1
+        self.incumbent = np.zeros(3)
+        self.best_codes = np.zeros(1 + unit.block.shape.size, dtype=np.int64)
+        self.stats = np.zeros(3, dtype=np.int64)
+        self.state = problem.new_block_state(unit.block)
+        self.found: Found | None = None
+
+    @property
+    def done(self) -> bool:
+        return self.code >= self.unit.stop
+
+    def step(self, bound: _Bound, search: int) -> None:
+        stop = min(self.unit.stop, self.code + self.chunk)
+        began = time.perf_counter()
+        improved = self.problem.run(
+            self.unit.block, self.code, stop, self.incumbent, self.best_codes, self.stats,
+            np.zeros((0, 2)), _snapshot(bound), self.state,
+        )  # fmt: skip
+        self.chunk = next_chunk(self.chunk, time.perf_counter() - began)
+        self.code = stop
+        if improved:
+            self.found = found_from(self.incumbent, self.unit.block, self.best_codes)
+            _offer(bound, search, self.found)
+
+    def result(self) -> UnitResult:
+        s = self.stats
+        return UnitResult(self.unit.index, self.found, int(s[0]), int(s[1]), int(s[2]))
+
+
+# A worker process's shared bound, set by _start_worker, and its last problem.
+_WORKER_BOUND: _Bound | None = None
+_PROBLEM: tuple[str, Problem] | None = None
+
+
+def problem_for(env_id: str, compiled: bool, config: SearchConfig) -> Problem:
+    """The problem of a unit, built (and its kernel compiled) once per worker and config."""
+    global _PROBLEM
+    key = f"{env_id}:{compiled}:{config_digest(config)}"
+    if _PROBLEM is None or _PROBLEM[0] != key:
+        _PROBLEM = (key, Problem(make(env_id, compiled=compiled), config))
+    return _PROBLEM[1]
+
+
+def _start_worker(bound: _Bound, coordinator: int) -> None:
+    """Set up a worker process: Ctrl-C is the coordinator's business, and so is its end."""
+    global _WORKER_BOUND
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _WORKER_BOUND = bound
+    threading.Thread(target=_end_with, args=(coordinator,), daemon=True).start()
+
+
+def _end_with(coordinator: int) -> None:
+    """Exit once the coordinating process is gone (killed, say), which no pipe tells a worker."""
+    while _alive(coordinator):
+        time.sleep(POLL_SECONDS * 10)
+    os._exit(1)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, PermissionError):  # gone, or the PID is another user's now
+        return False
+    try:  # Linux: a killed process nobody has reaped yet is a zombie, gone all the same
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return True
+    return state != "Z"
+
+
+def _work(env_id: str, compiled: bool, config: SearchConfig, search: int, unit: Unit) -> UnitResult:
+    """Search one unit in a worker process and raise the shared bound to its best."""
+    bound = _WORKER_BOUND
+    assert bound is not None, "worker not set up"
+    result = problem_for(env_id, compiled, config).run_unit(unit, _snapshot(bound))
+    _offer(bound, search, result.found)
+    return result
+
+
+def _context() -> multiprocessing.context.BaseContext:
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        # The fork server imports romanesco once; each worker forked from it skips that.
+        context.set_forkserver_preload(["romanesco.search._parallel"])
+        return context
+    return multiprocessing.get_context("spawn")
+
+
+def compiled_kernels(env: Environment) -> bool:
+    """Whether ``env`` runs compiled kernels (a worker rebuilds it the same way)."""
+    return bool(getattr(env, "compiled", True))
+
+
+def _search_processes(
+    problem: Problem,
+    tracker: Tracker,
+    workers: int,
+    unit_trees: int | None,
+    pool: ShardPool | None,
+) -> Outcome:
+    own = pool is None
+    shards = ShardPool(workers) if pool is None else pool
+    try:
+        return _search_pool(problem, tracker, shards, unit_trees)
+    finally:
+        if own:
+            shards.close()
+
+
+def _search_pool(
+    problem: Problem, tracker: Tracker, pool: ShardPool, unit_trees: int | None
+) -> Outcome:
+    """Hand out units to the pool, search some here, merge; see :class:`ShardPool`.
+
+    Until the first unit comes back from the pool (its processes start and
+    compile meanwhile), each process gets one unit, not two. When no unit
+    is left to hand out, this process searches the first one still out with
+    a worker as well: whichever run ends first counts (the runs are
+    identical), so the search never waits on a process still starting up.
+    """
+    search = pool.begin(tracker.prefix.found)
+    merger = Merger(tracker, plan_units(problem, tracker, pool.workers, unit_trees))
+    task = (problem.env.spec.id, compiled_kernels(problem.env), problem.config, search)
+    running: dict[Future[UnitResult], Unit] = {}
+    local: _LocalUnit | None = None
+    queued = 1
+    try:
+        while not merger.finished:
+            while merger.queue and len(running) < queued * pool.processes:
+                unit = merger.queue.popleft()
+                running[pool.executor.submit(_work, *task, unit)] = unit
+            for future in [f for f in running if f.done()]:
+                del running[future]
+                merger.add(future.result())
+                queued = QUEUED_PER_WORKER
+            if local is not None and merger.has(local.unit.index):
+                local = None
+            if local is None and pool.search_here:
+                if merger.queue:
+                    local = _LocalUnit(problem, merger.queue.popleft())
+                else:
+                    out = [u for u in running.values() if not merger.has(u.index)]
+                    if out:
+                        local = _LocalUnit(problem, min(out, key=lambda u: u.index))
+            if local is not None:
+                local.step(pool.bound, search)
+                if local.done:
+                    merger.add(local.result())
+                    local = None
+            elif running:
+                wait(running, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
+            merger.tick([] if local is None else [local.result()])
+    except KeyboardInterrupt:
+        done = [f for f in running if f.done() and not f.cancelled() and f.exception() is None]
+        partial = [] if local is None else [local.result()]
+        return merger.interrupted([*(f.result() for f in done), *partial])
+    finally:
+        for future in running:
+            future.cancel()
+    return Outcome(False)
