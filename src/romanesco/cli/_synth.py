@@ -156,11 +156,12 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.resume or args.out or DEFAULT_OUT)
     if out.exists() and not out.is_dir():
         return _usage(f"--out must be a directory, got {str(out)!r}")
-    staged = isinstance(discretiser, CheapTrees) or args.oracle
+    staged = not isinstance(discretiser, StaticDiscretiser) or args.oracle
     resume = None
     if args.resume is not None:
         if staged:
-            return _usage("--resume works with a single pruned search, not --oracle or cheap-trees")
+            what = "--oracle" if args.oracle else f"the searching discretiser {args.actions!r}"
+            return _usage(f"--resume works with a single pruned search, not {what}")
         try:
             resume = Checkpoint.read(out)
             resume.require_config(config)
