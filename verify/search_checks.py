@@ -268,12 +268,18 @@ def check_pruned_equals_naive(instance: Instance) -> Result:
         f"the pruned search rolled out {pruned.stats.trees_considered} trees, "
         f"more than the naive {naive.stats.trees_considered}",
     )
-    missing = outcomes(every) - outcomes(rolled_out)
+    # Only trees the return bound abandoned may miss an outcome, and they are
+    # strictly worse than the answer.
+    missing = {
+        (goal, score)
+        for goal, score in outcomes(every) - outcomes(rolled_out)
+        if not better(naive.goal, naive.score, goal, float.fromhex(score))
+    }
     extra = outcomes(rolled_out) - outcomes(every)
     _require(
         not missing and not extra,
-        f"outcomes (goal, score) differ: the pruned search misses {sorted(missing)} "
-        f"and adds {sorted(extra)}",
+        f"outcomes (goal, score) differ: the pruned search misses {sorted(missing)}, "
+        f"not worse than the answer, and adds {sorted(extra)}",
     )
     return pruned
 

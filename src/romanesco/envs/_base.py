@@ -16,6 +16,7 @@ values exactly.
 from __future__ import annotations
 
 import abc
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -116,6 +117,18 @@ class Environment(abc.ABC):
     @abc.abstractmethod
     def reset_state(self, seed: int) -> np.ndarray:
         """The state that ``reset(seed=seed)`` of the gymnasium version gives."""
+
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """Upper bounds on the reward of one step taking ``action``, as floats.
+
+        ``(not_terminating, terminating)``: every step that does not end the
+        episode returns a reward ``<=`` the first (or NaN), every step that
+        ends it a reward ``<=`` the second (or NaN), whatever the state. The
+        search's return-bound rule relies on them, so a declaration must be
+        exact in floating point, not only in real arithmetic. The default,
+        ``(inf, inf)``, declares nothing.
+        """
+        return math.inf, math.inf
 
     def initial_states(self, spec: str | None = None) -> np.ndarray:
         """Parse an initial-state spec (default: the environment's own)."""

@@ -132,6 +132,14 @@ class BroccoliMountainCar(KernelEnvironment):
     observe_one = staticmethod(identity_observe_one)
     start_one = staticmethod(mcc_start_one)
 
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """The rewards themselves: ``-0.1 a^2``, and ``-0.1 a^2 + 100`` on reaching the goal.
+
+        The step computes exactly these floats from the action alone.
+        """
+        cost = -self.params.action_cost * (action * action)
+        return cost, cost + self.params.goal_reward
+
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         return np.array([rng.uniform(low=-0.6, high=-0.4), 0.0])
 
@@ -239,6 +247,17 @@ class BroccoliPendulum(KernelEnvironment):
     observe_one = staticmethod(identity_observe_one)
     start_one = staticmethod(penc_start_one)
 
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """``-fl(0.01 u)`` for every step.
+
+        The cost is ``fl(fl(A + B) + C)`` with ``A = fl(theta'^2) >= 0``,
+        ``B = fl(0.1 fl(change^2)) >= 0`` and ``C = fl(0.01 u)``; rounding is
+        monotone, so ``fl(A + B) >= 0`` and the cost is ``>= fl(0 + C) = C``
+        (or NaN), and the reward ``-cost <= -C``.
+        """
+        bound = -(self.params.torque_cost * action)
+        return bound, bound
+
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         high = np.array([np.pi, 1.0])
         return np.asarray(rng.uniform(low=-high, high=high), dtype=np.float64)
@@ -327,6 +346,10 @@ class BroccoliCartPole(KernelEnvironment):
     step_one = staticmethod(cpc_step_one)
     observe_one = staticmethod(identity_observe_one)
     start_one = staticmethod(cpc_start_one)
+
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """1 for a step that stays inside, 0 for the step that leaves."""
+        return 1.0, 0.0
 
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         return np.asarray(rng.uniform(low=-0.05, high=0.05, size=(4,)), dtype=np.float64)

@@ -144,5 +144,9 @@ class CartPoleContinuous(KernelEnvironment):
     observe_one = staticmethod(observe_one)
     start_one = staticmethod(start_one)
 
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """Every step returns 1."""
+        return 1.0, 1.0
+
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         return np.asarray(rng.uniform(low=-0.05, high=0.05, size=(4,)), dtype=np.float64)

@@ -162,6 +162,14 @@ class MountainCarContinuous(KernelEnvironment):
     observe_one = staticmethod(observe_one)
     start_one = staticmethod(start_one)
 
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """0, and 100 on the goal step.
+
+        The reward is ``fl(b - fl(fl(a^2) 0.1))`` with ``b`` 0 or 100 and
+        ``pow(a, 2) >= 0`` (or NaN), so at most ``b``.
+        """
+        return 0.0, 100.0
+
     def _complete_state(self, values: np.ndarray) -> np.ndarray:
         return np.array([values[0], values[1], 0.0])
 

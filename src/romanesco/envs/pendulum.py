@@ -134,6 +134,13 @@ class Pendulum(KernelEnvironment):
     observe_one = staticmethod(observe_one)
     start_one = staticmethod(start_one)
 
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """0: the cost is a rounded sum of rounded squares and a float32 square, all ``>= 0``.
+
+        The episode never terminates, so the second bound is never used.
+        """
+        return 0.0, 0.0
+
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         high = np.array([np.pi, 1.0])
         return np.asarray(rng.uniform(low=-high, high=high), dtype=np.float64)

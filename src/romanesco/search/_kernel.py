@@ -24,24 +24,75 @@ Redundant leaves. A split whose two children are leaves with the same action
 acts everywhere as that leaf alone; the tree without the split has fewer
 predicates, so it ranks above and comes before in canonical order. With
 pruning on, such action assignments are skipped.
+
+Return bounds (new). ``bound`` holds ``(have, goal, score)``, the result of
+some tree (from this process or another, possibly later in canonical
+order); the kernel compares against the better of it and its own
+incumbent. A tree may only be abandoned when its result is provably
+*strictly* worse than that bound in the total order (goal first, then the
+score, NaN worst), so a tree that ties it is rolled out to the end and the
+first-best tie-breaking is untouched; an abandoned tree cannot be the
+answer, whose result is at least the bound. ``reward_bounds`` holds
+``(R, T)``, the environment's declared upper bounds on the reward of a step
+that does not terminate and of one that does, maximised over the action
+set (so every tree of the block shares them). With the worst-case
+aggregation the tree's score is at most each rollout's return, with the
+mean only its goal flag is bounded by each rollout. For a rollout with
+return ``ret`` and ``m >= 1`` steps left, float addition is monotone in each
+argument, so
+
+- if ``R <= 0``: a rollout that never terminates ends with at most ``ret``,
+  one that terminates with at most ``fl(ret + T)`` (dropping the
+  non-positive rewards before the last only raises the rounded sum);
+- if ``R > 0``: with ``G_0 = ret``, ``G_j = fl(G_{j-1} + R)`` (increasing),
+  at most ``G_m`` or ``fl(G_{m-1} + T)``; this is only evaluated when the
+  plain estimate ``ret + m R`` already suggests pruning.
+
+A NaN reward makes the return NaN for good, the worst score. The tree's
+result is then at most ``(goal still possible, ub_term)`` or
+``(False, ub_nonterm)``; when the bound beats both, the rest of the tree is
+skipped (its remaining rollouts included). After a rollout ends, its exact
+return and goal flag bound the tree the same way. Trace jumps stay exact:
+the jump over the thresholds of split ``j`` is justified by the
+observations the rolled-out trees made, and a skipped tree repeats, step
+for step, the observed prefix of a rolled-out tree with the same leaf
+actions; where that tree was abandoned, the skipped one reaches the same
+step with the same return and steps left, and the bound only ever rises,
+so it is abandoned by the same argument.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
-__all__ = ["better", "search_block", "search_block_compiled"]
+__all__ = [
+    "ALL_RULES",
+    "better",
+    "reward_bounds",
+    "rules_enabled",
+    "search_block",
+    "search_block_compiled",
+]
 
 # incumbent[] slots
 HAVE_BEST, BEST_GOAL, BEST_SCORE = 0, 1, 2
 # stats[] slots
 TREES, ROLLOUTS, STEPS = 0, 1, 2
+# rules bits: which pruning rules a pruned search applies.
+TRACE_JUMPS, REDUNDANT_LEAVES, RETURN_BOUNDS = 1, 2, 4
+ALL_RULES = TRACE_JUMPS | REDUNDANT_LEAVES | RETURN_BOUNDS
+#: The rules :func:`romanesco.search.search_pruned` passes to the kernel
+#: (all of them; :func:`rules_enabled` changes it for checks of single rules).
+RULES = ALL_RULES
+# recorded[n, 0] of a tree abandoned by the return bound.
+ABANDONED = -1.0
 
 
 @register_jitable
@@ -66,6 +117,29 @@ def _has_redundant_split(le: np.ndarray, gt: np.ndarray, leaf_actions: np.ndarra
     return False
 
 
+@register_jitable
+def _nonterm_term_bounds(
+    ret: float, left: int, r_step: float, r_term: float
+) -> tuple[float, float]:
+    """Upper bounds on the final return with ``left >= 1`` steps to go: (not terminating, terminating)."""
+    if r_step <= 0.0:
+        return ret, ret + r_term
+    before = ret
+    for _ in range(left - 1):
+        before = before + r_step
+    return before + r_step, before + r_term
+
+
+@register_jitable
+def _beats_both(
+    b_goal: bool, b_score: float, goal_possible: bool, ub_term: float, ub_nonterm: float
+) -> bool:
+    """Whether the bound is strictly better than both outcomes a rollout can still reach."""
+    return better(b_goal, b_score, goal_possible, ub_term) and better(
+        b_goal, b_score, False, ub_nonterm
+    )
+
+
 def search_block(
     step_one: Callable[..., tuple[float, bool]],
     observe_one: Callable[..., None],
@@ -88,6 +162,9 @@ def search_block(
     best_codes: np.ndarray,
     stats: np.ndarray,
     recorded: np.ndarray,
+    bound: np.ndarray,
+    reward_bounds: np.ndarray,
+    rules: int,
 ) -> bool:
     """Search the trees of one block; update the incumbent in place.
 
@@ -95,15 +172,40 @@ def search_block(
     in base ``len(action_values)``, leaf 0 the most significant digit.
     ``incumbent`` holds ``(have_best, best_goal, best_score)``; on
     improvement ``best_codes`` gets ``(code, threshold index per split)``.
-    ``stats`` accumulates trees rolled out, rollouts and environment steps.
-    If ``recorded`` has rows, row ``n`` receives ``(goal, score)`` of the
-    ``n``-th tree rolled out (the tests of the pruning rules read them).
+    ``stats`` accumulates trees rolled out (abandoned ones included),
+    rollouts started and environment steps. If ``recorded`` has rows, row
+    ``n`` receives ``(goal, score)`` of the ``n``-th tree rolled out, or
+    ``(ABANDONED, nan)`` for a tree the return bound abandoned (the tests of
+    the pruning rules read them). ``bound`` is ``(have, goal, score)`` of a
+    result some tree achieves (it may be ``incumbent`` itself);
+    ``reward_bounds`` the declared ``(R, T)`` of the module docstring
+    (``inf`` for none). With ``prune``, ``rules`` selects the rules applied
+    (bits ``TRACE_JUMPS``, ``REDUNDANT_LEAVES``, ``RETURN_BOUNDS``).
     Returns whether the incumbent improved.
     """
     k = le.shape[0]
     n_leaves = k + 1
     n_actions = action_values.shape[0]
     n_initial = initial_states.shape[0]
+    jumps = prune and (rules & TRACE_JUMPS) != 0
+    redundant = prune and (rules & REDUNDANT_LEAVES) != 0
+    bounded = prune and (rules & RETURN_BOUNDS) != 0
+    r_step = reward_bounds[0]
+    r_term = reward_bounds[1]
+    # Mid-rollout checks need a finite reward bound and the worst-case aggregation.
+    mid_checks = bounded and not mean and r_step < np.inf and r_term < np.inf
+    # The bound in force: the better of ``bound`` and the incumbent.
+    b_have = False
+    b_goal = False
+    b_score = np.nan
+    if bounded and bound[HAVE_BEST] != 0.0:
+        b_have, b_goal, b_score = True, bound[BEST_GOAL] != 0.0, bound[BEST_SCORE]
+    if (
+        bounded
+        and incumbent[HAVE_BEST] != 0.0
+        and (not b_have or better(incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE], b_goal, b_score))
+    ):
+        b_have, b_goal, b_score = True, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
     state = np.empty(initial_states.shape[1])
     following = np.empty(initial_states.shape[1])
     obs = np.empty(grid_values.shape[0])
@@ -117,7 +219,7 @@ def search_block(
         for leaf in range(n_leaves - 1, -1, -1):
             leaf_actions[leaf] = action_values[rest % n_actions]
             rest //= n_actions
-        if prune and _has_redundant_split(le, gt, leaf_actions):
+        if redundant and _has_redundant_split(le, gt, leaf_actions):
             continue
         for j in range(k):
             index[j] = 0
@@ -128,11 +230,25 @@ def search_block(
             total = 0.0
             worst = np.inf
             all_goal = True
+            abandoned = False
+            # Only a bound that some outcome could fail to reach prunes mid-rollout.
+            checking = mid_checks and b_have
             for i in range(n_initial):
                 state[:] = initial_states[i]
                 ret, done = start_one(state, params)
                 steps = 0
+                goal_possible = all_goal and goal_env
                 while not done and steps < horizon:
+                    if checking:
+                        left = horizon - steps
+                        if r_step <= 0.0 or _beats_both(
+                            b_goal, b_score, goal_possible,
+                            ret + left * r_step + r_term, ret + left * r_step,
+                        ):  # fmt: skip
+                            ub_nonterm, ub_term = _nonterm_term_bounds(ret, left, r_step, r_term)
+                            if _beats_both(b_goal, b_score, goal_possible, ub_term, ub_nonterm):
+                                abandoned = True
+                                break
                     observe_one(state, params, obs)
                     node = 0 if k > 0 else -1
                     while node >= 0:
@@ -148,33 +264,51 @@ def search_block(
                     state, following = following, state
                     steps += 1
                 stats[STEPS] += steps
+                stats[ROLLOUTS] += 1
+                if abandoned:
+                    break
                 if not done:
                     all_goal = False
                 total += ret
                 if not math.isnan(worst) and (math.isnan(ret) or ret < worst):
                     worst = ret
-            score = total / n_initial if mean else worst
-            goal = all_goal and goal_env
-            if recorded.shape[0] > 0:
-                recorded[stats[TREES], 0] = 1.0 if goal else 0.0
-                recorded[stats[TREES], 1] = score
-            stats[ROLLOUTS] += n_initial
+                if (
+                    bounded
+                    and b_have
+                    and i < n_initial - 1
+                    and better(b_goal, b_score, all_goal and goal_env, np.inf if mean else ret)
+                ):
+                    # This rollout alone bounds the tree below the bound.
+                    abandoned = True
+                    break
             stats[TREES] += 1
-            if incumbent[HAVE_BEST] == 0.0 or better(
-                goal, score, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
-            ):
-                incumbent[HAVE_BEST] = 1.0
-                incumbent[BEST_GOAL] = 1.0 if goal else 0.0
-                incumbent[BEST_SCORE] = score
-                best_codes[0] = code
-                for j in range(k):
-                    best_codes[1 + j] = index[j]
-                improved = True
+            if abandoned:
+                if recorded.shape[0] > 0:
+                    recorded[stats[TREES] - 1, 0] = ABANDONED
+                    recorded[stats[TREES] - 1, 1] = np.nan
+            else:
+                score = total / n_initial if mean else worst
+                goal = all_goal and goal_env
+                if recorded.shape[0] > 0:
+                    recorded[stats[TREES] - 1, 0] = 1.0 if goal else 0.0
+                    recorded[stats[TREES] - 1, 1] = score
+                if incumbent[HAVE_BEST] == 0.0 or better(
+                    goal, score, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
+                ):
+                    incumbent[HAVE_BEST] = 1.0
+                    incumbent[BEST_GOAL] = 1.0 if goal else 0.0
+                    incumbent[BEST_SCORE] = score
+                    best_codes[0] = code
+                    for j in range(k):
+                        best_codes[1 + j] = index[j]
+                    improved = True
+                    if bounded and (not b_have or better(goal, score, b_goal, b_score)):
+                        b_have, b_goal, b_score = True, goal, score
             # Advance the threshold odometer, innermost split first.
             j = k - 1
             while j >= 0:
                 size = grid_sizes[features[j]]
-                if not prune:
+                if not jumps:
                     step_to = index[j] + 1
                 elif seen[j] == np.inf:
                     step_to = size
@@ -192,6 +326,36 @@ def search_block(
             if j < 0:
                 break
     return improved
+
+
+def reward_bounds(env: Any, action_values: np.ndarray) -> np.ndarray:
+    """``(R, T)``: the environment's declared reward bounds, maximised over the actions.
+
+    NaN declarations, or an environment without :meth:`reward_bound`, give ``inf``.
+    """
+    out = np.full(2, -np.inf)
+    declare = getattr(env, "reward_bound", None)
+    for action in action_values:
+        bounds = (np.inf, np.inf) if declare is None else declare(float(action))
+        for slot in range(2):
+            value = float(bounds[slot])
+            out[slot] = max(out[slot], np.inf if math.isnan(value) else value)
+    return out
+
+
+@contextmanager
+def rules_enabled(rules: int) -> Iterator[None]:
+    """Within the block, pruned searches apply only ``rules`` (for checks of single rules).
+
+    Not thread-safe: it sets the module-level :data:`RULES`.
+    """
+    global RULES
+    saved = RULES
+    RULES = rules
+    try:
+        yield
+    finally:
+        RULES = saved
 
 
 # Not cached on disk, like the batch drivers in romanesco.envs._kernel: the

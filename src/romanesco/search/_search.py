@@ -139,8 +139,9 @@ def search_pruned(
     :class:`Environment` runs the same algorithm as plain Python. With
     ``config.prune`` False every tree is rolled out (the paper's naive search,
     compiled). Ctrl-C raises :class:`SearchInterrupted` with the best tree so far.
-    ``scores``, if given, receives ``(goal, score)`` of every tree rolled out,
-    in order (for tests of the pruning rules; it needs memory for the whole space).
+    ``scores``, if given, receives ``(goal, score)`` of every tree rolled out
+    to the end (not those the return bound abandoned), in order (for tests of
+    the pruning rules; it needs memory for the whole space).
     """
     space = _space(config)
     initial = np.ascontiguousarray(config.initial_state_array)
@@ -171,6 +172,7 @@ def search_pruned(
                         initial, config.horizon, env.spec.goal, config.aggregate == "mean",
                         le, gt, feature_array, grid_values, grid_sizes, action_values,
                         code, stop, config.prune, incumbent, best_codes, stats, recorded,
+                        incumbent, _kernel.reward_bounds(env, action_values), _kernel.RULES,
                     )  # fmt: skip
                     if improved:
                         best = _decode(incumbent, shape, features, best_codes, config)
@@ -190,7 +192,11 @@ def search_pruned(
         interrupted = True
     if scores is not None:
         count = int(stats[_kernel.TREES])
-        scores.extend((bool(goal), float(score)) for goal, score in recorded[:count])
+        scores.extend(
+            (bool(goal), float(score))
+            for goal, score in recorded[:count]
+            if goal != _kernel.ABANDONED
+        )
     totals = SearchStats(
         int(stats[_kernel.TREES]),
         int(stats[_kernel.ROLLOUTS]),
