@@ -8,8 +8,10 @@ horizon, a smaller tree), small enough for the naive search. On each,
 :func:`check_instance` checks
 
 - that the pruned search returns the naive search's tree, score, returns and
-  goal flags, and that the trees it rolls out reach every outcome
-  ``(goal, score)`` the naive search sees;
+  goal flags, with each pruning rule alone and with all of them, and that
+  the trees it rolls out to the end reach every outcome ``(goal, score)``
+  the naive search sees, except outcomes strictly worse than the answer
+  (those of trees the return bound abandoned);
 - monotonicity: dropping an action, a split or a level never scores better
   (goal first, then the score; a NaN score is the worst);
 - determinism: a second pruned run gives the identical result (wall seconds aside).
@@ -39,6 +41,7 @@ from romanesco.search import (
     Result,
     SearchConfig,
     SearchSpace,
+    _kernel,
     search_naive,
     search_pruned,
 )
@@ -46,9 +49,11 @@ from romanesco.search._kernel import better
 
 __all__ = [
     "MAX_TREES",
+    "RULE_SETS",
     "Instance",
     "SearchCheckFailure",
     "SearchCheckReport",
+    "check_each_rule",
     "check_instance",
     "check_pruned_equals_naive",
     "check_search",
@@ -258,14 +263,48 @@ def check_same_result(pruned: Result, naive: Result, label: str = "pruned") -> N
 def check_pruned_equals_naive(instance: Instance) -> Result:
     """The pruned search equals the naive one, and loses no outcome; returns the pruned result."""
     every: list[tuple[bool, float]] = []
-    rolled_out: list[tuple[bool, float]] = []
     naive = search_naive(instance.env, instance.config, scores=every)
-    pruned = search_pruned(instance.env, instance.config, scores=rolled_out)
-    check_same_result(pruned, naive)
+    return _check_rules(instance, naive, every, _kernel.ALL_RULES)
+
+
+#: Each pruning rule alone, and all of them together (the kernel's rule bits).
+RULE_SETS: dict[str, int] = {
+    "trace jumps": _kernel.TRACE_JUMPS,
+    "redundant leaves": _kernel.REDUNDANT_LEAVES,
+    "return bounds": _kernel.RETURN_BOUNDS,
+    "all rules": _kernel.ALL_RULES,
+}
+
+
+def check_each_rule(instance: Instance) -> Result:
+    """Each pruning rule alone, and all together, give the naive search's answer.
+
+    Returns the result with all rules.
+    """
+    every: list[tuple[bool, float]] = []
+    naive = search_naive(instance.env, instance.config, scores=every)
+    results = {
+        label: _check_rules(instance, naive, every, rules, label)
+        for label, rules in RULE_SETS.items()
+    }
+    return results["all rules"]
+
+
+def _check_rules(
+    instance: Instance,
+    naive: Result,
+    every: list[tuple[bool, float]],
+    rules: int,
+    label: str = "pruned",
+) -> Result:
+    rolled_out: list[tuple[bool, float]] = []
+    with _kernel.rules_enabled(rules):
+        pruned = search_pruned(instance.env, instance.config, scores=rolled_out)
+    check_same_result(pruned, naive, label)
     # Pruning only skips trees, each repeating the trace of a tree rolled out.
     _require(
         pruned.stats.trees_considered <= naive.stats.trees_considered,
-        f"the pruned search rolled out {pruned.stats.trees_considered} trees, "
+        f"{label}: the pruned search rolled out {pruned.stats.trees_considered} trees, "
         f"more than the naive {naive.stats.trees_considered}",
     )
     # Only trees the return bound abandoned may miss an outcome, and they are
@@ -278,8 +317,8 @@ def check_pruned_equals_naive(instance: Instance) -> Result:
     extra = outcomes(rolled_out) - outcomes(every)
     _require(
         not missing and not extra,
-        f"outcomes (goal, score) differ: the pruned search misses {sorted(missing)}, "
-        f"not worse than the answer, and adds {sorted(extra)}",
+        f"{label}: outcomes (goal, score) differ: the pruned search misses "
+        f"{sorted(missing)}, not worse than the answer, and adds {sorted(extra)}",
     )
     return pruned
 
@@ -344,7 +383,7 @@ def check_deterministic(instance: Instance, result: Result) -> None:
 
 def check_instance(instance: Instance) -> None:
     """Every search check on one instance; :class:`SearchCheckFailure` on the first that fails."""
-    pruned = check_pruned_equals_naive(instance)
+    pruned = check_each_rule(instance)
     check_monotone(instance, pruned)
     check_deterministic(instance, pruned)
 

@@ -121,7 +121,7 @@ def _has_redundant_split(le: np.ndarray, gt: np.ndarray, leaf_actions: np.ndarra
 def _nonterm_term_bounds(
     ret: float, left: int, r_step: float, r_term: float
 ) -> tuple[float, float]:
-    """Upper bounds on the final return with ``left >= 1`` steps to go: (not terminating, terminating)."""
+    """Bounds on the final return with ``left >= 1`` steps to go: (not terminating, terminating)."""
     if r_step <= 0.0:
         return ret, ret + r_term
     before = ret
@@ -203,7 +203,10 @@ def search_block(
     if (
         bounded
         and incumbent[HAVE_BEST] != 0.0
-        and (not b_have or better(incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE], b_goal, b_score))
+        and (
+            not b_have
+            or better(incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE], b_goal, b_score)
+        )
     ):
         b_have, b_goal, b_score = True, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
     state = np.empty(initial_states.shape[1])

@@ -1,0 +1,228 @@
+"""The return-bound rule: declared reward bounds hold, the rule is exact, and it fires."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+import romanesco
+from romanesco.envs import ENVIRONMENTS, make
+from romanesco.search import (
+    ActionSet,
+    PredicateGrid,
+    SearchConfig,
+    SearchSpace,
+    _kernel,
+    search_naive,
+    search_pruned,
+)
+from romanesco.verify.search_checks import RULE_SETS, check_each_rule
+
+from .strategies import Instance, instances
+
+
+@st.composite
+def goal_instances(draw: st.DrawFn) -> Instance:
+    """Mountain cars at full horizon with a velocity threshold at 0: many trees reach the goal.
+
+    The bound of a goal-reaching incumbent, and ties with it, are where the
+    return-bound rule's terminal reward matters; the general instances
+    rarely reach the goal within their short horizons.
+    """
+    env_id = draw(st.sampled_from(["broccoli/mcc", "MountainCarContinuous-v0"]))
+    env = make(env_id)
+    seeds = draw(st.lists(st.integers(0, 10_000), min_size=1, max_size=2, unique=True))
+    states = np.array([env.reset_state(seed) for seed in seeds])
+    values = draw(
+        st.lists(st.sampled_from([-1.0, -1 / 3, 0.0, 1 / 3, 1.0]), min_size=2, max_size=3,
+                 unique=True)
+    )  # fmt: skip
+    positions = draw(st.lists(st.floats(-1.2, 0.6), max_size=1))
+    speeds = draw(st.lists(st.floats(-0.07, 0.07), max_size=1))
+    grid = PredicateGrid((tuple(sorted(set(positions))), tuple(sorted({0.0, *speeds}))))
+    actions = ActionSet.of(values, env.spec)
+    depth = draw(st.integers(1, 2))
+    max_nodes = 2**depth - 1
+    while SearchSpace(grid, actions, depth, max_nodes).count() > 400:
+        max_nodes -= 1
+    config = SearchConfig(
+        env=env_id,
+        grid=grid,
+        actions=actions,
+        initial_states=tuple(tuple(float(v) for v in s) for s in states),
+        initial_states_spec=None,
+        horizon=draw(st.integers(150, env.spec.horizon)),
+        depth=depth,
+        max_nodes=max_nodes,
+        prune=True,
+        aggregate=draw(st.sampled_from(["min", "mean"])),
+    )
+    return Instance(env, config)
+
+
+PAPER_MCC = {
+    "grid": "increment:0.1,0.014",
+    "initial_states": "list:-0.5,0",
+    "horizon": 999,
+}
+PAPER_PENC = {"grid": "increment:0.1,0.1", "initial_states": "list:0.5,0", "horizon": 99}
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    env_id=st.sampled_from(tuple(ENVIRONMENTS)),
+    seed=st.integers(0, 2**32 - 1),
+    fraction=st.floats(0.0, 1.0),
+)
+def test_declared_reward_bounds_hold_on_real_steps(env_id: str, seed: int, fraction: float) -> None:
+    # Random states and rollouts under one action: every reward is <= the declared
+    # bound for its kind of step (terminating or not), in floating point.
+    env = make(env_id)
+    rng = np.random.default_rng(seed)
+    action = env.spec.action_low + fraction * (env.spec.action_high - env.spec.action_low)
+    not_terminating, terminating = env.reward_bound(action)
+    states = np.array([env.sample_state(rng) for _ in range(64)])
+    checked = 0
+    for _ in range(200):
+        step = env.step(states, np.full(len(states), action))
+        for reward, ended in zip(step.rewards, step.terminated, strict=True):
+            if not math.isnan(reward):
+                assert reward <= (terminating if ended else not_terminating)
+                checked += 1
+        states = step.states[~step.terminated]
+        if not len(states):
+            break
+    assert checked > 0
+
+
+def test_the_mountain_cars_bound_is_its_reward() -> None:
+    # The declared bound is attained: the reward of a step under action 0.5.
+    env = make("broccoli/mcc")
+    step = env.step(np.array([[-0.5, 0.0]]), np.array([0.5]))
+    assert not step.terminated[0]
+    assert step.rewards[0] == env.reward_bound(0.5)[0]
+    assert env.reward_bound(0.5)[1] == step.rewards[0] + 100.0
+
+
+@settings(
+    max_examples=120,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(instances())
+def test_each_rule_alone_and_all_rules_equal_the_naive_search(instance: Instance) -> None:
+    # Same tree, score bits, returns, goal flags; outcomes lost only below the answer.
+    check_each_rule(instance)
+    with _kernel.rules_enabled(_kernel.RETURN_BOUNDS):
+        result = search_pruned(instance.env, instance.config)
+    naive_steps = search_naive(instance.env, instance.config).stats.env_steps
+    event(
+        "return bounds saved steps"
+        if result.stats.env_steps < naive_steps
+        else "return bounds saved nothing"
+    )
+
+
+def _paper_run(
+    env: str, actions: str, depth: int, rules: int, **settings: object
+) -> romanesco.Result:
+    with _kernel.rules_enabled(rules):
+        return romanesco.synthesise(
+            env, depth=depth, max_nodes=2**depth - 1, actions=actions, **settings
+        )
+
+
+def test_return_bounds_fire_on_the_papers_mountain_car() -> None:
+    without = _paper_run("broccoli/mcc", "uniform:4", 1, RULE_SETS["trace jumps"], **PAPER_MCC)
+    with_rule = _paper_run(
+        "broccoli/mcc", "uniform:4", 1, _kernel.TRACE_JUMPS | _kernel.RETURN_BOUNDS, **PAPER_MCC
+    )
+    assert with_rule.tree == without.tree
+    assert with_rule.score.hex() == without.score.hex()
+    assert with_rule.stats.env_steps < 0.9 * without.stats.env_steps
+
+
+def test_return_bounds_fire_on_the_papers_pendulum() -> None:
+    # The pendulum's bound is positive for negative torques: the iterated bound runs.
+    without = _paper_run("broccoli/penc", "uniform:4", 1, _kernel.TRACE_JUMPS, **PAPER_PENC)
+    with_rule = _paper_run(
+        "broccoli/penc", "uniform:4", 1, _kernel.TRACE_JUMPS | _kernel.RETURN_BOUNDS, **PAPER_PENC
+    )
+    assert with_rule.tree == without.tree
+    assert with_rule.score.hex() == without.score.hex()
+    assert with_rule.stats.env_steps < 0.9 * without.stats.env_steps
+
+
+def test_return_bounds_alone_fire_across_initial_states() -> None:
+    # Worst-case aggregation: one rollout below the bound ends the tree, so fewer
+    # rollouts are started than trees times initial states.
+    settings = dict(PAPER_PENC, initial_states="list:0.5,0;0.3,0;-0.2,0")
+    with_rule = _paper_run("broccoli/penc", "uniform:3", 1, _kernel.RETURN_BOUNDS, **settings)
+    naive = _paper_run("broccoli/penc", "uniform:3", 1, 0, **settings)
+    assert with_rule.tree == naive.tree
+    assert with_rule.score.hex() == naive.score.hex()
+    assert with_rule.stats.trees_considered == naive.stats.trees_considered
+    assert with_rule.stats.rollouts < 3 * with_rule.stats.trees_considered
+
+
+def _search_with_bound(instance: Instance, bound: np.ndarray) -> tuple[int, tuple[int, ...], int]:
+    """Run the kernel over the whole space with an outside ``bound``, as a shard would.
+
+    Returns the first best tree's position: (shape number, features, codes) packed
+    as (shape index, features and codes tuple, trees rolled out).
+    """
+    config = instance.config
+    space = SearchSpace(config.grid, config.actions, config.depth, config.max_nodes)
+    grid_values, grid_sizes = config.grid.padded()
+    actions = np.array(config.actions.values, dtype=np.float64)
+    kernels = instance.env.kernels()
+    incumbent = np.zeros(3)
+    stats = np.zeros(3, dtype=np.int64)
+    best: tuple[int, tuple[int, ...]] = (-1, ())
+    for number, shape in enumerate(space.shapes):
+        best_codes = np.zeros(1 + shape.size, dtype=np.int64)
+        for features in space.feature_assignments(shape):
+            improved = _kernel.search_block_compiled(
+                kernels.step_one, kernels.observe_one, kernels.start_one, instance.env.params,
+                np.ascontiguousarray(config.initial_state_array), config.horizon,
+                instance.env.spec.goal, config.aggregate == "mean",
+                np.array(shape.le, dtype=np.int64), np.array(shape.gt, dtype=np.int64),
+                np.array(features, dtype=np.int64), grid_values, grid_sizes, actions,
+                0, len(actions) ** shape.n_leaves, True, incumbent, best_codes, stats,
+                np.zeros((0, 2)), bound, _kernel.reward_bounds(instance.env, actions),
+                _kernel.ALL_RULES,
+            )  # fmt: skip
+            if improved:
+                best = (number, tuple(features) + tuple(int(c) for c in best_codes))
+    return best[0], best[1], int(stats[_kernel.TREES])
+
+
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(instances())
+def test_an_outside_bound_equal_to_the_answer_keeps_the_answer(instance: Instance) -> None:
+    # A shard may get the answer's own result as its bound from another process
+    # before it meets the answer: ties must still be rolled out to the end, so the
+    # shard still finds the answer (a bound abandoning ties would lose it).
+    naive = search_naive(instance.env, instance.config)
+    unbounded = _search_with_bound(instance, np.zeros(3))
+    answer = np.array([1.0, 1.0 if naive.goal else 0.0, naive.score])
+    bounded = _search_with_bound(instance, answer)
+    assert bounded[:2] == unbounded[:2]
+    assert bounded[2] <= unbounded[2]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(goal_instances())
+def test_rules_equal_the_naive_search_where_trees_reach_the_goal(instance: Instance) -> None:
+    result = check_each_rule(instance)
+    event("the answer reaches the goal" if result.goal else "no tree reaches the goal")
+    answer = np.array([1.0, 1.0 if result.goal else 0.0, result.score])
+    bounded = _search_with_bound(instance, answer)
+    assert bounded[:2] == _search_with_bound(instance, np.zeros(3))[:2]
