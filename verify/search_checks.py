@@ -272,6 +272,8 @@ RULE_SETS: dict[str, int] = {
     "trace jumps": _kernel.TRACE_JUMPS,
     "redundant leaves": _kernel.REDUNDANT_LEAVES,
     "return bounds": _kernel.RETURN_BOUNDS,
+    "unvisited leaves": _kernel.UNVISITED_LEAVES,
+    "unvisited leaves with trace jumps": _kernel.UNVISITED_LEAVES | _kernel.TRACE_JUMPS,
     "all rules": _kernel.ALL_RULES,
 }
 

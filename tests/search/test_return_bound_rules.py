@@ -185,6 +185,7 @@ def _search_with_bound(instance: Instance, bound: np.ndarray) -> tuple[int, tupl
     for number, shape in enumerate(space.shapes):
         best_codes = np.zeros(1 + shape.size, dtype=np.int64)
         for features in space.feature_assignments(shape):
+            memo = _kernel.new_memo(shape.size, np.array(features), grid_sizes)
             improved = _kernel.search_block_compiled(
                 kernels.step_one, kernels.observe_one, kernels.start_one, instance.env.params,
                 np.ascontiguousarray(config.initial_state_array), config.horizon,
@@ -193,7 +194,7 @@ def _search_with_bound(instance: Instance, bound: np.ndarray) -> tuple[int, tupl
                 np.array(features, dtype=np.int64), grid_values, grid_sizes, actions,
                 0, len(actions) ** shape.n_leaves, True, incumbent, best_codes, stats,
                 np.zeros((0, 2)), bound, _kernel.reward_bounds(instance.env, actions),
-                _kernel.ALL_RULES,
+                _kernel.ALL_RULES, *memo,
             )  # fmt: skip
             if improved:
                 best = (number, tuple(features) + tuple(int(c) for c in best_codes))

@@ -59,6 +59,25 @@ for step, the observed prefix of a rolled-out tree with the same leaf
 actions; where that tree was abandoned, the skipped one reaches the same
 step with the same return and steps left, and the bound only ever rises,
 so it is abandoned by the same argument.
+
+Unvisited leaves (new). Within a block the trees differ in their action code
+(the more significant part of the canonical order) and their thresholds.
+The memo keeps, per threshold combination ``T``, the code ``c0`` of the last
+tree rolled out at ``T``, the set of leaves its rollouts visited (as far as
+they were made) and the smallest ``gt``-side observation of each split. A
+later tree ``(c, T)`` whose code agrees with ``c0`` at every visited leaf
+acts like ``(c0, T)`` at every step, by induction over the steps of each
+rollout: same observation, same path, a visited leaf, the same action, so the
+same next state, reward and return. Its rollouts therefore repeat those of
+``(c0, T)``: it ties ``(c0, T)``, which comes before it in canonical order and
+was compared with the incumbent, or, where ``(c0, T)`` was abandoned, it
+reaches the same point with the same return, steps left and goal flags (the
+reward bounds are maximised over the whole action set, so they do not
+depend on the code), and the bound only rose since. It is skipped, and the
+stored observations stand in for its own in the trace-jump bookkeeping, so
+the threshold walk is exactly the one rolling it out would give. The
+memo lives as long as the block (:func:`new_memo`), not one kernel call, so
+how the driver cuts the codes into calls does not change what is skipped.
 """
 
 from __future__ import annotations
@@ -75,6 +94,7 @@ from numba.extending import register_jitable
 __all__ = [
     "ALL_RULES",
     "better",
+    "new_memo",
     "reward_bounds",
     "rules_enabled",
     "search_block",
@@ -86,8 +106,11 @@ HAVE_BEST, BEST_GOAL, BEST_SCORE = 0, 1, 2
 # stats[] slots
 TREES, ROLLOUTS, STEPS = 0, 1, 2
 # rules bits: which pruning rules a pruned search applies.
-TRACE_JUMPS, REDUNDANT_LEAVES, RETURN_BOUNDS = 1, 2, 4
-ALL_RULES = TRACE_JUMPS | REDUNDANT_LEAVES | RETURN_BOUNDS
+TRACE_JUMPS, REDUNDANT_LEAVES, RETURN_BOUNDS, UNVISITED_LEAVES = 1, 2, 4, 8
+ALL_RULES = TRACE_JUMPS | REDUNDANT_LEAVES | RETURN_BOUNDS | UNVISITED_LEAVES
+# The unvisited-leaves memo holds one entry per threshold combination of a
+# block; blocks with more combinations than this go without it.
+MEMO_LIMIT = 1 << 20
 #: The rules :func:`romanesco.search.search_pruned` passes to the kernel
 #: (all of them; :func:`rules_enabled` changes it for checks of single rules).
 RULES = ALL_RULES
@@ -140,6 +163,48 @@ def _beats_both(
     )
 
 
+@register_jitable
+def _agrees(other: int, mask: int, digits: np.ndarray, n_actions: int) -> bool:
+    """Whether action code ``other`` has the digits ``digits`` at every leaf in ``mask``."""
+    rest = other
+    for leaf in range(digits.shape[0] - 1, -1, -1):
+        if (mask >> leaf) & 1 and rest % n_actions != digits[leaf]:
+            return False
+        rest //= n_actions
+    return True
+
+
+@register_jitable
+def _advance(
+    index: np.ndarray,
+    seen: np.ndarray,
+    features: np.ndarray,
+    grid_values: np.ndarray,
+    grid_sizes: np.ndarray,
+    jumps: bool,
+) -> bool:
+    """Advance the threshold odometer, innermost split first; False once it wraps around."""
+    j = index.shape[0] - 1
+    while j >= 0:
+        size = grid_sizes[features[j]]
+        if not jumps:
+            step_to = index[j] + 1
+        elif seen[j] == np.inf:
+            step_to = size
+        else:
+            step_to = max(
+                index[j] + 1,
+                np.searchsorted(grid_values[features[j], :size], seen[j]),
+            )
+        seen[j] = np.inf
+        if step_to < size:
+            index[j] = step_to
+            return True
+        index[j] = 0
+        j -= 1
+    return False
+
+
 def search_block(
     step_one: Callable[..., tuple[float, bool]],
     observe_one: Callable[..., None],
@@ -165,6 +230,9 @@ def search_block(
     bound: np.ndarray,
     reward_bounds: np.ndarray,
     rules: int,
+    memo_code: np.ndarray,
+    memo_mask: np.ndarray,
+    memo_seen: np.ndarray,
 ) -> bool:
     """Search the trees of one block; update the incumbent in place.
 
@@ -180,7 +248,12 @@ def search_block(
     result some tree achieves (it may be ``incumbent`` itself);
     ``reward_bounds`` the declared ``(R, T)`` of the module docstring
     (``inf`` for none). With ``prune``, ``rules`` selects the rules applied
-    (bits ``TRACE_JUMPS``, ``REDUNDANT_LEAVES``, ``RETURN_BOUNDS``).
+    (bits ``TRACE_JUMPS``, ``REDUNDANT_LEAVES``, ``RETURN_BOUNDS``,
+    ``UNVISITED_LEAVES``). ``memo_code``, ``memo_mask``, ``memo_seen`` are
+    the unvisited-leaves memo of the block's shape and features, from
+    :func:`new_memo`, carried over from call to call over the block's codes
+    (in ascending order) so that the trees skipped do not depend on how
+    the codes are cut into calls; empty arrays turn the rule off.
     Returns whether the incumbent improved.
     """
     k = le.shape[0]
@@ -190,6 +263,16 @@ def search_block(
     jumps = prune and (rules & TRACE_JUMPS) != 0
     redundant = prune and (rules & REDUNDANT_LEAVES) != 0
     bounded = prune and (rules & RETURN_BOUNDS) != 0
+    combos = 1
+    for j in range(k):
+        combos *= grid_sizes[features[j]]
+    memo_on = (
+        prune and (rules & UNVISITED_LEAVES) != 0 and memo_code.shape[0] == combos and n_leaves < 63
+    )
+    stride = np.ones(k, dtype=np.int64)
+    for j in range(k - 2, -1, -1):
+        stride[j] = stride[j + 1] * grid_sizes[features[j + 1]]
+    digits = np.zeros(n_leaves, dtype=np.int64)
     r_step = reward_bounds[0]
     r_term = reward_bounds[1]
     # Mid-rollout checks need a finite reward bound and the worst-case aggregation.
@@ -215,12 +298,14 @@ def search_block(
     leaf_actions = np.empty(n_leaves)
     index = np.zeros(k, dtype=np.int64)
     seen = np.empty(k)
+    tree_seen = np.empty(k)
     thresholds = np.empty(k)
     improved = False
     for code in range(code_start, code_stop):
         rest = code
         for leaf in range(n_leaves - 1, -1, -1):
-            leaf_actions[leaf] = action_values[rest % n_actions]
+            digits[leaf] = rest % n_actions
+            leaf_actions[leaf] = action_values[digits[leaf]]
             rest //= n_actions
         if redundant and _has_redundant_split(le, gt, leaf_actions):
             continue
@@ -228,8 +313,24 @@ def search_block(
             index[j] = 0
             seen[j] = np.inf
         while True:
+            flat = 0
             for j in range(k):
                 thresholds[j] = grid_values[features[j], index[j]]
+                tree_seen[j] = np.inf
+                flat += index[j] * stride[j]
+            if (
+                memo_on
+                and memo_code[flat] >= 0
+                and _agrees(memo_code[flat], memo_mask[flat], digits, n_actions)
+            ):
+                # Same trace as the earlier tree stored here: take its observations.
+                for j in range(k):
+                    if memo_seen[flat, j] < seen[j]:
+                        seen[j] = memo_seen[flat, j]
+                if _advance(index, seen, features, grid_values, grid_sizes, jumps):
+                    continue
+                break
+            visited = 0
             total = 0.0
             worst = np.inf
             all_goal = True
@@ -259,9 +360,10 @@ def search_block(
                         if value <= thresholds[node]:
                             node = le[node]
                         else:
-                            if value < seen[node]:
-                                seen[node] = value
+                            if value < tree_seen[node]:
+                                tree_seen[node] = value
                             node = gt[node]
+                    visited |= 1 << (-node - 1)
                     reward, done = step_one(state, leaf_actions[-node - 1], params, following)
                     ret += reward
                     state, following = following, state
@@ -307,28 +409,38 @@ def search_block(
                     improved = True
                     if bounded and (not b_have or better(goal, score, b_goal, b_score)):
                         b_have, b_goal, b_score = True, goal, score
-            # Advance the threshold odometer, innermost split first.
-            j = k - 1
-            while j >= 0:
-                size = grid_sizes[features[j]]
-                if not jumps:
-                    step_to = index[j] + 1
-                elif seen[j] == np.inf:
-                    step_to = size
-                else:
-                    step_to = max(
-                        index[j] + 1,
-                        np.searchsorted(grid_values[features[j], :size], seen[j]),
-                    )
-                seen[j] = np.inf
-                if step_to < size:
-                    index[j] = step_to
-                    break
-                index[j] = 0
-                j -= 1
-            if j < 0:
+            for j in range(k):
+                if tree_seen[j] < seen[j]:
+                    seen[j] = tree_seen[j]
+            if memo_on:
+                memo_code[flat] = code
+                memo_mask[flat] = visited
+                for j in range(k):
+                    memo_seen[flat, j] = tree_seen[j]
+            if not _advance(index, seen, features, grid_values, grid_sizes, jumps):
                 break
     return improved
+
+
+def new_memo(
+    n_splits: int, features: np.ndarray, grid_sizes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """An empty unvisited-leaves memo for one block (empty arrays above :data:`MEMO_LIMIT`).
+
+    Per threshold combination (the odometer read as a mixed-radix number): the
+    action code of the last tree rolled out there (-1: none), the bit mask of
+    the leaves its rollouts visited, and the smallest ``gt``-side observation
+    of each split.
+    """
+    combos = 1
+    for j in range(n_splits):
+        combos *= int(grid_sizes[features[j]])
+    size = combos if combos <= MEMO_LIMIT else 0
+    return (
+        np.full(size, -1, dtype=np.int64),
+        np.zeros(size, dtype=np.int64),
+        np.empty((size, n_splits)),
+    )
 
 
 def reward_bounds(env: Any, action_values: np.ndarray) -> np.ndarray:

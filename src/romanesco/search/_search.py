@@ -163,6 +163,7 @@ def search_pruned(
             n_codes = len(action_values) ** shape.n_leaves
             for features in space.feature_assignments(shape):
                 feature_array = np.array(features, dtype=np.int64)
+                memo = _kernel.new_memo(shape.size, feature_array, grid_sizes)
                 code, chunk = 0, 1
                 while code < n_codes:
                     stop = min(n_codes, code + chunk)
@@ -173,6 +174,7 @@ def search_pruned(
                         le, gt, feature_array, grid_values, grid_sizes, action_values,
                         code, stop, config.prune, incumbent, best_codes, stats, recorded,
                         incumbent, _kernel.reward_bounds(env, action_values), _kernel.RULES,
+                        *memo,
                     )  # fmt: skip
                     if improved:
                         best = _decode(incumbent, shape, features, best_codes, config)

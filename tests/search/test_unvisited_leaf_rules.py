@@ -1,0 +1,58 @@
+"""The unvisited-leaves rule: exact on random instances, and it fires on the paper's runs."""
+
+from __future__ import annotations
+
+from hypothesis import HealthCheck, given, settings
+
+import romanesco
+from romanesco.search import _kernel
+from romanesco.verify.search_checks import check_pruned_equals_naive
+
+from .strategies import Instance, instances
+
+PAPER_MCC = {
+    "grid": "increment:0.1,0.014",
+    "initial_states": "list:-0.5,0",
+    "horizon": 999,
+}
+
+
+@settings(
+    max_examples=120,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(instances())
+def test_unvisited_leaves_with_return_bounds_equal_the_naive_search(instance: Instance) -> None:
+    # The memo's stored traces of abandoned trees are reused under a rising bound.
+    with _kernel.rules_enabled(_kernel.UNVISITED_LEAVES | _kernel.RETURN_BOUNDS):
+        check_pruned_equals_naive(instance)
+
+
+def _mcc(rules: int, actions: str) -> romanesco.Result:
+    with _kernel.rules_enabled(rules):
+        return romanesco.synthesise(
+            "broccoli/mcc", depth=2, max_nodes=3, actions=actions, **PAPER_MCC
+        )
+
+
+def test_unvisited_leaves_fire_on_the_papers_mountain_car() -> None:
+    # Same trees walked, fewer rolled out: trees differing only at a leaf no rollout
+    # of an earlier tree with the same thresholds visited are looked up instead.
+    others = _kernel.ALL_RULES & ~_kernel.UNVISITED_LEAVES
+    without = _mcc(others, "uniform:3")
+    with_rule = _mcc(_kernel.ALL_RULES, "uniform:3")
+    assert with_rule.tree == without.tree
+    assert with_rule.score.hex() == without.score.hex()
+    assert with_rule.stats.trees_considered < 0.9 * without.stats.trees_considered
+
+
+def test_unvisited_leaves_fire_on_a_single_leaf() -> None:
+    # Horizon 0: no leaf is ever visited, so one tree stands for all of a shape's.
+    with _kernel.rules_enabled(_kernel.UNVISITED_LEAVES):
+        result = romanesco.synthesise(
+            "broccoli/mcc", depth=0, max_nodes=0, actions="uniform:5", horizon=0,
+            initial_states="list:-0.5,0",
+        )  # fmt: skip
+    assert result.stats.trees_considered == 1
+    assert result.tree.root.action == -1.0
