@@ -168,11 +168,13 @@ def test_return_bounds_alone_fire_across_initial_states() -> None:
     assert with_rule.stats.rollouts < 3 * with_rule.stats.trees_considered
 
 
-def _search_with_bound(instance: Instance, bound: np.ndarray) -> tuple[int, tuple[int, ...], int]:
+def search_with_bound(
+    instance: Instance, bound: np.ndarray, rules: int = _kernel.ALL_RULES
+) -> tuple[int, tuple[int, ...], int, int]:
     """Run the kernel over the whole space with an outside ``bound``, as a shard would.
 
-    Returns the first best tree's position: (shape number, features, codes) packed
-    as (shape index, features and codes tuple, trees rolled out).
+    Returns the first best tree's shape number, its features and codes, the trees
+    rolled out and the trees the unvisited-leaves memo skipped.
     """
     config = instance.config
     space = SearchSpace(config.grid, config.actions, config.depth, config.max_nodes)
@@ -180,7 +182,7 @@ def _search_with_bound(instance: Instance, bound: np.ndarray) -> tuple[int, tupl
     actions = np.array(config.actions.values, dtype=np.float64)
     kernels = instance.env.kernels()
     incumbent = np.zeros(3)
-    stats = np.zeros(3, dtype=np.int64)
+    stats = np.zeros(4, dtype=np.int64)
     best: tuple[int, tuple[int, ...]] = (-1, ())
     for number, shape in enumerate(space.shapes):
         best_codes = np.zeros(1 + shape.size, dtype=np.int64)
@@ -194,11 +196,11 @@ def _search_with_bound(instance: Instance, bound: np.ndarray) -> tuple[int, tupl
                 np.array(features, dtype=np.int64), grid_values, grid_sizes, actions,
                 0, len(actions) ** shape.n_leaves, True, incumbent, best_codes, stats,
                 np.zeros((0, 2)), bound, _kernel.reward_bounds(instance.env, actions),
-                _kernel.ALL_RULES, *memo,
+                rules, *memo,
             )  # fmt: skip
             if improved:
                 best = (number, tuple(features) + tuple(int(c) for c in best_codes))
-    return best[0], best[1], int(stats[_kernel.TREES])
+    return best[0], best[1], int(stats[_kernel.TREES]), int(stats[_kernel.MEMO_HITS])
 
 
 @settings(
@@ -212,9 +214,9 @@ def test_an_outside_bound_equal_to_the_answer_keeps_the_answer(instance: Instanc
     # before it meets the answer: ties must still be rolled out to the end, so the
     # shard still finds the answer (a bound abandoning ties would lose it).
     naive = search_naive(instance.env, instance.config)
-    unbounded = _search_with_bound(instance, np.zeros(3))
+    unbounded = search_with_bound(instance, np.zeros(3))
     answer = np.array([1.0, 1.0 if naive.goal else 0.0, naive.score])
-    bounded = _search_with_bound(instance, answer)
+    bounded = search_with_bound(instance, answer)
     assert bounded[:2] == unbounded[:2]
     assert bounded[2] <= unbounded[2]
 
@@ -225,5 +227,5 @@ def test_rules_equal_the_naive_search_where_trees_reach_the_goal(instance: Insta
     result = check_each_rule(instance)
     event("the answer reaches the goal" if result.goal else "no tree reaches the goal")
     answer = np.array([1.0, 1.0 if result.goal else 0.0, result.score])
-    bounded = _search_with_bound(instance, answer)
-    assert bounded[:2] == _search_with_bound(instance, np.zeros(3))[:2]
+    bounded = search_with_bound(instance, answer)
+    assert bounded[:2] == search_with_bound(instance, np.zeros(3))[:2]

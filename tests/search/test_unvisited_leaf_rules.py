@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-from hypothesis import HealthCheck, given, settings
+import numpy as np
+from hypothesis import HealthCheck, event, given, settings
 
 import romanesco
 from romanesco.search import _kernel
 from romanesco.verify.search_checks import check_pruned_equals_naive
 
 from .strategies import Instance, instances
+from .test_return_bound_rules import goal_instances, search_with_bound
 
 PAPER_MCC = {
     "grid": "increment:0.1,0.014",
@@ -56,3 +58,31 @@ def test_unvisited_leaves_fire_on_a_single_leaf() -> None:
         )  # fmt: skip
     assert result.stats.trees_considered == 1
     assert result.tree.root.action == -1.0
+
+
+def _walks_the_same_trees(instance: Instance) -> None:
+    without = search_with_bound(
+        instance, np.zeros(3), _kernel.ALL_RULES & ~_kernel.UNVISITED_LEAVES
+    )
+    with_rule = search_with_bound(instance, np.zeros(3))
+    assert with_rule[:2] == without[:2]
+    # Each skipped tree stands in for a rollout: its stored observations drive the
+    # threshold walk exactly as rolling it out would.
+    assert with_rule[2] + with_rule[3] == without[2]
+    event("the memo skipped trees" if with_rule[3] else "the memo skipped nothing")
+
+
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(instances())
+def test_the_memo_walks_the_same_trees(instance: Instance) -> None:
+    _walks_the_same_trees(instance)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(goal_instances())
+def test_the_memo_walks_the_same_trees_where_trees_reach_the_goal(instance: Instance) -> None:
+    _walks_the_same_trees(instance)

@@ -105,6 +105,8 @@ __all__ = [
 HAVE_BEST, BEST_GOAL, BEST_SCORE = 0, 1, 2
 # stats[] slots
 TREES, ROLLOUTS, STEPS = 0, 1, 2
+# An optional fourth stats[] slot counts the trees the unvisited-leaves memo skipped.
+MEMO_HITS = 3
 # rules bits: which pruning rules a pruned search applies.
 TRACE_JUMPS, REDUNDANT_LEAVES, RETURN_BOUNDS, UNVISITED_LEAVES = 1, 2, 4, 8
 ALL_RULES = TRACE_JUMPS | REDUNDANT_LEAVES | RETURN_BOUNDS | UNVISITED_LEAVES
@@ -241,7 +243,8 @@ def search_block(
     ``incumbent`` holds ``(have_best, best_goal, best_score)``; on
     improvement ``best_codes`` gets ``(code, threshold index per split)``.
     ``stats`` accumulates trees rolled out (abandoned ones included),
-    rollouts started and environment steps. If ``recorded`` has rows, row
+    rollouts started and environment steps, and if it has a fourth slot the
+    trees the unvisited-leaves memo skipped. If ``recorded`` has rows, row
     ``n`` receives ``(goal, score)`` of the ``n``-th tree rolled out, or
     ``(ABANDONED, nan)`` for a tree the return bound abandoned (the tests of
     the pruning rules read them). ``bound`` is ``(have, goal, score)`` of a
@@ -324,6 +327,8 @@ def search_block(
                 and _agrees(memo_code[flat], memo_mask[flat], digits, n_actions)
             ):
                 # Same trace as the earlier tree stored here: take its observations.
+                if stats.shape[0] > MEMO_HITS:
+                    stats[MEMO_HITS] += 1
                 for j in range(k):
                     if memo_seen[flat, j] < seen[j]:
                         seen[j] = memo_seen[flat, j]
