@@ -229,3 +229,28 @@ def test_rules_equal_the_naive_search_where_trees_reach_the_goal(instance: Insta
     answer = np.array([1.0, 1.0 if result.goal else 0.0, result.score])
     bounded = search_with_bound(instance, answer)
     assert bounded[:2] == search_with_bound(instance, np.zeros(3))[:2]
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    ret=st.floats(-1e6, 1e6) | st.sampled_from([0.0, -0.0, 1e-300, 9941.082288832418]),
+    n=st.integers(0, 300),
+    r_step=st.floats(1e-12, 10.0) | st.sampled_from([0.02, 1.0, 0.1]),
+    r_term=st.floats(-10.0, 200.0),
+)
+def test_the_closed_form_bounds_the_rounded_sums(
+    ret: float, n: int, r_step: float, r_term: float
+) -> None:
+    # The rollout's return with every reward at the bound, rounded at each step as
+    # the kernel adds them, never exceeds the closed form.
+    total = ret
+    for _ in range(n):
+        total += r_step
+    assert total <= _kernel._sum_bound(ret, n, r_step)
+    if n >= 1:
+        before = ret
+        for _ in range(n - 1):
+            before += r_step
+        nonterm, term = _kernel._nonterm_term_bounds(ret, n, r_step, r_term)
+        assert total <= nonterm
+        assert before + r_term <= term

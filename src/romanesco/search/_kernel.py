@@ -45,8 +45,9 @@ argument, so
   one that terminates with at most ``fl(ret + T)`` (dropping the
   non-positive rewards before the last only raises the rounded sum);
 - if ``R > 0``: with ``G_0 = ret``, ``G_j = fl(G_{j-1} + R)`` (increasing),
-  at most ``G_m`` or ``fl(G_{m-1} + T)``; this is only evaluated when the
-  plain estimate ``ret + m R`` already suggests pruning.
+  at most ``G_m`` or ``fl(G_{m-1} + T)``, bounded above in closed form with
+  a relative slack of ``2^-50`` per step (:func:`_sum_bound`); an infinite
+  ``ret`` is not bounded.
 
 A NaN reward makes the return NaN for good, the worst score. The tree's
 result is then at most ``(goal still possible, ub_term)`` or
@@ -149,10 +150,33 @@ def _nonterm_term_bounds(
     """Bounds on the final return with ``left >= 1`` steps to go: (not terminating, terminating)."""
     if r_step <= 0.0:
         return ret, ret + r_term
-    before = ret
-    for _ in range(left - 1):
-        before = before + r_step
-    return before + r_step, before + r_term
+    if not math.isfinite(ret):
+        return np.inf, np.inf
+    before = _sum_bound(ret, left - 1, r_step)
+    if r_term == -np.inf:
+        return _sum_bound(ret, left, r_step), -np.inf
+    return (
+        _sum_bound(ret, left, r_step),
+        before + r_term + (abs(before) + abs(ret) + abs(r_term)) * _SLACK,
+    )
+
+
+# 2^-50: eight times the unit roundoff, room for the roundings of the bounds themselves.
+_SLACK = 2.0**-50
+
+
+@register_jitable
+def _sum_bound(ret: float, n: int, r_step: float) -> float:
+    """An upper bound on ``G_n``: ``ret`` with ``r_step > 0`` added ``n`` times, each rounded.
+
+    Each addition rounds up by at most ``2^-53`` of ``|G_j + R| <= |ret| + n R``
+    (``G`` increases from ``ret``), so ``G_n <= ret + n R + n 2^-53 (|ret| + n R)``
+    up to second-order terms; ``2^-50`` covers those and the roundings of this
+    expression.
+    """
+    if n == 0:
+        return ret
+    return ret + n * r_step + n * (abs(ret) + n * r_step) * _SLACK
 
 
 @register_jitable
@@ -350,14 +374,10 @@ def search_block(
                 while not done and steps < horizon:
                     if checking:
                         left = horizon - steps
-                        if r_step <= 0.0 or _beats_both(
-                            b_goal, b_score, goal_possible,
-                            ret + left * r_step + r_term, ret + left * r_step,
-                        ):  # fmt: skip
-                            ub_nonterm, ub_term = _nonterm_term_bounds(ret, left, r_step, r_term)
-                            if _beats_both(b_goal, b_score, goal_possible, ub_term, ub_nonterm):
-                                abandoned = True
-                                break
+                        ub_nonterm, ub_term = _nonterm_term_bounds(ret, left, r_step, r_term)
+                        if _beats_both(b_goal, b_score, goal_possible, ub_term, ub_nonterm):
+                            abandoned = True
+                            break
                     observe_one(state, params, obs)
                     node = 0 if k > 0 else -1
                     while node >= 0:
