@@ -274,6 +274,7 @@ RULE_SETS: dict[str, int] = {
     "return bounds": _kernel.RETURN_BOUNDS,
     "unvisited leaves": _kernel.UNVISITED_LEAVES,
     "unvisited leaves with trace jumps": _kernel.UNVISITED_LEAVES | _kernel.TRACE_JUMPS,
+    "shared prefixes": _kernel.SHARED_PREFIXES,
     "all rules": _kernel.ALL_RULES,
 }
 

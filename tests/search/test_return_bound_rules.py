@@ -187,7 +187,10 @@ def search_with_bound(
     for number, shape in enumerate(space.shapes):
         best_codes = np.zeros(1 + shape.size, dtype=np.int64)
         for features in space.feature_assignments(shape):
-            memo = _kernel.new_memo(shape.size, np.array(features), grid_sizes)
+            memo = _kernel.new_memo(
+                shape.size, np.array(features), grid_sizes,
+                np.ascontiguousarray(config.initial_state_array), config.horizon,
+            )  # fmt: skip
             improved = _kernel.search_block_compiled(
                 kernels.step_one, kernels.observe_one, kernels.start_one, instance.env.params,
                 np.ascontiguousarray(config.initial_state_array), config.horizon,

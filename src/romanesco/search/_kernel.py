@@ -79,6 +79,22 @@ stored observations stand in for its own in the trace-jump bookkeeping, so
 the threshold walk is exactly the one rolling it out would give. The
 memo lives as long as the block (:func:`new_memo`), not one kernel call, so
 how the driver cuts the codes into calls does not change what is skipped.
+
+Shared prefixes (new; no tree is skipped, only environment steps). Per
+initial state the cache keeps every step of the last rollout made from it:
+the state and return before the step, its observation and its action. A new
+rollout first walks its own tree over the stored observations; while it
+picks the stored action, the environment (deterministic) would produce the
+stored next state and reward, so the stored values are exactly what
+stepping gives, the same additions included. At the first step where the
+actions differ it continues live from the stored state and return (and the
+stored steps are overwritten from there). A rollout that repeats a whole
+stored rollout that ended (terminated or reached the horizon) takes its
+return and goal flag. The replayed walk records the observations at each
+split and the leaves visited exactly as a live rollout would, so the other
+rules see the same trace; return-bound checks are only made on live steps,
+which may abandon a tree later than possible but never wrongly. Like the
+memo the cache lives as long as the block.
 """
 
 from __future__ import annotations
@@ -110,7 +126,14 @@ TREES, ROLLOUTS, STEPS = 0, 1, 2
 MEMO_HITS = 3
 # rules bits: which pruning rules a pruned search applies.
 TRACE_JUMPS, REDUNDANT_LEAVES, RETURN_BOUNDS, UNVISITED_LEAVES = 1, 2, 4, 8
-ALL_RULES = TRACE_JUMPS | REDUNDANT_LEAVES | RETURN_BOUNDS | UNVISITED_LEAVES
+SHARED_PREFIXES = 16
+ALL_RULES = TRACE_JUMPS | REDUNDANT_LEAVES | RETURN_BOUNDS | UNVISITED_LEAVES | SHARED_PREFIXES
+# The shared-prefix cache holds every step of one rollout per initial state;
+# above this many floats a call goes without it.
+PREFIX_LIMIT = 1 << 22
+# cache_values[i, slot, s] and cache_meta[i, slot] slots.
+RET, ACT = 0, 1
+LENGTH, ENDED, DONE = 0, 1, 2
 # The unvisited-leaves memo holds one entry per threshold combination of a
 # block; blocks with more combinations than this go without it.
 MEMO_LIMIT = 1 << 20
@@ -259,6 +282,10 @@ def search_block(
     memo_code: np.ndarray,
     memo_mask: np.ndarray,
     memo_seen: np.ndarray,
+    cache_state: np.ndarray,
+    cache_obs: np.ndarray,
+    cache_values: np.ndarray,
+    cache_meta: np.ndarray,
 ) -> bool:
     """Search the trees of one block; update the incumbent in place.
 
@@ -280,7 +307,9 @@ def search_block(
     the unvisited-leaves memo of the block's shape and features, from
     :func:`new_memo`, carried over from call to call over the block's codes
     (in ascending order) so that the trees skipped do not depend on how
-    the codes are cut into calls; empty arrays turn the rule off.
+    the codes are cut into calls; empty arrays turn the rule off. The
+    ``cache_*`` arrays, also from :func:`new_memo`, are the shared-prefix
+    cache, kept the same way.
     Returns whether the incumbent improved.
     """
     k = le.shape[0]
@@ -319,9 +348,17 @@ def search_block(
         )
     ):
         b_have, b_goal, b_score = True, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
-    state = np.empty(initial_states.shape[1])
-    following = np.empty(initial_states.shape[1])
-    obs = np.empty(grid_values.shape[0])
+    n_state = initial_states.shape[1]
+    n_obs = grid_values.shape[0]
+    prefix_on = (
+        prune
+        and (rules & SHARED_PREFIXES) != 0
+        and cache_state.shape[0] == n_initial
+        and cache_state.shape[1] == horizon + 1
+    )
+    state = np.empty(n_state)
+    following = np.empty(n_state)
+    obs = np.empty(n_obs)
     leaf_actions = np.empty(n_leaves)
     index = np.zeros(k, dtype=np.int64)
     seen = np.empty(k)
@@ -367,11 +404,44 @@ def search_block(
             # Only a bound that some outcome could fail to reach prunes mid-rollout.
             checking = mid_checks and b_have
             for i in range(n_initial):
-                state[:] = initial_states[i]
-                ret, done = start_one(state, params)
-                steps = 0
                 goal_possible = all_goal and goal_env
-                while not done and steps < horizon:
+                steps = 0
+                live = 0
+                if prefix_on:
+                    if cache_meta[i, LENGTH] < 0:
+                        cache_state[i, 0, :] = initial_states[i]
+                        start, over = start_one(cache_state[i, 0], params)
+                        cache_values[i, RET, 0] = start
+                        cache_meta[i, LENGTH] = 0
+                        cache_meta[i, ENDED] = 1 if over else 0
+                        cache_meta[i, DONE] = 1 if over else 0
+                    # Replay the stored rollout while this tree acts as it did.
+                    length = cache_meta[i, LENGTH]
+                    while steps < length:
+                        node = 0 if k > 0 else -1
+                        while node >= 0:
+                            value = cache_obs[i, steps, features[node]]
+                            if value <= thresholds[node]:
+                                node = le[node]
+                            else:
+                                if value < tree_seen[node]:
+                                    tree_seen[node] = value
+                                node = gt[node]
+                        if leaf_actions[-node - 1] != cache_values[i, ACT, steps]:
+                            break
+                        visited |= 1 << (-node - 1)
+                        steps += 1
+                    ret = cache_values[i, RET, steps]
+                    done = steps == length and cache_meta[i, DONE] != 0
+                    if steps == length and cache_meta[i, ENDED] != 0:
+                        live = -1  # the whole rollout repeats the stored one
+                    else:
+                        for c in range(n_state):
+                            state[c] = cache_state[i, steps, c]
+                else:
+                    state[:] = initial_states[i]
+                    ret, done = start_one(state, params)
+                while live >= 0 and not done and steps < horizon:
                     if checking:
                         left = horizon - steps
                         ub_nonterm, ub_term = _nonterm_term_bounds(ret, left, r_step, r_term)
@@ -389,10 +459,24 @@ def search_block(
                                 tree_seen[node] = value
                             node = gt[node]
                     visited |= 1 << (-node - 1)
-                    reward, done = step_one(state, leaf_actions[-node - 1], params, following)
+                    action = leaf_actions[-node - 1]
+                    reward, done = step_one(state, action, params, following)
                     ret += reward
                     state, following = following, state
+                    if prefix_on:
+                        for c in range(n_obs):
+                            cache_obs[i, steps, c] = obs[c]
+                        cache_values[i, ACT, steps] = action
+                        for c in range(n_state):
+                            cache_state[i, steps + 1, c] = state[c]
+                        cache_values[i, RET, steps + 1] = ret
                     steps += 1
+                    live += 1
+                if prefix_on and live >= 0:
+                    cache_meta[i, LENGTH] = steps
+                    cache_meta[i, ENDED] = 0 if abandoned else 1
+                    cache_meta[i, DONE] = 1 if done else 0
+                steps = max(live, 0)
                 stats[STEPS] += steps
                 stats[ROLLOUTS] += 1
                 if abandoned:
@@ -448,23 +532,40 @@ def search_block(
 
 
 def new_memo(
-    n_splits: int, features: np.ndarray, grid_sizes: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """An empty unvisited-leaves memo for one block (empty arrays above :data:`MEMO_LIMIT`).
+    n_splits: int,
+    features: np.ndarray,
+    grid_sizes: np.ndarray,
+    initial_states: np.ndarray,
+    horizon: int,
+) -> tuple[np.ndarray, ...]:
+    """An empty memo and prefix cache for one block (empty arrays above the limits).
 
-    Per threshold combination (the odometer read as a mixed-radix number): the
-    action code of the last tree rolled out there (-1: none), the bit mask of
-    the leaves its rollouts visited, and the smallest ``gt``-side observation
-    of each split.
+    The memo (:data:`MEMO_LIMIT`) holds, per threshold combination (the
+    odometer read as a mixed-radix number): the action code of the last tree
+    rolled out there (-1: none), the bit mask of the leaves its rollouts
+    visited, and the smallest ``gt``-side observation of each split. The
+    prefix cache (:data:`PREFIX_LIMIT` floats) holds per initial state every
+    step of the last rollout: states, observations, return and action, and
+    length, ended and terminated flags.
     """
     combos = 1
     for j in range(n_splits):
         combos *= int(grid_sizes[features[j]])
     size = combos if combos <= MEMO_LIMIT else 0
+    n_initial, n_state = initial_states.shape
+    n_obs = grid_sizes.shape[0]
+    fits = n_initial * (horizon + 1) * (n_state + n_obs + 2) <= PREFIX_LIMIT
+    depth = horizon + 1 if fits else 0
+    meta = np.zeros((n_initial if fits else 0, 3), dtype=np.int64)
+    meta[:, LENGTH] = -1
     return (
         np.full(size, -1, dtype=np.int64),
         np.zeros(size, dtype=np.int64),
         np.empty((size, n_splits)),
+        np.empty((n_initial if fits else 0, depth, n_state)),
+        np.empty((n_initial if fits else 0, depth, n_obs)),
+        np.empty((n_initial if fits else 0, 2, depth)),
+        meta,
     )
 
 

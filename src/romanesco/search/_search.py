@@ -163,7 +163,9 @@ def search_pruned(
             n_codes = len(action_values) ** shape.n_leaves
             for features in space.feature_assignments(shape):
                 feature_array = np.array(features, dtype=np.int64)
-                memo = _kernel.new_memo(shape.size, feature_array, grid_sizes)
+                memo = _kernel.new_memo(
+                    shape.size, feature_array, grid_sizes, initial, config.horizon
+                )
                 code, chunk = 0, 1
                 while code < n_codes:
                     stop = min(n_codes, code + chunk)

@@ -1,0 +1,73 @@
+"""The shared-prefix cache: the same trees, rollouts and results, fewer environment steps."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import HealthCheck, event, given, settings
+
+import romanesco
+from romanesco.search import _kernel
+
+from .strategies import Instance, instances
+from .test_return_bound_rules import PAPER_PENC, goal_instances
+
+
+def _run(instance: Instance, rules: int) -> romanesco.Result:
+    with _kernel.rules_enabled(rules):
+        return romanesco.search.search_pruned(instance.env, instance.config)
+
+
+def _same_walk_fewer_steps(instance: Instance) -> None:
+    without = _run(instance, _kernel.ALL_RULES & ~_kernel.SHARED_PREFIXES)
+    with_rule = _run(instance, _kernel.ALL_RULES)
+    assert with_rule.tree == without.tree
+    assert with_rule.score.hex() == without.score.hex()
+    assert with_rule.returns == without.returns
+    # The cache replaces steps, never trees or rollouts.
+    assert with_rule.stats.trees_considered == without.stats.trees_considered
+    assert with_rule.stats.rollouts == without.stats.rollouts
+    assert with_rule.stats.env_steps <= without.stats.env_steps
+    event(
+        "the cache saved steps"
+        if with_rule.stats.env_steps < without.stats.env_steps
+        else "the cache saved nothing"
+    )
+
+
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(instances())
+def test_the_cache_walks_the_same_trees(instance: Instance) -> None:
+    _same_walk_fewer_steps(instance)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(goal_instances())
+def test_the_cache_walks_the_same_trees_where_trees_reach_the_goal(instance: Instance) -> None:
+    _same_walk_fewer_steps(instance)
+
+
+def test_shared_prefixes_fire_on_the_papers_pendulum() -> None:
+    runs = []
+    for rules in (_kernel.ALL_RULES & ~_kernel.SHARED_PREFIXES, _kernel.ALL_RULES):
+        with _kernel.rules_enabled(rules):
+            runs.append(
+                romanesco.synthesise(
+                    "broccoli/penc", depth=2, max_nodes=2, actions="uniform:4", **PAPER_PENC
+                )
+            )
+    without, with_rule = runs
+    assert with_rule.tree == without.tree
+    assert with_rule.stats.trees_considered == without.stats.trees_considered
+    assert with_rule.stats.env_steps < 0.8 * without.stats.env_steps
+
+
+def test_the_cache_is_off_beyond_its_limit() -> None:
+    states = np.zeros((1, 4))
+    memo = _kernel.new_memo(1, np.array([0]), np.array([3, 3, 3, 3]), states, 10**7)
+    assert memo[3].shape[0] == 0
+    memo = _kernel.new_memo(1, np.array([0]), np.array([3, 3, 3, 3]), states, 999)
+    assert memo[3].shape == (1, 1000, 4)
