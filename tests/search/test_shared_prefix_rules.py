@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 
 import romanesco
-from romanesco.search import _kernel
+from romanesco.search import _kernel, _search
 
 from .strategies import Instance, instances
 from .test_return_bound_rules import PAPER_PENC, goal_instances
@@ -71,3 +72,24 @@ def test_the_cache_is_off_beyond_its_limit() -> None:
     assert memo[3].shape[0] == 0
     memo = _kernel.new_memo(1, np.array([0]), np.array([3, 3, 3, 3]), states, 999)
     assert memo[3].shape == (1, 1000, 4)
+
+
+def test_what_the_rules_skip_does_not_depend_on_how_codes_are_cut_into_calls(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The memo and the prefix cache outlive kernel calls: one code per call gives
+    # the same trees, rollouts and environment steps as the adaptive chunks.
+    settings = dict(PAPER_PENC, initial_states="list:0.5,0;0.2,0")
+    first = romanesco.synthesise(
+        "broccoli/penc", depth=2, max_nodes=2, actions="uniform:3", **settings
+    )
+    monkeypatch.setattr(_search, "_CHUNK_SECONDS", 1e-9)
+    again = romanesco.synthesise(
+        "broccoli/penc", depth=2, max_nodes=2, actions="uniform:3", **settings
+    )
+    assert again.tree == first.tree
+    assert (again.stats.trees_considered, again.stats.rollouts, again.stats.env_steps) == (
+        first.stats.trees_considered,
+        first.stats.rollouts,
+        first.stats.env_steps,
+    )
