@@ -82,7 +82,8 @@ how the driver cuts the codes into calls does not change what is skipped.
 
 Shared prefixes (new; no tree is skipped, only environment steps). Per
 initial state the cache keeps every step of the last rollout made from it:
-the state and return before the step, its observation and its action. A new
+the state and return before the step, its observation and its action (as an
+index into the action set, so that ``-0.0`` and ``0.0`` never pass as one). A new
 rollout first walks its own tree over the stored observations; while it
 picks the stored action, the environment (deterministic) would produce the
 stored next state and reward, so the stored values are exactly what
@@ -427,7 +428,7 @@ def search_block(
                                 if value < tree_seen[node]:
                                     tree_seen[node] = value
                                 node = gt[node]
-                        if leaf_actions[-node - 1] != cache_values[i, ACT, steps]:
+                        if digits[-node - 1] != cache_values[i, ACT, steps]:
                             break
                         visited |= 1 << (-node - 1)
                         steps += 1
@@ -466,7 +467,7 @@ def search_block(
                     if prefix_on:
                         for c in range(n_obs):
                             cache_obs[i, steps, c] = obs[c]
-                        cache_values[i, ACT, steps] = action
+                        cache_values[i, ACT, steps] = digits[-node - 1]
                         for c in range(n_state):
                             cache_state[i, steps + 1, c] = state[c]
                         cache_values[i, RET, steps + 1] = ret
