@@ -134,6 +134,8 @@ class Problem:
         self.action_values = np.array(config.actions.values, dtype=np.float64)
         self.mean = config.aggregate == "mean"
         self.kernel, self.env_kernels = _kernels(env)
+        # The return-bound rule's (R, T): the most one step, or a terminating step, earns.
+        self.reward_bounds = _kernel.reward_bounds(env, self.action_values)
         self.shape_arrays: list[tuple[np.ndarray, np.ndarray]] = []
         blocks: list[Block] = []
         n_actions = len(config.actions.values)
@@ -169,7 +171,7 @@ class Problem:
         stats: np.ndarray,
         recorded: np.ndarray,
         bound: np.ndarray,
-        state: tuple[Any, ...] = (),
+        state: tuple[Any, ...],
     ) -> bool:
         """Search codes ``start .. stop - 1`` of ``block``: the one call to the kernel.
 
@@ -192,18 +194,26 @@ class Problem:
             le, gt, np.array(block.features, dtype=np.int64),
             self.grid_values, self.grid_sizes, self.action_values,
             start, stop, self.config.prune, incumbent, best_codes, stats, recorded,
-            *state,
+            bound, self.reward_bounds, _kernel.RULES, *state,
         )  # fmt: skip
         return bool(improved)
 
     def new_block_state(self, block: Block) -> tuple[Any, ...]:
-        """Kernel state kept over consecutive calls within one block (none yet).
+        """Kernel state kept over consecutive calls within one block.
 
-        The sequential search makes one per block, a unit one of its own: a
-        pruning rule may carry what it learnt from earlier codes, but the
-        trees it skips then depend on where a run of codes starts.
+        The unvisited-leaves memo and the shared-prefix cache
+        (:func:`_kernel.new_memo`). The sequential search makes one per
+        block, a unit one of its own: the rules carry what they learnt from
+        earlier codes, so the trees they skip depend on where a run of codes
+        starts, never the tree returned.
         """
-        return ()
+        return _kernel.new_memo(
+            block.shape.size,
+            np.array(block.features, dtype=np.int64),
+            self.grid_sizes,
+            self.initial,
+            self.config.horizon,
+        )
 
     def run_unit(self, unit: Unit, bound: np.ndarray) -> UnitResult:
         """Search one unit from scratch: its own incumbent, so ties go to its first tree."""

@@ -137,9 +137,9 @@ def search_pruned(
     :class:`Environment` runs the same algorithm as plain Python. With
     ``config.prune`` False every tree is rolled out (the paper's naive search,
     compiled). Ctrl-C raises :class:`SearchInterrupted` with the best tree so far.
-    ``scores``, if given, receives ``(goal, score)`` of every tree rolled out,
-    in order (for tests of the pruning rules; it needs memory for the whole
-    space, and one worker).
+    ``scores``, if given, receives ``(goal, score)`` of every tree rolled out
+    to the end (not those the return bound abandoned), in order (for tests of
+    the pruning rules; it needs memory for the whole space, and one worker).
 
     ``workers`` shards the search: over this process and ``workers - 1``
     worker processes (``executor="process"``), or over at most ``workers``
@@ -225,7 +225,9 @@ def _search_here(
         if scores is not None:
             count = int(stats[_kernel.TREES])
             scores.extend(
-                (bool(goal), float(score)) for goal, score in recorded[prefix.trees : count]
+                (bool(goal), float(score))
+                for goal, score in recorded[prefix.trees : count]
+                if goal != _kernel.ABANDONED
             )
     return Outcome(False)
 
