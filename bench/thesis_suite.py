@@ -1,15 +1,21 @@
-"""The paper's depth-2 configurations (up to 3 predicates), pruned and naive.
+"""The paper's configurations, pruned and naive, plus penc with 9 actions and depth 3.
 
-Prints score, trees considered, rollouts, environment steps and seconds for
-each configuration and writes them, with a description of the machine, to
-``bench/results/thesis_suite.json``. The naive runs roll out every tree in
-the same compiled kernel with pruning off (the paper's naive search).
+Prints score, trees considered, rollouts, environment steps, seconds and
+peak memory for each configuration and writes them, with a description of
+the machine, to ``bench/results/thesis_suite.json``. The naive runs roll out
+every tree in the same compiled kernel with pruning off (the paper's naive
+search): to the end for mcc with 4 and 5 actions, elsewhere for
+``--naive-sample`` seconds, which measures the naive rate on that very
+configuration; its time for the whole space (``space_trees``) is then
+estimated at that rate and marked ``naive_seconds_estimated``. A search
+still running after ``--cap`` seconds is stopped and recorded with
+``finished`` false.
 
 Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive] [--workers N]``;
 with ``--only`` the other configurations keep their recorded figures, and with
 ``--skip-naive`` so do the naive runs. ``--workers`` shards the searches (default 1:
-this process alone, as the recorded figures; the worker processes start and compile
-their kernels inside the timed run).
+this process alone; the worker processes start and compile their kernels
+inside the timed run).
 
 Peak memory per run: ``peak_rss_mib`` is the largest sum of the resident sets of
 this process and its descendants (the worker processes), sampled every 50 ms
@@ -31,6 +37,8 @@ from typing import Any
 import romanesco
 from romanesco._atomic import write_text_atomic
 from romanesco.experiments import PAPER, Setting, machine
+from romanesco.search import Progress, SearchInterrupted, resolve_config
+from romanesco.search._space import SearchSpace
 
 RESULTS = Path(__file__).parent / "results" / "thesis_suite.json"
 
@@ -48,6 +56,10 @@ CONFIGURATIONS: dict[str, tuple[Setting, str, bool, float | None]] = {
     "penc-uniform-4": (PENC, "uniform:4", False, 111.0),
     "penc-uniform-5": (PENC, "uniform:5", False, None),
     "cpc-uniform-5": (CPC, "uniform:5", False, None),
+    # Issue 7's targets beyond the paper's table: penc with 9 actions (the paper's run
+    # took 1.1e9 trees and 82 minutes) and depth 3 on mcc, which the paper never tried.
+    "penc-uniform-9": (PENC, "uniform:9", False, None),
+    "mcc-uniform-5-depth3": (MCC.replace(depth=3, max_nodes=7), "uniform:5", False, None),
 }
 
 
@@ -100,16 +112,33 @@ def tree_rss(root: int) -> int:
     return total
 
 
-def run(setting: Setting, actions: str, prune: bool, workers: int) -> dict[str, Any]:
+def space_trees(setting: Setting, actions: str) -> int:
+    """The trees in the space: what the naive search rolls out."""
+    _, config = resolve_config(setting.env, actions=actions, **setting.search_arguments())
+    return SearchSpace(config.grid, config.actions, config.depth, config.max_nodes).count()
+
+
+def run(setting: Setting, actions: str, prune: bool, workers: int, cap: float) -> dict[str, Any]:
+    """One search; stopped (``finished`` false, best tree so far) after ``cap`` seconds."""
+
+    def stop_at_cap(progress: Progress) -> None:
+        if progress.seconds > cap:
+            raise KeyboardInterrupt
+
     start = time.perf_counter()
     with TreeMemory() as memory:
-        result = romanesco.synthesise(
-            setting.env, actions=actions, prune=prune, workers=workers,
-            **setting.search_arguments(),
-        )  # fmt: skip
+        try:
+            result = romanesco.synthesise(
+                setting.env, actions=actions, prune=prune, workers=workers,
+                progress=stop_at_cap, **setting.search_arguments(),
+            )  # fmt: skip
+        except SearchInterrupted as interrupted:
+            assert interrupted.result is not None, "no tree scored within the cap"
+            result = interrupted.result
     wall = time.perf_counter() - start
     stats = result.stats
     return {
+        "finished": result.proven_optimal,
         "score": result.score,
         "goal": result.goal,
         "tree": result.tree.to_json(),
@@ -133,6 +162,15 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", choices=list(CONFIGURATIONS), default=None)
     parser.add_argument("--skip-naive", action="store_true")
     parser.add_argument("--workers", type=int, default=1, help="processes per search (1)")
+    parser.add_argument(
+        "--cap", type=float, default=1800.0, help="seconds before a search is stopped (1800)"
+    )
+    parser.add_argument(
+        "--naive-sample",
+        type=float,
+        default=30.0,
+        help="seconds of naive search that measure its rate where it is not run to the end (30)",
+    )
     args = parser.parse_args()
     # Compile the kernels before timing anything.
     for setting in (MCC, PENC, CPC):
@@ -146,9 +184,13 @@ def main() -> None:
         row: dict[str, Any] = {
             "env": setting.env, "actions": actions, "grid": setting.grid,
             "horizon": setting.horizon, "initial_states": setting.initial_states,
-            "rust_seconds": rust, "pruned": run(setting, actions, True, args.workers),
+            "depth": setting.depth, "max_nodes": setting.max_nodes,
+            "space_trees": space_trees(setting, actions),
+            "rust_seconds": rust, "pruned": run(setting, actions, True, args.workers, args.cap),
         }  # fmt: skip
         pruned = row["pruned"]
+        # The naive search rolls out the whole space; the pruned one this share of it.
+        row["pruned_share_of_space"] = pruned["trees_considered"] / row["space_trees"]
         if rust is not None:
             row["speedup_vs_rust"] = round(rust / pruned["seconds"], 2)
         line = (
@@ -159,18 +201,36 @@ def main() -> None:
         if rust is not None:
             line += f"  (Rust {rust} s: x{row['speedup_vs_rust']})"
         print(line, flush=True)
-        if naive and args.skip_naive and "naive" in rows.get(name, {}):
-            # Keep the naive run recorded before, and its speed-up against this run.
+        if args.skip_naive and "naive" in rows.get(name, {}):
+            # Keep the naive run recorded before.
             row["naive"] = rows[name]["naive"]
-            row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)
-        elif naive and not args.skip_naive:
-            row["naive"] = run(setting, actions, False, args.workers)
-            assert row["naive"]["score"] == pruned["score"]
-            assert row["naive"]["tree"] == pruned["tree"]
-            row["speedup_vs_naive"] = round(row["naive"]["seconds"] / pruned["seconds"], 2)
+        elif not args.skip_naive:
+            # The small spaces naive to the end; the others for --naive-sample seconds,
+            # which measures the naive search's rate on this very configuration.
+            row["naive"] = run(
+                setting, actions, False, args.workers, args.cap if naive else args.naive_sample
+            )
+        if "naive" in row:
+            slow = row["naive"]
+            if slow["finished"]:
+                assert slow["score"] == pruned["score"] and slow["tree"] == pruned["tree"]
+                row["naive_seconds"] = slow["seconds"]
+            else:
+                # Estimated: the whole space at the rate measured on its first trees.
+                row["naive_seconds_estimated"] = round(
+                    row["space_trees"] / slow["trees_per_second"], 1
+                )
+            naive_seconds = row.get("naive_seconds", row.get("naive_seconds_estimated"))
+            row["speedup_vs_naive"] = round(naive_seconds / pruned["seconds"], 2)
             print(
-                f"{'':<15} naive {row['naive']['trees_considered']:>11,} trees "
-                f"{row['naive']['seconds']:>9.2f} s: pruning x{row['speedup_vs_naive']}",
+                f"{'':<15} naive {slow['trees_considered']:>11,} trees "
+                f"{slow['seconds']:>9.2f} s"
+                + (
+                    ""
+                    if slow["finished"]
+                    else f" (of {row['space_trees']:,}: estimated {naive_seconds:,.0f} s)"
+                )
+                + f": pruning x{row['speedup_vs_naive']}",
                 flush=True,
             )
         rows[name] = row
