@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 
 import romanesco
-from romanesco.search import _kernel, _search
+from romanesco.search import _kernel, _parallel
 
 from .strategies import Instance, instances
 from .test_return_bound_rules import PAPER_PENC, goal_instances
@@ -83,7 +83,7 @@ def test_what_the_rules_skip_does_not_depend_on_how_codes_are_cut_into_calls(
     first = romanesco.synthesise(
         "broccoli/penc", depth=2, max_nodes=2, actions="uniform:3", **settings
     )
-    monkeypatch.setattr(_search, "_CHUNK_SECONDS", 1e-9)
+    monkeypatch.setattr(_parallel, "_CHUNK_SECONDS", 1e-9)
     again = romanesco.synthesise(
         "broccoli/penc", depth=2, max_nodes=2, actions="uniform:3", **settings
     )
