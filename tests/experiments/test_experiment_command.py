@@ -175,19 +175,10 @@ def test_exp3_reports_a_certificate_the_verifier_rejects(
     assert "certificate.final_score" in rows[0]["verifier_problems"]
 
 
-# LEAD: this test switches itself on when the teacher branch (td3 in DISCRETISERS) is merged;
-# until then it checks the clear error. It needs the shipped teachers once td3 is there.
-def test_exp4_runs_with_td3_or_says_it_is_missing(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_exp4_runs_the_td3_discretiser(tmp_path: Path) -> None:
     out = tmp_path / "out"
     env = "Pendulum-v1"
     code = main(["experiment", "exp4", "--quick", "--quiet", "--env", env, "--out", str(out)])
-    if "td3" not in DISCRETISERS:
-        assert code == 2
-        assert "td3 discretiser not available" in capsys.readouterr().err
-        assert not out.exists()
-        return
     assert code == 0
     columns, rows = _csv(out / "exp4.csv")
     assert tuple(columns) == _exp4.COLUMNS
@@ -195,6 +186,19 @@ def test_exp4_runs_with_td3_or_says_it_is_missing(
     assert best["set"] == "best" and len(sets) == 2
     assert float(best["score"]) == max(float(r["score"]) for r in sets)
     assert (out / "exp4-scores.png").read_bytes().startswith(PNG)
+
+
+def test_exp4_without_td3_in_the_registry_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delitem(DISCRETISERS, "td3")
+    out = tmp_path / "out"
+    code = main(
+        ["experiment", "exp4", "--quick", "--quiet", "--env", "Pendulum-v1", "--out", str(out)]
+    )
+    assert code == 2
+    assert "td3 discretiser not available" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_compare_records_every_discretiser(tmp_path: Path) -> None:
