@@ -125,6 +125,7 @@ def run(setting: Setting, actions: str, prune: bool, workers: int, cap: float) -
         if progress.seconds > cap:
             raise KeyboardInterrupt
 
+    load_before = os.getloadavg()[0]
     start = time.perf_counter()
     with TreeMemory() as memory:
         try:
@@ -149,6 +150,8 @@ def run(setting: Setting, actions: str, prune: bool, workers: int, cap: float) -
         "wall_seconds": round(wall, 3),
         "trees_per_second": round(stats.trees_considered / stats.seconds),
         "workers": workers,
+        # The 1-minute load average before and after: other work on the machine.
+        "load_average": [round(load_before, 2), round(os.getloadavg()[0], 2)],
         "peak_rss_mib": round(memory.peak / 2**20, 1),
         "maxrss_self_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "maxrss_children_mib": round(
