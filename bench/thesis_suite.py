@@ -237,9 +237,10 @@ def main() -> None:
                 flush=True,
             )
         rows[name] = row
-    document = {"machine": machine(), "configurations": rows}
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(RESULTS, json.dumps(document, indent=2) + "\n")
+        # After every configuration, so that a stopped run keeps what it measured.
+        document = {"machine": machine(), "configurations": rows}
+        RESULTS.parent.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(RESULTS, json.dumps(document, indent=2) + "\n")
     print(f"wrote {RESULTS}")
 
 
