@@ -293,7 +293,11 @@ def _flagged(message: str) -> str:
 
 
 class ProgressBar:
-    """A one-line progress display on a terminal, a line every few seconds elsewhere."""
+    """A one-line progress display on a terminal, a line every few seconds elsewhere.
+
+    Elsewhere the first report that counts a tree is shown at once too, so
+    that the line after the start's "0 trees" does not wait for the interval.
+    """
 
     def __init__(self, stream: TextIO) -> None:
         self.stream = stream
@@ -301,17 +305,21 @@ class ProgressBar:
         self.last = -1e9
         self.shown = False
         self.stage = ""
+        self.counted = False
 
     def set_stage(self, stage: str) -> None:
         """Name the search that runs now (``sample 2/8``) at the start of the line."""
         self.stage = stage + "  "
         self.last = -1e9
+        self.counted = False
 
     def __call__(self, progress: Progress) -> None:
         now = time.perf_counter()
-        if now - self.last < (0.1 if self.tty else 5.0):
+        first_count = not self.counted and progress.trees_considered > 0
+        if now - self.last < (0.1 if self.tty else 5.0) and not first_count:
             return
         self.last = now
+        self.counted = self.counted or first_count
         fraction = progress.trees_considered / max(progress.space_size, 1)
         rate = progress.trees_considered / max(progress.seconds, 1e-9)
         best = "-" if progress.best_score is None else f"{progress.best_score:.6g}"

@@ -45,6 +45,7 @@ from romanesco.envs import ENVIRONMENTS, Environment, make
 from romanesco.errors import SpecError
 from romanesco.search import _kernel
 from romanesco.search._checkpoint import config_digest
+from romanesco.search._ctrl_c import deferring_ctrl_c
 from romanesco.search._problem import (
     Found,
     Position,
@@ -292,9 +293,17 @@ class ShardPool:
         _offer(self.bound, self.searches, found)
         return self.searches
 
-    def close(self) -> None:
-        """Stop the processes; units still running finish first (they are short)."""
+    def close(self, *, kill: bool = False) -> None:
+        """Stop the processes; units still running finish first (they are short).
+
+        With ``kill`` (after Ctrl-C) the processes are terminated at once
+        instead, so that none is left compiling or searching for nothing.
+        """
+        # No public way to reach the processes before Python 3.14's terminate_workers().
+        processes = list((self.executor._processes or {}).values()) if kill else []
         self.executor.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
 
     def __enter__(self) -> ShardPool:
         return self
@@ -389,6 +398,26 @@ def _work(env_id: str, compiled: bool, config: SearchConfig, search: int, unit: 
     return result
 
 
+def _compile_in_thread(problem: Problem) -> threading.Event:
+    """Compile ``problem``'s kernel in a daemon thread; the event is set when it is done.
+
+    It is set if compiling fails too: the first unit searched here then
+    compiles again and raises the error where the search can report it.
+    """
+    done = threading.Event()
+
+    def compile_kernel() -> None:
+        try:
+            problem.compile()
+        except Exception:  # reported by the first unit searched here
+            pass
+        finally:
+            done.set()
+
+    threading.Thread(target=compile_kernel, name="romanesco-compile", daemon=True).start()
+    return done
+
+
 def _context() -> multiprocessing.context.BaseContext:
     if "forkserver" in multiprocessing.get_all_start_methods():
         context = multiprocessing.get_context("forkserver")
@@ -410,13 +439,18 @@ def _search_processes(
     unit_trees: int | None,
     pool: ShardPool | None,
 ) -> Outcome:
-    own = pool is None
-    shards = ShardPool(workers) if pool is None else pool
+    shards = pool
+    outcome = Outcome(True)  # unless the search below ends
     try:
-        return _search_pool(problem, tracker, shards, unit_trees)
+        if shards is None:
+            shards = ShardPool(workers)
+        outcome = _search_pool(problem, tracker, shards, unit_trees)
+    except KeyboardInterrupt:  # before the search began: nothing past the prefix
+        pass
     finally:
-        if own:
-            shards.close()
+        if pool is None and shards is not None:
+            shards.close(kill=outcome.interrupted)
+    return outcome
 
 
 def _search_pool(
@@ -429,6 +463,10 @@ def _search_pool(
     is left to hand out, this process searches the first one still out with
     a worker as well: whichever run ends first counts (the runs are
     identical), so the search never waits on a process still starting up.
+
+    This process compiles its kernel in a thread while it starts the pool
+    and looks after it, so that it reports progress (and notices Ctrl-C)
+    meanwhile; it searches units of its own once the kernel is compiled.
     """
     search = pool.begin(tracker.prefix.found)
     merger = Merger(tracker, plan_units(problem, tracker, pool.workers, unit_trees))
@@ -436,18 +474,23 @@ def _search_pool(
     running: dict[Future[UnitResult], Unit] = {}
     local: _LocalUnit | None = None
     queued = 1
+    compiled = _compile_in_thread(problem) if pool.search_here else None
     try:
+        tracker.tick()
         while not merger.finished:
-            while merger.queue and len(running) < queued * pool.processes:
-                unit = merger.queue.popleft()
-                running[pool.executor.submit(_work, *task, unit)] = unit
+            # The first submit starts the processes: a Ctrl-C must not cut that short (a
+            # process half started would fail noisily once this one is gone).
+            with deferring_ctrl_c():
+                while merger.queue and len(running) < queued * pool.processes:
+                    unit = merger.queue.popleft()
+                    running[pool.executor.submit(_work, *task, unit)] = unit
             for future in [f for f in running if f.done()]:
                 del running[future]
                 merger.add(future.result())
                 queued = QUEUED_PER_WORKER
             if local is not None and merger.has(local.unit.index):
                 local = None
-            if local is None and pool.search_here:
+            if local is None and compiled is not None and compiled.is_set():
                 if merger.queue:
                     local = _LocalUnit(problem, merger.queue.popleft())
                 else:
@@ -461,6 +504,8 @@ def _search_pool(
                     local = None
             elif running:
                 wait(running, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
+            elif compiled is not None:
+                compiled.wait(POLL_SECONDS)
             merger.tick([] if local is None else [local.result()])
     except KeyboardInterrupt:
         done = [f for f in running if f.done() and not f.cancelled() and f.exception() is None]

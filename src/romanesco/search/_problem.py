@@ -198,6 +198,15 @@ class Problem:
         )  # fmt: skip
         return bool(improved)
 
+    def compile(self) -> None:
+        """Compile the kernel for this problem's types: one call on no codes at all."""
+        block = self.blocks[0]
+        self.run(
+            block, 0, 0, np.zeros(3), np.zeros(1 + block.shape.size, dtype=np.int64),
+            np.zeros(3, dtype=np.int64), np.zeros((0, 2)), np.zeros(3),
+            self.new_block_state(block),
+        )  # fmt: skip
+
     def new_block_state(self, block: Block) -> tuple[Any, ...]:
         """Kernel state kept over consecutive calls within one block.
 

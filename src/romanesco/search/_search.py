@@ -19,6 +19,7 @@ from romanesco.envs import Environment
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import _kernel, _parallel
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
+from romanesco.search._ctrl_c import catching_ctrl_c
 from romanesco.search._parallel import Outcome, ShardPool
 from romanesco.search._problem import Found, Position, Problem, found_from, merge
 from romanesco.search._result import Result, SearchConfig, SearchStats
@@ -166,10 +167,11 @@ def search_pruned(
             f"scores needs workers=1 and executor='process', got workers={workers!r} "
             f"and executor={executor!r}"
         )
-    if executor == "process" and count == 1:
-        outcome = _search_here(problem, tracker, scores)
-    else:
-        outcome = _parallel.search_sharded(problem, tracker, count, executor, unit_trees, pool)
+    with catching_ctrl_c():
+        if executor == "process" and count == 1:
+            outcome = _search_here(problem, tracker, scores)
+        else:
+            outcome = _parallel.search_sharded(problem, tracker, count, executor, unit_trees, pool)
     if outcome.interrupted:
         tracker.checkpoint()
     prefix = tracker.prefix

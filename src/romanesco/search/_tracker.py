@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from romanesco.errors import SpecError
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
+from romanesco.search._ctrl_c import raise_if_pressed
 from romanesco.search._problem import Found, Position, Problem, UnitResult, merge
 
 __all__ = ["Prefix", "Progress", "ProgressCallback", "Tracker"]
@@ -97,8 +98,10 @@ class Tracker:
         """Report progress and write a checkpoint if one is due.
 
         ``extra_trees`` and ``extra_best`` count work past the prefix (done
-        by other shards), for the report only.
+        by other shards), for the report only. Raises KeyboardInterrupt if
+        a Ctrl-C was swallowed since the last tick (:mod:`._ctrl_c`).
         """
+        raise_if_pressed()
         if self.progress is not None:
             prefix = self.prefix
             best = merge(prefix.found, extra_best)
