@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import signal
@@ -13,10 +14,12 @@ from pathlib import Path
 import pytest
 
 from romanesco.cli import main
-from romanesco.search import resolve_config, search_pruned
+from romanesco.search import Result, resolve_config, search_pruned
 
+# About 5 s in one process on a quiet machine (after compiling), so that the search is still
+# running when the test kills it after its first checkpoint, on a loaded machine too.
 SEARCH = [
-    "--env", "broccoli/mcc", "--depth", "2", "--actions", "uniform:3",
+    "--env", "broccoli/mcc", "--depth", "2", "--actions", "uniform:9",
     "--grid", "increment:0.1,0.014", "--initial-states", "list:-0.5,0",
 ]  # fmt: skip
 
@@ -44,6 +47,16 @@ def _kill_after_a_checkpoint(out: Path, workers: str) -> dict[str, object]:
     return data
 
 
+@functools.cache
+def _uninterrupted() -> Result:
+    """SEARCH run to its end in this process (once for both cases)."""
+    env, config = resolve_config(
+        "broccoli/mcc", depth=2, actions="uniform:9", grid="increment:0.1,0.014",
+        initial_states="list:-0.5,0",
+    )  # fmt: skip
+    return search_pruned(env, config)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("workers", "resume_workers"), [("1", "1"), ("2", "1")])
 def test_a_killed_search_resumes_to_the_uninterrupted_result(
@@ -57,11 +70,7 @@ def test_a_killed_search_resumes_to_the_uninterrupted_result(
     assert code == 0, capsys.readouterr().err
     resumed = json.loads(capsys.readouterr().out)
     assert not (out / "checkpoint").exists()  # done: the result replaces it
-    env, config = resolve_config(
-        "broccoli/mcc", depth=2, actions="uniform:3", grid="increment:0.1,0.014",
-        initial_states="list:-0.5,0",
-    )  # fmt: skip
-    whole = search_pruned(env, config)
+    whole = _uninterrupted()
     assert resumed["tree"] == whole.tree.to_json()
     assert resumed["score"] == whole.score and resumed["goal"] == whole.goal
     assert resumed["proven_optimal"] is True

@@ -115,17 +115,19 @@ def test_default_demo_runs_on_mountain_car(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(tmp_path: Path) -> None:
+    # 116M trees: sharded over every core (the CLI's default), a search of several seconds.
+    out = tmp_path / "out"
     command = [
         sys.executable, "-m", "romanesco", "synth", "--env", "broccoli/mcc",
         "--actions", "uniform:9", "--grid", "increment:0.1,0.014",
-        "--initial-states", "list:-0.5,0", "--out", str(tmp_path / "out"),
+        "--initial-states", "list:-0.5,0", "--checkpoint-every", "1", "--out", str(out),
     ]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env) as process:
         assert process.stderr is not None
-        # Wait for the first progress line (a tree has been scored); a warning may come first.
-        lines = []
-        while not (lines and "trees" in lines[-1]):
+        # Wait for a progress line that counts trees (the first says "0 trees" at the start).
+        lines: list[str] = []
+        while not (lines and _trees_counted(lines[-1]) > 0):
             lines.append(process.stderr.readline())
             assert lines[-1], f"synth ended before reporting progress: {lines}"
         process.send_signal(signal.SIGINT)
@@ -133,6 +135,17 @@ def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(tmp_path: Path) -> Non
         code = process.wait(timeout=60)
     assert code == 130, rest
     assert "interrupted; wrote the best tree so far" in rest
-    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert f"continue with --resume {out}" in rest
+    result = json.loads((out / "result.json").read_text())
     assert result["proven_optimal"] is False
-    assert (tmp_path / "out" / "tree.json").exists()
+    assert result["stats"]["trees_considered"] >= _trees_counted(lines[-1])
+    assert json.loads((out / "tree.json").read_text()) == result["tree"]
+    assert (out / "checkpoint").exists()
+
+
+def _trees_counted(line: str) -> int:
+    """The trees a progress line counts, or -1 for another line (a warning, say)."""
+    before, trees, _ = line.partition(" trees (of at most")
+    if not trees:
+        return -1
+    return int(before.rsplit(" ", 1)[-1].replace(",", ""))

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import signal
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -134,6 +137,48 @@ def test_search_resumed_from_its_checkpoint_equals_the_uninterrupted_one(
         # A checkpoint ends with a whole block, so the resumed run starts each block as
         # the uninterrupted one does, with the same incumbent: the same trees in all.
         _same_stats(result, whole)
+
+
+class _SwallowedCtrlC:
+    """A progress callback that sends this process SIGINT once trees are counted, and swallows it.
+
+    As llvmlite's ctypes callbacks do when a Ctrl-C arrives while numba compiles.
+    """
+
+    def __init__(self) -> None:
+        self.sent_at: int | None = None
+
+    def __call__(self, progress: Progress) -> None:
+        if self.sent_at is None and progress.trees_considered > 0:
+            self.sent_at = progress.trees_considered
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(1)  # the handler raises KeyboardInterrupt here, at once
+            except KeyboardInterrupt:
+                pass
+            else:
+                raise AssertionError("SIGINT raised no KeyboardInterrupt")
+
+
+@pytest.mark.parametrize("sharded", [False, True])
+def test_a_swallowed_ctrl_c_still_interrupts_the_search(pool: ShardPool, sharded: bool) -> None:
+    env, config = resolve_config(
+        "broccoli/mcc", depth=2, actions="uniform:3", grid="increment:0.1,0.014",
+        initial_states="list:-0.5,0",
+    )  # fmt: skip
+    whole = search_pruned(env, config)
+    pool.search_here = False
+    ctrl_c = _SwallowedCtrlC()
+    with pytest.raises(SearchInterrupted) as interrupted:
+        search_pruned(env, config, progress=ctrl_c, **({"pool": pool} if sharded else {}))
+    result = interrupted.value.result
+    assert ctrl_c.sent_at is not None
+    # The best tree of the trees counted so far, its score checked by a fresh rollout.
+    assert result is not None and not result.proven_optimal
+    assert ctrl_c.sent_at <= result.stats.trees_considered < whole.stats.trees_considered
+    assert result.score <= whole.score
+    # The handler is Python's again once the search is over.
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
 def test_a_checkpoint_records_the_finished_prefix(tmp_path: Path) -> None:
