@@ -143,6 +143,35 @@ def test_ctrl_c_writes_the_best_tree_so_far_and_exits_130(tmp_path: Path) -> Non
     assert (out / "checkpoint").exists()
 
 
+def test_ctrl_c_while_a_sharded_search_starts_up_exits_130_cleanly(tmp_path: Path) -> None:
+    # The first progress line comes before the worker processes start and the kernel compiles:
+    # a Ctrl-C then must still end the search (it was lost in numba's compiler), without a
+    # worker's traceback.
+    out = tmp_path / "out"
+    command = [
+        sys.executable, "-m", "romanesco", "synth", "--env", "broccoli/mcc",
+        "--actions", "uniform:9", "--grid", "increment:0.1,0.014",
+        "--initial-states", "list:-0.5,0", "--out", str(out),
+    ]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env) as process:
+        assert process.stderr is not None
+        lines: list[str] = []
+        while not (lines and _trees_counted(lines[-1]) >= 0):
+            lines.append(process.stderr.readline())
+            assert lines[-1], f"synth ended before reporting progress: {lines}"
+        process.send_signal(signal.SIGINT)
+        rest = process.stderr.read()
+        code = process.wait(timeout=60)
+    assert code == 130, rest
+    assert "Traceback" not in rest
+    if _trees_counted(lines[-1]) == 0 and "before any tree was scored" in rest:
+        assert not (out / "result.json").exists()
+    else:  # a loaded machine: the Ctrl-C came after the first trees
+        assert "interrupted; wrote the best tree so far" in rest
+        assert json.loads((out / "result.json").read_text())["proven_optimal"] is False
+
+
 def _trees_counted(line: str) -> int:
     """The trees a progress line counts, or -1 for another line (a warning, say)."""
     before, trees, _ = line.partition(" trees (of at most")
