@@ -449,7 +449,9 @@ def _search_processes(
         pass
     finally:
         if pool is None and shards is not None:
-            shards.close(kill=outcome.interrupted)
+            # Finished or interrupted, nothing a worker still does counts: a worker
+            # still starting up would otherwise fail once this process's locks are gone.
+            shards.close(kill=True)
     return outcome
 
 
