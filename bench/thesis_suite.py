@@ -224,7 +224,8 @@ def main() -> None:
                     row["space_trees"] / slow["trees_per_second"], 1
                 )
             naive_seconds = row.get("naive_seconds", row.get("naive_seconds_estimated"))
-            row["speedup_vs_naive"] = round(naive_seconds / pruned["seconds"], 2)
+            if pruned["finished"]:  # a stopped search has no speed-up to speak of
+                row["speedup_vs_naive"] = round(naive_seconds / pruned["seconds"], 2)
             print(
                 f"{'':<15} naive {slow['trees_considered']:>11,} trees "
                 f"{slow['seconds']:>9.2f} s"
@@ -233,7 +234,7 @@ def main() -> None:
                     if slow["finished"]
                     else f" (of {row['space_trees']:,}: estimated {naive_seconds:,.0f} s)"
                 )
-                + f": pruning x{row['speedup_vs_naive']}",
+                + (f": pruning x{row['speedup_vs_naive']}" if "speedup_vs_naive" in row else ""),
                 flush=True,
             )
         rows[name] = row
