@@ -44,15 +44,19 @@ from ._numbers import (
     float32_threshold,
     parse_c_type,
 )
-from ._target import ExportOptions, Target
+from ._target import C_COMPARES, ExportOptions, Target
+from .c import GUARD_CONDITIONS, bits_prelude
 
 __all__ = [
+    "C_COMPARES",
     "EXPORTERS",
+    "GUARD_CONDITIONS",
     "CType",
     "ExportOptions",
     "FixedThreshold",
     "Float32Threshold",
     "Target",
+    "bits_prelude",
     "check_name",
     "export",
     "fixed_action",
@@ -85,6 +89,7 @@ def export(
     *,
     name: str = "policy",
     c_type: str | CType = "double",
+    c_compare: str = "fp",
 ) -> str | bytes:
     """Export ``document`` to the target ``to``; bytes for ``png``, text otherwise.
 
@@ -99,6 +104,8 @@ def export(
     c_type : str or CType
         ``double``, ``float`` or ``fixed:Qm.n``; only the C targets take
         anything but ``double``.
+    c_compare : str
+        ``fp`` or ``bits`` (the C targets' integer compare of IEEE bit patterns).
 
     Raises
     ------
@@ -111,10 +118,15 @@ def export(
     if to not in EXPORTERS:
         raise SpecError(f"to must be one of {', '.join(EXPORTERS)}, got {to!r}")
     target = EXPORTERS[to]
-    options = ExportOptions(name=name, c_type=parse_c_type(c_type))
+    options = ExportOptions(name=name, c_type=parse_c_type(c_type), c_compare=c_compare)
     if options.c_type.kind not in target.c_types:
         raise SpecError(
             f"c_type applies only to the C targets (c, c-main); "
             f"{to} takes only double, got {str(options.c_type)!r}"
+        )
+    if options.c_compare not in target.c_compares:
+        raise SpecError(
+            f"c_compare applies only to the C targets (c, c-main); "
+            f"{to} takes only fp, got {options.c_compare!r}"
         )
     return target.render(document, options)

@@ -28,6 +28,8 @@ __all__ = [
     "fixed_threshold",
     "float32_action",
     "float32_threshold",
+    "float_bits",
+    "float_key",
     "parse_c_type",
     "smt_fp64",
     "smt_rational",
@@ -183,6 +185,36 @@ def float32_action(action: float) -> float:
     if nearest is None:
         raise ExportError(f"action must round to a finite float, got {action!r}")
     return nearest
+
+
+def float_bits(value: float, kind: Literal["f64", "f32"]) -> int:
+    """The IEEE 754 bit pattern of ``value`` (a float32 value for ``f32``), as an integer.
+
+    >>> hex(float_bits(-1.0, "f64")), hex(float_bits(0.5, "f32"))
+    ('0xbff0000000000000', '0x3f000000')
+    """
+    if kind == "f64":
+        bits: int = struct.unpack("<Q", struct.pack("<d", value))[0]
+        return bits
+    return _float32_bits(value)
+
+
+def float_key(value: float, kind: Literal["f64", "f32"]) -> int:
+    """The unsigned key of a non-NaN float whose integer order is the floating-point order.
+
+    A positive pattern gets the sign bit set, a negative one is complemented,
+    and ``-0.0`` takes the key of ``0.0``; so ``x <= t`` iff ``key(x) <= key(t)``
+    for every non-NaN ``x``. The C bits variant computes the same key.
+
+    >>> float_key(-0.0, "f64") == float_key(0.0, "f64") == 2**63
+    True
+    >>> float_key(-1.0, "f32") < float_key(-0.5, "f32") < float_key(1e-45, "f32")
+    True
+    """
+    width = 64 if kind == "f64" else 32
+    bits = 0 if value == 0 else float_bits(value, kind)
+    sign = 1 << (width - 1)
+    return (~bits & (2 * sign - 1)) if bits & sign else bits | sign
 
 
 @dataclass(frozen=True, slots=True)

@@ -20,6 +20,8 @@ No libm, no allocation, no globals; it compiles warning-free with
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from romanesco.tree import Leaf, Split, TreeDocument
 
 from ._names import c_quoted
@@ -30,6 +32,8 @@ from ._numbers import (
     fixed_threshold,
     float32_action,
     float32_threshold,
+    float_bits,
+    float_key,
 )
 from ._target import ExportOptions, Target
 from ._walk import (
@@ -41,7 +45,15 @@ from ._walk import (
     walk_statements,
 )
 
-__all__ = ["TARGET", "c_input_count", "c_macro_prefix", "render_c"]
+__all__ = [
+    "GUARD_CONDITIONS",
+    "TARGET",
+    "bits_prelude",
+    "c_input_count",
+    "c_macro_prefix",
+    "render_c",
+    "variant_label",
+]
 
 SYNTAX = BlockSyntax(
     indent="    ",
@@ -54,21 +66,59 @@ SYNTAX = BlockSyntax(
 
 _C_TYPES = {"double": "double", "float": "float", "fixed": "int32_t"}
 
-# Each guard checks the parameters of the IEEE 754 format the comparisons rely on; the
-# function sits in its #else branch, so a wrong target sees the #error and nothing else.
-_DOUBLE_GUARD = (
-    "#if FLT_RADIX != 2 || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024 || DBL_MIN_EXP != -1021",
+# Each guard is an #if/#elif chain whose branches hold only an #error; the function sits
+# in its #else branch, so a wrong target or a wrong build sees the #error and nothing else.
+#: gcc defines these under -ffast-math, -ffinite-math-only and -fno-signed-zeros (clang the
+#: first two): the compiler may then assume no NaN and no -0.0, and decide them differently.
+FAST_MATH_CONDITION = (
+    "defined(__FAST_MATH__) || defined(__NO_SIGNED_ZEROS__) || "
+    "(defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__ != 0)"
+)
+DOUBLE_CONDITION = (
+    "FLT_RADIX != 2 || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024 || DBL_MIN_EXP != -1021"
+)
+FLOAT_CONDITION = (
+    "FLT_RADIX != 2 || FLT_MANT_DIG != 24 || FLT_MAX_EXP != 128 || FLT_MIN_EXP != -125"
+)
+#: A union reads a double's bits as a uint64_t only where both share one byte order.
+WORD_ORDER_CONDITION = (
+    "defined(__FLOAT_WORD_ORDER__) && defined(__BYTE_ORDER__) && "
+    "__FLOAT_WORD_ORDER__ != __BYTE_ORDER__"
+)
+#: Every condition an exported guard tests; the C reader accepts these and no other #if.
+GUARD_CONDITIONS = (
+    FAST_MATH_CONDITION,
+    DOUBLE_CONDITION,
+    FLOAT_CONDITION,
+    WORD_ORDER_CONDITION,
+)
+_FAST_MATH_ERROR = (
+    '#error "romanesco: built with -ffast-math, -ffinite-math-only or -fno-signed-zeros, '
+    "under which the compiler may decide NaN and -0.0 differently from the tree. Build "
+    "without them, or export the integer-compare variant, exact under any flags: "
+    'romanesco export TREE --to c --c-compare bits"'
+)
+_DOUBLE_ERROR = (
     '#error "romanesco: double is not IEEE 754 binary64 on this target (DBL_MANT_DIG != 53), '
     "so this policy would decide differently from the tree. Export the float variant instead: "
-    'romanesco export TREE --to c --c-type float"',
-    "#else",
+    'romanesco export TREE --to c --c-type float"'
 )
-_FLOAT_GUARD = (
-    "#if FLT_RADIX != 2 || FLT_MANT_DIG != 24 || FLT_MAX_EXP != 128 || FLT_MIN_EXP != -125",
+_FLOAT_ERROR = (
     '#error "romanesco: float is not IEEE 754 binary32 on this target (FLT_MANT_DIG != 24), '
-    'so this policy would decide differently from the tree"',
-    "#else",
+    'so this policy would decide differently from the tree"'
 )
+_WORD_ORDER_ERROR = (
+    '#error "romanesco: floating-point words are not stored in the byte order of the integers '
+    'on this target, so the bits variant cannot read them. Export --c-compare fp instead"'
+)
+
+
+def _guard(*branches: tuple[str, str]) -> list[str]:
+    """``#if A`` / ``#error`` / ``#elif B`` / ``#error`` ... ``#else``."""
+    lines = []
+    for index, (condition, error) in enumerate(branches):
+        lines += [f"#{'if' if index == 0 else 'elif'} {condition}", error]
+    return [*lines, "#else"]
 
 
 def c_input_count(document: TreeDocument) -> int:
@@ -119,7 +169,7 @@ def render_c(document: TreeDocument, options: ExportOptions) -> str:
             return Value(c_hex(leaf.action), repr(leaf.action))
 
         includes = ["#include <float.h>"]
-        guard = list(_DOUBLE_GUARD)
+        guard = _guard((FAST_MATH_CONDITION, _FAST_MATH_ERROR), (DOUBLE_CONDITION, _DOUBLE_ERROR))
         about = [
             " * Thresholds and actions are hex-float literals, exactly the tree's",
             " * float64 values; each comment shows the shortest decimal that reads back",
@@ -150,7 +200,7 @@ def render_c(document: TreeDocument, options: ExportOptions) -> str:
             return Value(f"{c_hex(action)}f", note)
 
         includes = ["#include <float.h>"]
-        guard = list(_FLOAT_GUARD)
+        guard = _guard((FAST_MATH_CONDITION, _FAST_MATH_ERROR), (FLOAT_CONDITION, _FLOAT_ERROR))
         about = [
             " * Each threshold t is the largest float f <= t, so for every float x,",
             " * x <= f exactly when x <= t: the float tree decides as the float64 tree",
@@ -191,16 +241,42 @@ def render_c(document: TreeDocument, options: ExportOptions) -> str:
             f" * {q} value.",
         ]
 
+    if options.c_compare == "bits":
+        width = 64 if c_type.kind == "double" else 32
+        includes = ["#include <float.h>", "#include <stdint.h>"]
+        guard = _guard(
+            (DOUBLE_CONDITION if width == 64 else FLOAT_CONDITION,
+             _DOUBLE_ERROR if width == 64 else _FLOAT_ERROR),
+            (WORD_ORDER_CONDITION, _WORD_ORDER_ERROR),
+        )  # fmt: skip
+        about = [
+            " * Integer compare: each input's IEEE 754 bit pattern becomes a key whose",
+            " * unsigned order is the floating-point order (-0.0 and 0.0 share one key,",
+            " * NaN gets the largest, above every threshold), and the tree compares keys",
+            " * with the keys of its thresholds; actions are returned by bit pattern. No",
+            " * floating-point operation is done, so the decision is the same under",
+            " * -ffast-math, flush-to-zero and denormals-are-zero, and a core without an",
+            " * FPU needs no soft-float comparison.",
+            " * Each threshold's key is that of the tree's float64 value"
+            + (
+                "."
+                if width == 64
+                else ", rounded as in\n * the float variant (the largest float <= t); each action is the float\n"
+                " * nearest to the tree's."
+            ),
+        ]
+        body = _bits_body(document, n, width, test, value)
+    else:
+        body = walk_statements(document.root, SYNTAX, test, value)
+        if not any("obs[" in line.split("/*")[0] for line in body):
+            body.insert(0, "    (void)obs;")
     prefix = c_macro_prefix(options)
     include_guard = f"ROMANESCO_{prefix}_H"
     feature_lines = [f" *   obs[{index}]  {c_quoted(name)}" for index, name in enumerate(names)]
     if not names:
         feature_lines = [" *   (none: obs[0] is not read)"]
-    body = walk_statements(document.root, SYNTAX, test, value)
-    if not any("obs[" in line.split("/*")[0] for line in body):
-        body.insert(0, "    (void)obs;")
     lines = [
-        f"/* {options.name}: a decision-tree policy generated by romanesco ({c_type}).",
+        f"/* {options.name}: a decision-tree policy generated by romanesco ({variant_label(options)}).",
         " *",
         f" * {options.name}(obs) returns the action for one observation of {n} "
         f"{scalar} value{'s' if n != 1 else ''}:",
@@ -230,10 +306,93 @@ def render_c(document: TreeDocument, options: ExportOptions) -> str:
     return "\n".join(lines)
 
 
+def variant_label(options: ExportOptions) -> str:
+    """``double``, ``float, bits`` or ``fixed:Q16.16``: the C variant as the header names it."""
+    return f"{options.c_type}, bits" if options.c_compare == "bits" else str(options.c_type)
+
+
+_BITS_SYNTAX = BlockSyntax(
+    indent="    ",
+    if_line=lambda condition: f"if ({condition}) {{",
+    else_line="} else {",
+    end_line="}",
+    return_line=lambda value: f"cell.bits = {value};",
+    comment=lambda note: f" /* {note} */",
+)
+
+
+def bits_prelude(n: int, width: int) -> list[str]:
+    """The declarations and the loop that turn ``obs`` into ``key`` (the bits variant).
+
+    The C reader compares an artifact's prelude with this text's syntax tree,
+    so the key the proof models is the key the compiler computes.
+    """
+    scalar = "double" if width == 64 else "float"
+    word = f"uint{width}_t"
+
+    def constant(value: int) -> str:
+        return f"UINT{width}_C({value:#x})"
+
+    sign = 1 << (width - 1)
+    infinity = 0x7FF0000000000000 if width == 64 else 0x7F800000
+    return [
+        "    union {",
+        f"        {scalar} value;",
+        f"        {word} bits;",
+        "    } cell;",
+        f"    {word} key[{n}];",
+        "    uint32_t i;",
+        "",
+        f"    for (i = 0U; i < {n}U; i++) {{",
+        "        cell.value = obs[i];",
+        f"        if ((cell.bits & {constant(sign - 1)}) > {constant(infinity)}) {{",
+        f"            key[i] = {constant(2 * sign - 1)}; /* NaN: above every threshold */",
+        f"        }} else if (cell.bits == {constant(sign)}) {{",
+        f"            key[i] = {constant(sign)}; /* -0.0 has the key of 0.0 */",
+        f"        }} else if ((cell.bits >> {width - 1}) != 0U) {{",
+        "            key[i] = ~cell.bits; /* negative: a larger magnitude, a smaller key */",
+        "        } else {",
+        f"            key[i] = cell.bits | {constant(sign)}; /* positive: above the negatives */",
+        "        }",
+        "    }",
+    ]
+
+
+def _bits_body(
+    document: TreeDocument,
+    n: int,
+    width: int,
+    test: Callable[[Split], Test],
+    value: Callable[[Leaf], Value],
+) -> list[str]:
+    """The bits variant's body: the float variants' decisions, spelled on keys and bits."""
+    kind = "f64" if width == 64 else "f32"
+
+    def key_test(split: Split) -> Test:
+        if width == 64:
+            op, threshold = "<=", split.threshold
+        else:
+            rounded = float32_threshold(split.threshold)
+            op, threshold = rounded.op, rounded.value
+        key = float_key(threshold, kind)
+        note = test(split).note
+        return Comparison(f"key[{split.feature}] {op} UINT{width}_C({key:#x})", note)
+
+    def bits_value(leaf: Leaf) -> Value:
+        action = leaf.action if width == 64 else float32_action(leaf.action)
+        return Value(f"UINT{width}_C({float_bits(action, kind):#x})", value(leaf).note)
+
+    decisions = walk_statements(document.root, _BITS_SYNTAX, key_test, bits_value)
+    reads = any("key[" in line.split("/*")[0] for line in decisions)
+    prelude = bits_prelude(n, width) if reads else [*bits_prelude(n, width)[:4], "    (void)obs;"]
+    return [*prelude, *decisions, "    return cell.value;"]
+
+
 TARGET = Target(
     name="c",
     description="header-only C99 static inline function (double, float or fixed:Qm.n)",
     suffix=".h",
     render=render_c,
     c_types=("double", "float", "fixed"),
+    c_compares=("fp", "bits"),
 )

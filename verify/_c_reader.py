@@ -1,19 +1,36 @@
 """Read a ``c`` export back with pycparser: one ``static inline`` function of if/else.
 
-Before pycparser sees the text, comments are removed and the preprocessor
-lines are checked and dropped. Only what the exporter writes is accepted:
-``#include`` of a standard header, the include guard (``#ifndef G`` /
-``#define G`` ... ``#endif``), object-like ``#define``s, and a format guard
-``#if ...`` whose first branch holds only ``#error`` lines (its ``#else``
-branch is the code). Any other conditional is refused, so the reader never
-reads code the compiler would skip.
+The reader accepts exactly this grammar and refuses anything else with the
+line and the construct named, so it never reads code other than what a
+compiler compiles:
 
-Inside the function: ``if``/``else`` (with or without braces), ``return``
-of a constant or of ``c ? a : b``, ``(void)obs;``, and conditions comparing
-``obs[i]`` with a constant through ``<= < >= > == !=``, joined by
-``&& || !``. Constants are read exactly: a hex float with
-:func:`float.fromhex`-like exact parsing, a decimal one rounded once from
-its exact value. Comparisons follow C's usual arithmetic conversions.
+- Lexing: comments (``/* */``, ``//``) become spaces, found by a scanner
+  that knows string and character literals; trigraphs, digraphs and
+  backslash-newline continuations are refused (each can hide a directive).
+- Directives, in this order: an optional include guard ``#ifndef G`` /
+  ``#define G`` as the first two lines and its ``#endif`` as the last
+  (``G`` not a reserved name); ``#include <float.h>`` and
+  ``#include <stdint.h>``; object-like ``#define NAME_X INTEGER`` constants
+  whose name starts with the function's upper-case name and ``_`` and is
+  never used in the code; at most one format guard ``#if C`` / ``#error`` /
+  (``#elif C`` / ``#error``)... / ``#else`` / code / ``#endif`` whose
+  conditions are the exporter's own (:data:`GUARD_CONDITIONS`). Nothing
+  else: no ``#ifdef``, ``#undef``, ``#pragma``, ``#line``, other includes.
+- Code: one function ``T NAME(const T obs[N])``, ``T`` one of ``double``,
+  ``float``, ``int32_t``; inside it ``if``/``else`` (with or without
+  braces), ``return`` of a constant or of ``c ? a : b``, ``(void)obs;``, and
+  conditions comparing ``obs[i]`` with a constant through
+  ``<= < >= > == !=`` on either side, joined by ``&& || !``.
+- The bits variant (``--c-compare bits``): the exporter's key prelude
+  (:func:`~romanesco.exporters.bits_prelude`, compared as a syntax tree),
+  conditions ``key[i] OP UINTw_C(K)``, leaves ``cell.bits = UINTw_C(B);``
+  and one final ``return cell.value;``.
+- Constants: integers (decimal, hex, octal, ``l``/``ll`` suffixes) of at
+  most ``INT32_MAX`` in magnitude, so every C compiler gives them a signed
+  type; floating constants (hex or decimal, ``f`` suffix) read exactly and
+  rounded once, refused when they overflow or underflow to zero. Integer
+  ``+``/``-`` of constants only where no ``int`` of 16 bits could overflow.
+  Comparisons follow C's usual arithmetic conversions.
 """
 
 from __future__ import annotations
@@ -26,6 +43,7 @@ from typing import Any, Literal
 from pycparser import c_ast, c_parser
 
 from romanesco.errors import ExportError
+from romanesco.exporters import GUARD_CONDITIONS, bits_prelude
 
 from ._domain import Domain, float_of_fraction
 from ._program import (
@@ -46,19 +64,37 @@ __all__ = ["CPolicy", "read_c"]
 
 _TYPES: dict[str, Domain] = {"double": "f64", "float": "f32", "int32_t": "i32"}
 _FLIPPED: dict[str, Operator] = {"<=": ">=", "<": ">", ">=": "<=", ">": "<", "==": "==", "!=": "!="}
-_PRELUDE = "typedef int int32_t;"  # pycparser must know the type name; C's own stdint.h does it
-_INT64 = (-(2**63), 2**63 - 1)
+# pycparser must know the type names, which <stdint.h> gives a compiler; each sits on line 1.
+_PRELUDE = (
+    "typedef int int32_t; typedef unsigned int uint32_t; typedef unsigned long long uint64_t;"
+)
+_PRELUDE_ITEMS = 3
+_INT32_MAX = 2**31 - 1
+_INT16_MAX = 2**15 - 1
+_INCLUDES = ("float.h", "stdint.h")
+_GUARDS = {" ".join(condition.split()): condition for condition in GUARD_CONDITIONS}
+_DIGRAPHS = re.compile(r"<:|:>|<%|%>|%:")
+_TRIGRAPH = re.compile(r"\?\?[=(/)'<!>-]")
+_CONTINUATION = re.compile(r"\\[ \t\f\v\r]*\n")
 
 
 @dataclass(frozen=True, slots=True)
 class CPolicy:
-    """A read-back C export: name, the ``obs`` array's element domain and length, the result."""
+    """A read-back C export.
+
+    ``name``, the ``obs`` array's element domain and length, the result's
+    domain and the decision ``program``; ``guards`` holds the format guard's
+    conditions (empty without one); ``bits`` is 64 or 32 for the bits
+    variant (then ``program`` compares keys and returns bit patterns), else 0.
+    """
 
     name: str
     input_domain: Domain
     n_inputs: int
     output_domain: Domain
     program: Program
+    guards: tuple[str, ...] = ()
+    bits: int = 0
 
 
 def _fail(node: Any, message: str) -> ExportError:
@@ -67,67 +103,171 @@ def _fail(node: Any, message: str) -> ExportError:
     return ExportError(f"c artifact, line {line}: {message}" if line else f"c artifact: {message}")
 
 
-def _strip_comments(text: str) -> str:
-    """Replace comments by spaces, keeping line breaks (the subset has no string literals)."""
-    pattern = re.compile(r"/\*.*?\*/|//[^\n]*", re.S)
-    return pattern.sub(lambda match: re.sub(r"[^\n]", " ", match.group(0)), text)
+def _line_error(number: int, message: str) -> ExportError:
+    return ExportError(f"c artifact, line {number}: {message}")
 
 
-def _preprocess(text: str) -> str:
-    """Check and blank the preprocessor lines; return code with the same line numbers."""
-    if "\\\n" in text:
-        raise ExportError("c artifact: line continuations are outside the exported subset")
-    lines = _strip_comments(text).split("\n")
-    out: list[str] = []
-    # One entry per open conditional: "guard" (include guard), "refuse" (#if ... #error),
-    # "code" (the #else branch of a refusal).
-    stack: list[str] = []
-    pending_guard: str | None = None
-    for number, line in enumerate(lines, start=1):
-        stripped = line.strip()
+def _line_of(text: str, offset: int) -> int:
+    return text.count("\n", 0, offset) + 1
+
+
+def _scan(text: str) -> tuple[str, str, set[int]]:
+    """Comments replaced by spaces, line breaks kept.
+
+    Returns the code, the code with string and character literals blanked
+    too (for checks that must not look inside them), and the lines on which
+    a comment spanning several lines starts.
+    """
+    code: list[str] = []
+    bare: list[str] = []
+    spanning: set[int] = set()
+    index, line, size = 0, 1, len(text)
+    while index < size:
+        char = text[index]
+        if text.startswith("/*", index):
+            end = text.find("*/", index + 2)
+            if end < 0:
+                raise _line_error(line, "a /* comment is never closed")
+            chunk = text[index : end + 2]
+            if "\n" in chunk:
+                spanning.add(line)
+            blank = re.sub(r"[^\n]", " ", chunk)
+            code.append(blank)
+            bare.append(blank)
+            line += chunk.count("\n")
+            index = end + 2
+            continue
+        if text.startswith("//", index):
+            end = text.find("\n", index)
+            end = size if end < 0 else end
+            code.append(" " * (end - index))
+            bare.append(" " * (end - index))
+            index = end
+            continue
+        if char in "\"'":
+            end = index + 1
+            while end < size and text[end] != char:
+                if text[end] == "\n":
+                    raise _line_error(line, f"a {char} literal is not closed on its line")
+                end += 2 if text[end] == "\\" else 1
+            if end >= size:
+                raise _line_error(line, f"a {char} literal is never closed")
+            code.append(text[index : end + 1])
+            bare.append(char + " " * (end - index - 1) + char)
+            index = end + 1
+            continue
+        line += char == "\n"
+        code.append(char)
+        bare.append(char)
+        index += 1
+    return "".join(code), "".join(bare), spanning
+
+
+@dataclass(frozen=True, slots=True)
+class _Directives:
+    """What the preprocessor lines declared: the macros and the format guard's conditions."""
+
+    code: str
+    bare: str
+    macros: tuple[tuple[str, int], ...]
+    guards: tuple[str, ...]
+
+
+def _preprocess(text: str) -> _Directives:
+    """Check the preprocessor lines against the grammar and blank them, keeping line numbers."""
+    for pattern, what in ((_TRIGRAPH, "a trigraph"), (_CONTINUATION, "a line continuation")):
+        found = pattern.search(text)
+        if found:
+            raise _line_error(
+                _line_of(text, found.start()),
+                f"{what} ({found.group(0).strip()!r}) is outside the exported grammar",
+            )
+    code, bare, spanning = _scan(text)
+    lines = code.split("\n")
+    bare_lines = bare.split("\n")
+    for number, line in enumerate(bare_lines, start=1):
+        found = _DIGRAPHS.search(line)
+        if found:
+            raise _line_error(number, f"the digraph {found.group(0)!r} is outside the grammar")
+    used = [number for number, line in enumerate(lines, start=1) if line.strip()]
+    directives = [number for number in used if lines[number - 1].strip().startswith("#")]
+    for number in directives:
+        if number in spanning:
+            raise _line_error(number, "a comment spanning lines inside a directive")
+    handled: set[int] = set()
+    first = lines[used[0] - 1].strip() if used else ""
+    if first.startswith("#") and _words(first)[:1] == ["ifndef"]:
+        words = _words(first)
+        guard = words[1] if len(words) == 2 else ""
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", guard) or re.match(r"_[A-Z_]", guard):
+            raise _line_error(used[0], f"{first!r} is not an include guard (#ifndef NAME)")
+        if len(used) < 3 or _words(lines[used[1] - 1].strip()) != ["define", guard]:
+            raise _line_error(
+                used[0], f"the include guard #ifndef {guard} must be followed by #define {guard}"
+            )
+        if _words(lines[used[-1] - 1].strip()) != ["endif"]:
+            raise _line_error(
+                used[-1], f"the include guard #ifndef {guard} must end with the file's last line"
+            )
+        handled = {used[0], used[1], used[-1]}
+    macros: list[tuple[str, int]] = []
+    guards: list[str] = []
+    state = "top"  # "top", "error" (an #if or #elif branch), "code" (its #else), "done"
+    out = list(lines)
+    for number in used:
+        if number in handled:
+            out[number - 1] = ""
+            continue
+        stripped = lines[number - 1].strip()
         if not stripped.startswith("#"):
-            if stack and stack[-1] == "refuse" and stripped:
-                raise ExportError(
-                    f"c artifact, line {number}: code inside an #if branch that is not an #error "
-                    "guard is outside the exported subset"
-                )
-            out.append(line)
-            pending_guard = None if stripped else pending_guard
+            if state == "error":
+                raise _line_error(number, "code inside a guard's #if branch (only #error)")
             continue
-        words = stripped[1:].split()
+        out[number - 1] = ""
+        words = _words(stripped)
         directive = words[0] if words else ""
-        out.append("")
-        if directive == "include" and re.fullmatch(r"#\s*include\s*<[a-z0-9_]+\.h>", stripped):
+        rest = stripped[1:].strip()[len(directive) :].strip()
+        if directive == "include" and state in ("top", "done"):
+            included = re.fullmatch(r"<([a-z0-9_]+\.h)>", rest)
+            if included and included.group(1) in _INCLUDES:
+                continue
+        elif directive == "define" and state in ("top", "done"):
+            macro = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)\s+([0-9]+)", rest)
+            if macro and int(macro.group(2)) <= _INT32_MAX:
+                macros.append((macro.group(1), number))
+                continue
+        elif directive in ("if", "elif") and (
+            (directive == "if" and state == "top") or (directive == "elif" and state == "error")
+        ):
+            condition = " ".join(rest.split())
+            if condition in _GUARDS and (directive == "if" or guards):
+                guards.append(_GUARDS[condition])
+                state = "error"
+                continue
+            raise _line_error(
+                number, f"#{directive} {rest} is not one of the exporter's guard conditions"
+            )
+        elif directive == "error" and state == "error":
             continue
-        if directive == "ifndef" and len(words) == 2:
-            stack.append("guard")
-            pending_guard = words[1]
+        elif directive == "else" and state == "error" and not rest:
+            state = "code"
             continue
-        if directive == "define" and len(words) >= 2 and re.fullmatch(r"[A-Za-z_]\w*", words[1]):
-            if pending_guard is not None and words[1] != pending_guard:
-                raise ExportError(
-                    f"c artifact, line {number}: the include guard defines {words[1]}"
-                )
-            pending_guard = None
+        elif directive == "endif" and state == "code" and not rest:
+            state = "done"
             continue
-        if directive == "if":
-            stack.append("refuse")
-            continue
-        if directive == "error" and stack and stack[-1] == "refuse":
-            continue
-        if directive == "else" and stack and stack[-1] == "refuse":
-            stack[-1] = "code"
-            continue
-        if directive == "endif" and stack:
-            stack.pop()
-            continue
-        raise ExportError(
-            f"c artifact, line {number}: unsupported preprocessor line {stripped!r} (the reader "
-            "accepts #include <...>, the include guard, #define and an #if/#error/#else guard)"
+        raise _line_error(
+            number,
+            f"the directive {stripped!r} is outside the exported grammar (#include <float.h> or "
+            "<stdint.h>, the include guard, #define of an integer constant, the format guard)",
         )
-    if stack:
-        raise ExportError("c artifact: an #if or #ifndef is never closed by #endif")
-    return "\n".join(out)
+    if state in ("error", "code"):
+        raise ExportError("c artifact: the format guard's #if is never closed by #endif")
+    code_only = [bare_lines[index] if out[index] else "" for index in range(len(out))]
+    return _Directives("\n".join(out), "\n".join(code_only), tuple(macros), tuple(guards))
+
+
+def _words(directive: str) -> list[str]:
+    return directive[1:].split()
 
 
 def read_c(text: str) -> CPolicy:
@@ -136,29 +276,30 @@ def read_c(text: str) -> CPolicy:
     Raises
     ------
     ExportError
-        On a parse error or anything outside the exported subset.
+        On a parse error or anything outside the grammar, naming the line.
     """
-    code = _PRELUDE + _preprocess(text)  # the prelude shares line 1, so lines keep their numbers
+    directives = _preprocess(text)
+    code = _PRELUDE + directives.code  # the prelude shares line 1, so lines keep their numbers
     try:
         unit = c_parser.CParser().parse(code, filename="artifact")
     except c_parser.ParseError as error:
         raise ExportError(f"c artifact: cannot parse: {error}") from error
-    functions = [item for item in unit.ext if isinstance(item, c_ast.FuncDef)]
-    others = [
-        item
-        for item in unit.ext
-        if not isinstance(item, c_ast.FuncDef)
-        and not (isinstance(item, c_ast.Typedef) and item.name == "int32_t")
-    ]
+    items = unit.ext[_PRELUDE_ITEMS:]
+    others = [item for item in items if not isinstance(item, c_ast.FuncDef)]
     if others:
         raise _fail(others[0], f"unsupported top-level {type(others[0]).__name__}")
-    if len(functions) != 1:
-        raise ExportError(f"c artifact must define exactly one function, got {len(functions)}")
-    function = functions[0]
+    if len(items) != 1:
+        raise ExportError(f"c artifact must define exactly one function, got {len(items)}")
+    function = items[0]
     declaration = function.decl
     function_type = declaration.type
     if not isinstance(function_type, c_ast.FuncDecl):
         raise _fail(declaration, "expected a function")
+    if declaration.funcspec and declaration.funcspec != ["inline"]:
+        raise _fail(declaration, f"unsupported function specifier {declaration.funcspec}")
+    if set(declaration.storage) - {"static"}:
+        raise _fail(declaration, f"unsupported storage class {declaration.storage}")
+    _check_macros(directives, declaration.name)
     output_domain = _scalar(function_type.type, "the return type")
     parameters = function_type.args.params if function_type.args else []
     if len(parameters) != 1:
@@ -169,16 +310,61 @@ def read_c(text: str) -> CPolicy:
         parameter.name != "obs"
         or not isinstance(array, c_ast.ArrayDecl)
         or not isinstance(array.type, c_ast.TypeDecl)
-        or "const" not in array.type.quals
+        or array.type.quals != ["const"]
+        or array.dim_quals
         or not isinstance(array.dim, c_ast.Constant)
         or array.dim.type != "int"
     ):
         raise _fail(parameter, "the parameter must be const T obs[N] with a constant N")
     input_domain = _scalar(array.type, "obs")
     n_inputs = _integer_literal(array.dim.value, array.dim)
-    reader = _FunctionReader(input_domain, output_domain, n_inputs)
-    program = reader.block(list(function.body.block_items or []), function.body)
-    return CPolicy(declaration.name, input_domain, n_inputs, output_domain, program)
+    if n_inputs < 1:
+        raise _fail(array.dim, "obs must have at least one element")
+    statements = list(function.body.block_items or [])
+    bits = _bits_width(statements, input_domain, output_domain)
+    reader = _FunctionReader(input_domain, output_domain, n_inputs, bits)
+    if bits:
+        statements = reader.prelude(statements, function.body)
+    program = reader.block(statements, function.body)
+    return CPolicy(
+        declaration.name,
+        input_domain,
+        n_inputs,
+        output_domain,
+        program,
+        directives.guards,
+        bits,
+    )
+
+
+def _check_macros(directives: _Directives, name: str) -> None:
+    """Each macro must be a ``NAME_*`` constant that the code never uses (so it changes nothing)."""
+    prefix = name.upper() + "_"
+    identifiers = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", directives.bare))
+    for macro, number in directives.macros:
+        if not macro.startswith(prefix):
+            raise _line_error(
+                number, f"#define {macro}: the only macros are {prefix}* constants"
+            )
+        if macro in identifiers:
+            raise _line_error(number, f"#define {macro}: the code uses the macro")
+
+
+def _bits_width(statements: list[Any], input_domain: Domain, output_domain: Domain) -> int:
+    """64 or 32 when the body opens with the bits variant's ``union``, else 0."""
+    if not statements:
+        return 0
+    first = statements[0]
+    if not (
+        isinstance(first, c_ast.Decl)
+        and first.name == "cell"
+        and isinstance(first.type, c_ast.TypeDecl)
+        and isinstance(first.type.type, c_ast.Union)
+    ):
+        return 0
+    if input_domain != output_domain or input_domain not in ("f64", "f32"):
+        raise _fail(first, "the bits variant takes and returns double or float")
+    return 64 if input_domain == "f64" else 32
 
 
 def _scalar(node: Any, what: str) -> Domain:
@@ -193,18 +379,32 @@ def _scalar(node: Any, what: str) -> Domain:
 
 
 def _integer_literal(text: str, node: Any) -> int:
-    body = text.rstrip("lL")
-    if body != text.rstrip("uUlL"):
+    """An integer constant of at most ``INT32_MAX``: signed in every C implementation.
+
+    A larger one may be ``unsigned`` (hex on 32-bit ``int``), or too large
+    for any type, and would change how ``obs[i]`` is compared.
+    """
+    body = _integer_digits(text, node, allow_unsigned=False)
+    value = _integer_value(body, text, node)
+    if value > _INT32_MAX:
+        raise _fail(node, f"integer constant {text} is beyond INT32_MAX")
+    return value
+
+
+def _integer_digits(text: str, node: Any, allow_unsigned: bool) -> str:
+    body = re.sub(r"(?:[uU](?:ll|LL|l|L)?|(?:ll|LL|l|L)[uU]?)$", "", text)
+    if not allow_unsigned and re.search(r"[uU]", text[len(body) :]):
         raise _fail(node, f"unsigned constant {text} is outside the exported subset")
-    try:
-        if re.fullmatch(r"0[xX][0-9a-fA-F]+", body):
-            return int(body, 16)
-        if re.fullmatch(r"0[0-7]*", body):
-            return int(body, 8)
-        if re.fullmatch(r"[1-9][0-9]*", body):
-            return int(body)
-    except ValueError:
-        pass
+    return body
+
+
+def _integer_value(body: str, text: str, node: Any) -> int:
+    if re.fullmatch(r"0[xX][0-9a-fA-F]+", body):
+        return int(body, 16)
+    if re.fullmatch(r"0[0-7]*", body):
+        return int(body, 8)
+    if re.fullmatch(r"[1-9][0-9]*", body):
+        return int(body)
     raise _fail(node, f"unsupported integer constant {text}")
 
 
@@ -226,14 +426,61 @@ def _float_literal(text: str, node: Any) -> tuple[float, Domain]:
             value = Fraction(body)  # exact decimal
         except ValueError as error:
             raise _fail(node, f"unsupported floating constant {text}") from error
-    return float_of_fraction(value, "f32" if domain == "f32" else "f64"), domain
+    rounded = float_of_fraction(value, "f32" if domain == "f32" else "f64")
+    if rounded in (float("inf"), float("-inf")) or (rounded == 0 and value != 0):
+        raise _fail(node, f"floating constant {text} is out of the range of its type")
+    return rounded, domain
+
+
+def _same_tree(left: Any, right: Any) -> bool:
+    """Two pycparser trees equal in every node and attribute, their line numbers aside."""
+    if type(left) is not type(right):
+        return False
+    if any(getattr(left, name) != getattr(right, name) for name in left.attr_names):
+        return False
+    left_children, right_children = left.children(), right.children()
+    return len(left_children) == len(right_children) and all(
+        left_name == right_name and _same_tree(left_child, right_child)
+        for (left_name, left_child), (right_name, right_child) in zip(
+            left_children, right_children, strict=True
+        )
+    )
+
+
+def _statements(lines: list[str], input_domain: Domain) -> list[Any]:
+    scalar = "double" if input_domain == "f64" else "float"
+    source = f"{_PRELUDE}\nvoid f(const {scalar} obs[1])\n{{\n" + "\n".join(lines) + "\n}\n"
+    unit = c_parser.CParser().parse(_scan(source)[0], filename="prelude")
+    return list(unit.ext[_PRELUDE_ITEMS].body.block_items)
 
 
 class _FunctionReader:
-    def __init__(self, input_domain: Domain, output_domain: Domain, n_inputs: int) -> None:
+    def __init__(
+        self, input_domain: Domain, output_domain: Domain, n_inputs: int, bits: int = 0
+    ) -> None:
         self.input_domain = input_domain
         self.output_domain = output_domain
         self.n_inputs = n_inputs
+        self.bits = bits
+
+    def prelude(self, statements: list[Any], owner: Any) -> list[Any]:
+        """Check the bits variant's key prelude against the exporter's; return what follows."""
+        full = bits_prelude(self.n_inputs, self.bits)
+        short = [*full[:4], "(void)obs;"]
+        for expected in (
+            _statements(full, self.input_domain),
+            _statements(short, self.input_domain),
+        ):
+            found = statements[: len(expected)]
+            if len(found) == len(expected) and all(
+                _same_tree(item, model) for item, model in zip(found, expected, strict=True)
+            ):
+                return statements[len(expected) :]
+        model = _statements(full, self.input_domain)
+        for item, expected_item in zip(statements, model, strict=False):
+            if not _same_tree(item, expected_item):
+                raise _fail(item, "the bits variant's key prelude differs from the exporter's")
+        raise _fail(owner, "the bits variant's key prelude differs from the exporter's")
 
     def block(self, items: list[Any], owner: Any) -> Program:
         if not items:
@@ -241,6 +488,16 @@ class _FunctionReader:
         first, rest = items[0], items[1:]
         if isinstance(first, c_ast.Compound):
             return self.block(list(first.block_items or []) + rest, first)
+        if self.bits and isinstance(first, c_ast.Assignment):
+            if not (first.op == "=" and _member(first.lvalue, "bits")):
+                raise _fail(first, "the bits variant assigns only cell.bits = UINTw_C(B)")
+            if len(rest) != 1 or not (
+                isinstance(rest[0], c_ast.Return) and _member(rest[0].expr, "value")
+            ):
+                raise _fail(first, "cell.bits = ... must be followed by return cell.value;")
+            return self.value(first.rvalue)
+        if isinstance(first, c_ast.Return) and self.bits:
+            raise _fail(first, "the bits variant returns cell.value after setting cell.bits")
         if isinstance(first, c_ast.Return):
             if first.expr is None:
                 raise _fail(first, "return must give a value")
@@ -269,6 +526,8 @@ class _FunctionReader:
             return Choose(
                 self.condition(node.cond), self.value(node.iftrue), self.value(node.iffalse)
             )
+        if self.bits:
+            return Action(self.word(node))
         constant, domain = self.constant(node)
         return Action(self.convert(constant, domain, node))
 
@@ -303,16 +562,36 @@ class _FunctionReader:
             if left_domain != "i32" or right_domain != "i32":
                 raise _fail(node, "floating-point arithmetic is outside the exported subset")
             result = left + right if node.op == "+" else left - right
-            if not _INT64[0] <= int(result) <= _INT64[1]:
-                raise _fail(node, f"{result} overflows")
+            if not -_INT32_MAX - 1 <= int(result) <= _INT32_MAX:
+                raise _fail(node, f"{result} is beyond the int32 range")
+            if max(abs(int(left)), abs(int(right))) <= _INT16_MAX and abs(int(result)) > _INT16_MAX:
+                raise _fail(node, f"{result} overflows an int of 16 bits (AVR)")
             return result, "i32"
         raise _fail(node, f"unsupported expression {type(node).__name__}")
+
+    def word(self, node: Any) -> int:
+        """``UINTw_C(K)`` of the bits variant's width, ``K`` a suffix-free integer constant."""
+        if (
+            isinstance(node, c_ast.FuncCall)
+            and isinstance(node.name, c_ast.ID)
+            and node.name.name == f"UINT{self.bits}_C"
+            and node.args is not None
+            and len(node.args.exprs) == 1
+            and isinstance(node.args.exprs[0], c_ast.Constant)
+            and node.args.exprs[0].type == "int"
+        ):
+            constant = node.args.exprs[0]
+            value = _integer_value(constant.value, constant.value, constant)
+            if value < 2**self.bits:
+                return value
+            raise _fail(node, f"{constant.value} does not fit in uint{self.bits}_t")
+        raise _fail(node, f"the bits variant's constants are UINT{self.bits}_C(K)")
 
     def feature(self, node: Any) -> int | None:
         if (
             isinstance(node, c_ast.ArrayRef)
             and isinstance(node.name, c_ast.ID)
-            and node.name.name == "obs"
+            and node.name.name == ("key" if self.bits else "obs")
             and isinstance(node.subscript, c_ast.Constant)
         ):
             index = _integer_literal(node.subscript.value, node.subscript)
@@ -335,7 +614,11 @@ class _FunctionReader:
             if feature is None:
                 feature, other, op = self.feature(node.right), node.left, _FLIPPED[op]
             if feature is None:
-                raise _fail(node, "a comparison must be obs[i] against a constant")
+                raise _fail(
+                    node, f"a comparison must be {'key' if self.bits else 'obs'}[i] against a constant"
+                )
+            if self.bits:
+                return Compare(feature, op, self.word(other), "bits")
             constant, domain = self.constant(other)
             return Compare(feature, op, constant, self.arithmetic(domain, constant, node))
         raise _fail(node, f"unsupported condition {type(node).__name__}")
@@ -355,6 +638,18 @@ class _FunctionReader:
             if float_of_fraction(Fraction(int(constant)), target) != constant:
                 raise _fail(node, f"integer {constant} is not exactly representable")
         return chosen
+
+
+def _member(node: Any, field: str) -> bool:
+    """``node`` is ``cell.FIELD``."""
+    return (
+        isinstance(node, c_ast.StructRef)
+        and node.type == "."
+        and isinstance(node.name, c_ast.ID)
+        and node.name.name == "cell"
+        and isinstance(node.field, c_ast.ID)
+        and node.field.name == field
+    )
 
 
 def _type_names(node: Any) -> list[str]:

@@ -38,12 +38,16 @@ __all__ = [
 ]
 
 Operator = Literal["<=", "<", ">=", ">", "==", "!="]
-Arithmetic = Literal["f64", "f32", "int"]
+Arithmetic = Literal["f64", "f32", "int", "bits"]
 
 
 @dataclass(frozen=True, slots=True)
 class Compare:
-    """``obs[feature] op constant``, evaluated in ``arithmetic`` (``int``: exact integers)."""
+    """``obs[feature] op constant``, evaluated in ``arithmetic``.
+
+    ``int``: exact integers; ``bits``: the C bits variant's ``key[feature]``,
+    an unsigned integer, against an unsigned constant.
+    """
 
     feature: int
     op: Operator
@@ -136,6 +140,17 @@ def condition_term(condition: Condition, inputs: list[Any], source: Domain) -> A
         return z3.And(*[condition_term(item, inputs, source) for item in condition.operands])
     if isinstance(condition, Any_):
         return z3.Or(*[condition_term(item, inputs, source) for item in condition.operands])
+    if condition.arithmetic == "bits":
+        key = inputs[condition.feature]
+        unsigned = {
+            "<=": z3.ULE,
+            "<": z3.ULT,
+            ">=": z3.UGE,
+            ">": z3.UGT,
+            "==": lambda a, b: a == b,
+            "!=": lambda a, b: a != b,
+        }
+        return unsigned[condition.op](key, z3.BitVecVal(int(condition.constant), key.size()))
     left = _feature_as(inputs[condition.feature], source, condition.arithmetic)
     right = _constant(condition.constant, condition.arithmetic)
     if condition.arithmetic == "int":

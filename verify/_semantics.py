@@ -26,6 +26,10 @@ from ._domain import Domain, float_of_fraction, z3_value
 __all__ = ["Semantics"]
 
 
+def _leaves(root: Node) -> list[Leaf]:
+    return [node for node in root.nodes() if isinstance(node, Leaf)]
+
+
 @dataclass(frozen=True, slots=True)
 class Semantics:
     """An input domain (``f64``, ``f32``, ``i32`` with ``fraction_bits``, or ``real``)."""
@@ -89,28 +93,62 @@ class Semantics:
             return math.copysign(math.inf, threshold)
 
     def tree_term(self, root: Node, inputs: list[Any]) -> Any:
-        """The z3 term of what the export must return for ``inputs``."""
+        """The z3 term of what the export must return for ``inputs``.
+
+        Raises
+        ------
+        ExportError
+            When a leaf's action has no value in the output domain (see
+            :meth:`tree_term_and_gap` for trees where no input reaches it).
+        """
+        term, gap = self.tree_term_and_gap(root, inputs)
+        if not z3.is_false(z3.simplify(gap)):
+            self.action(next(leaf.action for leaf in _leaves(root) if not self.holds(leaf)))
+        return term
+
+    def holds(self, leaf: Leaf) -> bool:
+        """True when the leaf's action has a value in the output domain."""
+        try:
+            self.action(leaf.action)
+        except ExportError:
+            return False
+        return True
+
+    def tree_term_and_gap(self, root: Node, inputs: list[Any]) -> tuple[Any, Any]:
+        """The z3 term of what the export must return, and a Bool true on the inputs
+        that reach a leaf whose action has no value in the output domain (fixed point
+        only; such a leaf is fine exactly when no input of the domain reaches it).
+        """
         values = [self.as_float64(item) for item in inputs]
         cache: dict[float | int | Fraction, Any] = {}
+        gaps: list[Any] = []
 
-        def leaf(node: Leaf) -> Any:
+        def leaf(node: Leaf, path: Any) -> Any:
+            if not self.holds(node):
+                gaps.append(path)
+                return z3_value(0, self.output)
             value = self.action(node.action)
             key = value if not isinstance(value, float) else float.hex(value)
             if key not in cache:
                 cache[key] = z3_value(value, self.output)  # type: ignore[index]
             return cache[key]  # type: ignore[index]
 
-        def walk(node: Node) -> Any:
+        def walk(node: Node, path: Any) -> Any:
             if isinstance(node, Leaf):
-                return leaf(node)
+                return leaf(node, path)
             x = values[node.feature]
             if self.domain == "real":
                 goes_le = x <= z3_value(Fraction(node.threshold), "real")
             else:
                 goes_le = z3.fpLEQ(x, z3.FPVal(self.scaled(node.threshold), z3.Float64()))
-            return z3.If(goes_le, walk(node.le), walk(node.gt))
+            return z3.If(
+                goes_le,
+                walk(node.le, z3.And(path, goes_le)),
+                walk(node.gt, z3.And(path, z3.Not(goes_le))),
+            )
 
-        return walk(root)
+        term = walk(root, z3.BoolVal(True))
+        return term, z3.Or(*gaps) if gaps else z3.BoolVal(False)
 
     def tree_values(self, root: Node, points: npt.NDArray[Any]) -> npt.NDArray[Any]:
         """What the export must return on each row of ``points`` (the domain's dtype)."""

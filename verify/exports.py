@@ -45,13 +45,22 @@ import numpy.typing as npt
 import z3
 
 from romanesco.errors import ExportError, SpecError
-from romanesco.exporters import EXPORTERS, CType, export, parse_c_type
+from romanesco.exporters import (
+    EXPORTERS,
+    GUARD_CONDITIONS,
+    CType,
+    ExportOptions,
+    export,
+    parse_c_type,
+)
+from romanesco.exporters.c import variant_label
 from romanesco.tree import TreeDocument
 
 from ._c_reader import CPolicy, read_c
 from ._domain import Domain, value_of, z3_value
 from ._points import boundary_points
 from ._program import (
+    Action,
     Condition,
     Program,
     condition_term,
@@ -61,7 +70,7 @@ from ._program import (
     program_term,
 )
 from ._python_reader import read_python
-from ._run import available_compilers, run_c, run_python
+from ._run import available_compilers, ftz_daz_available, run_c, run_python
 from ._semantics import Semantics
 from ._smt_reader import read_smt_function, read_smt_rules
 from ._text_reader import read_dot, read_rules
@@ -107,12 +116,18 @@ class Outcome:
 
 @dataclass(frozen=True, slots=True)
 class ExportCheck:
-    """The proof and (unless skipped) the differential run of one target."""
+    """The proof and (unless skipped) the differential run of one target.
+
+    ``unexportable`` says why nothing was checked when the exporter cannot
+    write the tree in this target at all (an action beyond the fixed-point
+    range); ``c_type`` is the C variant's label (``double, bits``).
+    """
 
     target: str
     c_type: str | None
     proof: Outcome | None
     differential: Outcome | None
+    unexportable: str | None = None
 
     @property
     def label(self) -> str:
@@ -130,20 +145,34 @@ def check_exports(
     targets: Sequence[str] = VERIFIABLE_TARGETS,
     *,
     c_types: Sequence[str | CType] = ("double", "float", "fixed:Q16.16"),
+    c_compares: Sequence[str] = ("fp",),
     name: str = "policy",
     proof: bool = True,
     differential: bool = True,
     compilers: Sequence[str] | None = None,
 ) -> list[ExportCheck]:
-    """Check every target in ``targets`` (each C variant in ``c_types`` for ``c``)."""
+    """Check every target in ``targets``.
+
+    For ``c``, each variant in ``c_types`` with each mode in ``c_compares``
+    (``bits`` only for ``double`` and ``float``). A variant the exporter
+    cannot write the tree in is reported with ``unexportable`` set, and the
+    other targets are still checked.
+    """
     checks = []
     for target in targets:
-        for c_type in c_types if target == "c" else ("double",):
+        variants = [
+            (c_type, compare)
+            for c_type in (c_types if target == "c" else ("double",))
+            for compare in (c_compares if target == "c" else ("fp",))
+            if compare == "fp" or parse_c_type(c_type).kind != "fixed"
+        ]
+        for c_type, compare in variants:
             checks.append(
                 check_export(
                     document,
                     target,
                     c_type=c_type,
+                    c_compare=compare,
                     name=name,
                     proof=proof,
                     differential=differential,
@@ -158,6 +187,7 @@ def check_export(
     to: str,
     *,
     c_type: str | CType = "double",
+    c_compare: str = "fp",
     name: str = "policy",
     artifact: str | None = None,
     proof: bool = True,
@@ -175,6 +205,8 @@ def check_export(
         One of :data:`VERIFIABLE_TARGETS`.
     c_type : str or CType
         The C variant (``c`` only).
+    c_compare : str
+        ``fp`` or ``bits``, the C variant's comparisons (``c`` only).
     name : str
         The function name to export with (ignored when ``artifact`` is given:
         the reader finds the name in it).
@@ -197,18 +229,26 @@ def check_export(
         raise SpecError(
             f"to must be one of {', '.join(VERIFIABLE_TARGETS)} to be checked, got {to!r}"
         )
-    variant = parse_c_type(c_type)
-    if to != "c" and variant.kind != "double":
-        raise SpecError(f"c_type applies only to the c target, got {str(variant)!r} for {to}")
+    options = ExportOptions(name=name, c_type=parse_c_type(c_type), c_compare=c_compare)
+    variant = options.c_type
+    if to != "c" and (variant.kind != "double" or c_compare != "fp"):
+        raise SpecError(
+            f"c_type and c_compare apply only to the c target, got {variant_label(options)!r} "
+            f"for {to}"
+        )
+    label = variant_label(options) if to == "c" else None
     if artifact is None:
-        text = export(document, to, name=name, c_type=variant)
+        try:
+            text = export(document, to, name=name, c_type=variant, c_compare=c_compare)
+        except ExportError as error:
+            return ExportCheck(to, label, None, None, unexportable=str(error))
         assert isinstance(text, str)
     else:
         text = artifact
-    checker = _CHECKERS[to](document, text, variant)
+    checker = _CHECKERS[to](document, text, options)
     proof_outcome = _timed(checker.prove) if proof else None
     differential_outcome = _timed(lambda: checker.run(compilers, points)) if differential else None
-    return ExportCheck(to, str(variant) if to == "c" else None, proof_outcome, differential_outcome)
+    return ExportCheck(to, label, proof_outcome, differential_outcome)
 
 
 def _timed(check: Callable[[], Outcome]) -> Outcome:
@@ -249,23 +289,37 @@ class _Checker:
 
     semantics = Semantics("f64")
 
-    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
+    def __init__(self, document: TreeDocument, text: str, options: ExportOptions) -> None:
         self.document = document
         self.text = text
-        self.variant = variant
+        self.options = options
+        self.variant: CType = options.c_type
         self.root = document.root
 
     # -- proof -------------------------------------------------------------------------------
 
     def prove(self) -> Outcome:
         inputs = self.inputs()
-        expected = self.semantics.tree_term(self.root, inputs)
+        expected, gap = self.semantics.tree_term_and_gap(self.root, inputs)
         formula, describe = self.disagreement(inputs, expected)
-        verdict, model = _solve(formula)
+        verdict, model = _solve(z3.Or(formula, gap))
         if verdict == "unsat":
             return Outcome(True, "proved")
         if verdict == "unknown":
             return Outcome(False, f"z3 gave up: {model}")
+        if z3.is_true(model.eval(gap, model_completion=True)):
+            shown = tuple(
+                _show(
+                    value_of(model.eval(item, model_completion=True), self.semantics.domain),
+                    self.semantics,
+                )
+                for item in inputs
+            )
+            return Outcome(
+                False,
+                "refuted",
+                Counterexample(shown, "an input reaching it", "an action with no value here"),
+            )
         shown = tuple(
             _show(
                 value_of(model.eval(item, model_completion=True), self.semantics.domain),
@@ -341,8 +395,8 @@ def _same(got: object, want: object, domain: Domain) -> bool:
 
 
 class _PythonChecker(_Checker):
-    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
-        super().__init__(document, text, variant)
+    def __init__(self, document: TreeDocument, text: str, options: ExportOptions) -> None:
+        super().__init__(document, text, options)
         self.policy = read_python(text)
         self.check_features(self.policy.program)
 
@@ -359,9 +413,25 @@ class _PythonChecker(_Checker):
         return Outcome(True, f"ok ({len(points)} points)")
 
 
+#: The format guard each C variant must carry: (fast-math refusal, format, word order).
+_REQUIRED_GUARDS = {
+    ("double", "fp"): (GUARD_CONDITIONS[0], GUARD_CONDITIONS[1]),
+    ("float", "fp"): (GUARD_CONDITIONS[0], GUARD_CONDITIONS[2]),
+    ("double", "bits"): (GUARD_CONDITIONS[1], GUARD_CONDITIONS[3]),
+    ("float", "bits"): (GUARD_CONDITIONS[2], GUARD_CONDITIONS[3]),
+}
+#: Builds the differential run of the bits variant also tries: its exactness under them is
+#: what the variant is for. (flags, FTZ and DAZ set while it runs)
+_HOSTILE_BUILDS: tuple[tuple[tuple[str, ...], bool], ...] = (
+    (("-O3", "-ffast-math"), False),
+    (("-O2",), True),
+)
+
+
 class _CChecker(_Checker):
-    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
-        super().__init__(document, text, variant)
+    def __init__(self, document: TreeDocument, text: str, options: ExportOptions) -> None:
+        super().__init__(document, text, options)
+        variant = self.variant
         domain: Domain = {"double": "f64", "float": "f32", "fixed": "i32"}[variant.kind]  # type: ignore[assignment]
         self.semantics = Semantics(domain, variant.fraction_bits)
         self.policy: CPolicy = read_c(text)
@@ -375,14 +445,53 @@ class _CChecker(_Checker):
                     f"the artifact's {what} are {spelled[found]}, but c_type {variant} "
                     f"needs {spelled[domain]}"
                 )
+        bits = options.c_compare == "bits"
+        if bits != bool(self.policy.bits):
+            found_mode = "bits" if self.policy.bits else "fp"
+            raise ExportError(
+                f"the artifact is the c_compare {found_mode} variant, but {options.c_compare} "
+                "was asked for"
+            )
+        required = _REQUIRED_GUARDS.get((variant.kind, options.c_compare), ())
+        missing = [condition for condition in required if condition not in self.policy.guards]
+        if missing:
+            raise ExportError(
+                f"the artifact lacks the exporter's guard #if {missing[0]} / #error, which "
+                "refuses the builds where it would decide differently"
+            )
         if self.policy.n_inputs < self.root.n_features_required:
             raise ExportError(
                 f"the artifact's obs has {self.policy.n_inputs} elements, but the tree reads "
                 f"obs[{self.root.n_features_required - 1}]"
             )
+        self.raw: list[Any] = []
 
     def width(self) -> int:
         return self.policy.n_inputs
+
+    def inputs(self) -> list[Any]:
+        if not self.policy.bits:
+            return super().inputs()
+        # Every bit pattern, every NaN among them: the key is computed from the bits.
+        width = self.policy.bits
+        sort = z3.Float64() if width == 64 else z3.Float32()
+        self.raw = [z3.BitVec(f"bits{index}", width) for index in range(self.width())]
+        return [z3.fpBVToFP(item, sort) for item in self.raw]
+
+    def disagreement(self, inputs: list[Any], expected: Any) -> tuple[Any, Callable[[Any], str]]:
+        if not self.policy.bits:
+            return super().disagreement(inputs, expected)
+        width = self.policy.bits
+        keys = [_key(item, width) for item in self.raw]
+        artifact = _bits_term(self.policy.program, keys, width)
+        wanted = z3.fpToIEEEBV(expected)  # the tree's action is never NaN: one bit pattern
+        sort = z3.Float64() if width == 64 else z3.Float32()
+
+        def describe(model: Any) -> str:
+            value = model.eval(z3.fpBVToFP(artifact, sort), model_completion=True)
+            return _show(value_of(value, self.semantics.output), self.semantics)
+
+        return artifact != wanted, describe
 
     def term(self, inputs: list[Any]) -> Any:
         return program_term(
@@ -395,25 +504,69 @@ class _CChecker(_Checker):
         chosen = list(compilers) if compilers is not None else available_compilers()
         if not chosen:
             return Outcome(False, "no C compiler (gcc or clang) on PATH")
+        builds: list[tuple[tuple[str, ...], bool]] = [(("-O2",), False)]
+        if self.policy.bits:
+            builds += [
+                build for build in _HOSTILE_BUILDS if not build[1] or ftz_daz_available()
+            ]
         for compiler in chosen:
-            outputs = run_c(
-                self.text,
-                self.policy.name,
-                self.policy.input_domain,
-                self.policy.output_domain,
-                points,
-                compiler,
-            )
-            differs = np.flatnonzero(
-                outputs.view(_BITS[self.semantics.output])
-                != expected.view(_BITS[self.semantics.output])
-            )
-            if differs.size:
-                index = int(differs[0])
-                return self.mismatch(
-                    points[index], outputs[index].item(), expected[index].item(), compiler
+            for flags, ftz_daz in builds:
+                outputs = run_c(
+                    self.text,
+                    self.policy.name,
+                    self.policy.input_domain,
+                    self.policy.output_domain,
+                    points,
+                    compiler,
+                    flags=flags,
+                    ftz_daz=ftz_daz,
                 )
-        return Outcome(True, f"ok ({', '.join(chosen)}; {len(points)} points)")
+                differs = np.flatnonzero(
+                    outputs.view(_BITS[self.semantics.output])
+                    != expected.view(_BITS[self.semantics.output])
+                )
+                if differs.size:
+                    index = int(differs[0])
+                    who = " ".join([compiler, *flags] + (["FTZ/DAZ"] if ftz_daz else []))
+                    return self.mismatch(
+                        points[index], outputs[index].item(), expected[index].item(), who
+                    )
+        hostile = ""
+        if len(builds) > 1:
+            hostile = "; also " + ", ".join(
+                " ".join(flags) + (" with FTZ/DAZ" if ftz_daz else "") for flags, ftz_daz in builds[1:]
+            )
+        return Outcome(True, f"ok ({', '.join(chosen)}; {len(points)} points{hostile})")
+
+
+def _key(bits: Any, width: int) -> Any:
+    """The bits variant's key of one input, as its C prelude computes it."""
+    sign = 1 << (width - 1)
+    infinity = 0x7FF0000000000000 if width == 64 else 0x7F800000
+
+    def word(value: int) -> Any:
+        return z3.BitVecVal(value, width)
+
+    return z3.If(
+        z3.UGT(bits & word(sign - 1), word(infinity)),
+        word(2 * sign - 1),
+        z3.If(
+            bits == word(sign),
+            word(sign),
+            z3.If(z3.LShR(bits, width - 1) != 0, ~bits, bits | word(sign)),
+        ),
+    )
+
+
+def _bits_term(program: Program, keys: list[Any], width: int) -> Any:
+    """The bit pattern the bits variant returns, over the inputs' keys."""
+    if isinstance(program, Action):
+        return z3.BitVecVal(int(program.value), width)
+    return z3.If(
+        condition_term(program.condition, keys, "i32"),
+        _bits_term(program.then, keys, width),
+        _bits_term(program.otherwise, keys, width),
+    )
 
 
 _BITS = {"f64": np.uint64, "f32": np.uint32, "i32": np.uint32}
@@ -422,8 +575,8 @@ _BITS = {"f64": np.uint64, "f32": np.uint32, "i32": np.uint32}
 class _SmtFunctionChecker(_Checker):
     real = False
 
-    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
-        super().__init__(document, text, variant)
+    def __init__(self, document: TreeDocument, text: str, options: ExportOptions) -> None:
+        super().__init__(document, text, options)
         self.semantics = Semantics("real" if self.real else "f64")
         self.function = read_smt_function(text, self.width(), real=self.real)
 
@@ -478,8 +631,8 @@ class _RulesChecker(_Checker):
 
 
 class _SmtRulesChecker(_RulesChecker):
-    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
-        super().__init__(document, text, variant)
+    def __init__(self, document: TreeDocument, text: str, options: ExportOptions) -> None:
+        super().__init__(document, text, options)
         self.rules = read_smt_rules(text, self.width())
 
     def inputs(self) -> list[Any]:
@@ -516,8 +669,8 @@ class _SmtRulesChecker(_RulesChecker):
 
 
 class _TextRulesChecker(_RulesChecker):
-    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
-        super().__init__(document, text, variant)
+    def __init__(self, document: TreeDocument, text: str, options: ExportOptions) -> None:
+        super().__init__(document, text, options)
         self.rules = read_rules(text, document.features)
 
     def rule_terms(self, inputs: list[Any], output: Any) -> list[Any]:
@@ -542,8 +695,8 @@ class _TextRulesChecker(_RulesChecker):
 
 
 class _DotChecker(_Checker):
-    def __init__(self, document: TreeDocument, text: str, variant: CType) -> None:
-        super().__init__(document, text, variant)
+    def __init__(self, document: TreeDocument, text: str, options: ExportOptions) -> None:
+        super().__init__(document, text, options)
         self.program = read_dot(text, document.features)
 
     def term(self, inputs: list[Any]) -> Any:
@@ -559,9 +712,9 @@ class _DotChecker(_Checker):
         return Outcome(True, f"ok ({len(points)} points)")
 
 
-def _checker(cls: type[_Checker]) -> Callable[[TreeDocument, str, CType], _Checker]:
-    def build(document: TreeDocument, text: str, variant: CType) -> _Checker:
-        return _Failed(document, text, variant, cls)
+def _checker(cls: type[_Checker]) -> Callable[[TreeDocument, str, ExportOptions], _Checker]:
+    def build(document: TreeDocument, text: str, options: ExportOptions) -> _Checker:
+        return _Failed(document, text, options, cls)
 
     return build
 
@@ -570,13 +723,13 @@ class _Failed(_Checker):
     """Defers a reader's refusal to the checks, so a bad artifact is a failed check."""
 
     def __init__(
-        self, document: TreeDocument, text: str, variant: CType, cls: type[_Checker]
+        self, document: TreeDocument, text: str, options: ExportOptions, cls: type[_Checker]
     ) -> None:
-        super().__init__(document, text, variant)
+        super().__init__(document, text, options)
         self.inner: _Checker | None = None
         self.error: ExportError | None = None
         try:
-            self.inner = cls(document, text, variant)
+            self.inner = cls(document, text, options)
         except ExportError as error:
             self.error = error
 
@@ -591,7 +744,7 @@ class _Failed(_Checker):
         return self.inner.run(compilers, limit)
 
 
-_CHECKERS: dict[str, Callable[[TreeDocument, str, CType], _Checker]] = {
+_CHECKERS: dict[str, Callable[[TreeDocument, str, ExportOptions], _Checker]] = {
     "python": _checker(_PythonChecker),
     "c": _checker(_CChecker),
     "smtlib": _checker(_SmtRealChecker),

@@ -24,6 +24,8 @@ CASES = [
     ("c", "double", "policy_double.h"),
     ("c", "float", "policy_float.h"),
     ("c", "fixed:Q16.16", "policy_q16_16.h"),
+    ("c", "double,bits", "policy_double_bits.h"),
+    ("c", "float,bits", "policy_float_bits.h"),
     ("c-main", "double", "policy_main.c"),
     ("smtlib", "double", "policy_real.smt2"),
     ("smtlib-fp", "double", "policy_fp.smt2"),
@@ -35,7 +37,8 @@ CASES = [
 
 @pytest.mark.parametrize(("target", "c_type", "filename"), CASES)
 def test_output_matches_the_golden_file(target: str, c_type: str, filename: str) -> None:
-    text = export(golden_document(), target, c_type=c_type)
+    c_type, _, c_compare = c_type.partition(",")
+    text = export(golden_document(), target, c_type=c_type, c_compare=c_compare or "fp")
     assert isinstance(text, str)
     path = GOLDEN / filename
     if os.environ.get("ROMANESCO_REGENERATE_GOLDEN") == "1":

@@ -30,7 +30,7 @@ def test_c_literals_are_read_exactly_in_their_own_type() -> None:
     policy = read_c(
         c_with_body(
             "if (obs[0] <= 0x1.999999999999ap-4) return 0.1f;\n"
-            "if (obs[0] <= 1e-400) return -0x0p+0;\n"
+            "if (obs[0] <= 0e-400) return -0x0p+0;\n"
             "return 0.3000000000000000166533453693773481063544750213623046876;"
         )
     )
@@ -41,7 +41,7 @@ def test_c_literals_are_read_exactly_in_their_own_type() -> None:
     assert program.then.value == float.fromhex("0x1.99999ap-4")  # 0.1f, widened exactly
     inner = program.otherwise
     assert isinstance(inner, Choose) and isinstance(inner.condition, Compare)
-    assert inner.condition.constant == 0.0  # 1e-400 underflows to zero, as in C
+    assert inner.condition.constant == 0.0
     assert isinstance(inner.then, Action) and math.copysign(1.0, inner.then.value) == -1.0
     # Just past the midpoint between 0.3 and the next double: rounded once, it goes up.
     assert isinstance(inner.otherwise, Action) and inner.otherwise.value == 0.30000000000000004
@@ -71,12 +71,15 @@ def test_rounding_of_long_literals_happens_once() -> None:
         (c_with_body("if (obs[0] <= 1.0) return 1.0;"), "ends without returning"),
         (
             "#if 0\nstatic inline double policy(const double obs[1]) { return 1.0; }\n#endif\n",
-            "code inside an #if",
+            "line 1: #if 0 is not one of the exporter's guard conditions",
         ),
         (
             "#ifdef X\n#endif\n" + c_with_body("return 1.0;"),
-            "unsupported preprocessor line '#ifdef X'",
+            "line 1: the directive '#ifdef X' is outside the exported grammar",
         ),
+        (c_with_body("return 1e-400;"), "line 3: floating constant 1e-400 is out of the range"),
+        (c_with_body("return 0x1p-150f;"), "line 3: floating constant 0x1p-150f is out of the"),
+        (c_with_body("return 3.5e38f;"), "floating constant 3.5e38f is out of the range"),
         (c_with_body("return 1.0;", "static inline double policy(double *obs)"), "const T obs[N]"),
         (
             c_with_body("return 1.0;", "static inline long policy(const double obs[1])"),

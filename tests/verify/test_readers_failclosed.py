@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from romanesco.exporters import export
+from romanesco.exporters import GUARD_CONDITIONS, export
 from romanesco.tree import Leaf, Split, TreeDocument
 from romanesco.verify import check_export
 
@@ -58,20 +58,24 @@ C_WRONG = {
         .replace("0x1.999999999999ap-4", "18446744073709558169")
         .replace("-0x1p+0", "-65536")
         .replace("0x1p+0", "65536"),
-        "line 4",
+        "line 3: integer constant 18446744073709558169 is beyond INT32_MAX",
     ),
     "hex constant that is unsigned in C": (
         BODY.replace("double", "int32_t")
         .replace("0x1.999999999999ap-4", "0x80000000")
         .replace("-0x1p+0", "-65536")
         .replace("0x1p+0", "65536"),
-        "line 4",
+        "line 3: integer constant 0x80000000 is beyond INT32_MAX",
     ),
-    "double literal beyond the range": (BODY.replace("0x1p+0;", "1e400;"), "line 7"),
+    "double literal beyond the range": (
+        BODY.replace("0x1p+0;", "1e400;"),
+        "line 4: floating constant 1e400 is out of the range",
+    ),
     # A string holding /* hid the #define from the comment stripper.
     "comment opener inside a string": (
-        '#if 0\n#error "/*"\n#endif\n#define return return -\n/* */\n' + BODY,
-        "line",
+        f"#if {GUARD_CONDITIONS[0]}\n"
+        '#error "/*"\n#define return return -\n#error "*/"\n#else\n' + BODY + "#endif\n",
+        "line 3",
     ),
     "trigraph continuing a comment": ("// ??/\n#define return return -\n" + BODY, "line 1"),
     "backslash-space-newline": ("// \\ \n#define return return -\n" + BODY, "line 1"),

@@ -17,7 +17,9 @@
 
 #define POLICY_N_FEATURES 3
 
-#if FLT_RADIX != 2 || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024 || DBL_MIN_EXP != -1021
+#if defined(__FAST_MATH__) || defined(__NO_SIGNED_ZEROS__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__ != 0)
+#error "romanesco: built with -ffast-math, -ffinite-math-only or -fno-signed-zeros, under which the compiler may decide NaN and -0.0 differently from the tree. Build without them, or export the integer-compare variant, exact under any flags: romanesco export TREE --to c --c-compare bits"
+#elif FLT_RADIX != 2 || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024 || DBL_MIN_EXP != -1021
 #error "romanesco: double is not IEEE 754 binary64 on this target (DBL_MANT_DIG != 53), so this policy would decide differently from the tree. Export the float variant instead: romanesco export TREE --to c --c-type float"
 #else
 static inline double policy(const double obs[3])

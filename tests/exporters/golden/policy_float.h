@@ -18,7 +18,9 @@
 
 #define POLICY_N_FEATURES 3
 
-#if FLT_RADIX != 2 || FLT_MANT_DIG != 24 || FLT_MAX_EXP != 128 || FLT_MIN_EXP != -125
+#if defined(__FAST_MATH__) || defined(__NO_SIGNED_ZEROS__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__ != 0)
+#error "romanesco: built with -ffast-math, -ffinite-math-only or -fno-signed-zeros, under which the compiler may decide NaN and -0.0 differently from the tree. Build without them, or export the integer-compare variant, exact under any flags: romanesco export TREE --to c --c-compare bits"
+#elif FLT_RADIX != 2 || FLT_MANT_DIG != 24 || FLT_MAX_EXP != 128 || FLT_MIN_EXP != -125
 #error "romanesco: float is not IEEE 754 binary32 on this target (FLT_MANT_DIG != 24), so this policy would decide differently from the tree"
 #else
 static inline float policy(const float obs[3])
