@@ -1,17 +1,29 @@
 """Read a ``python`` export back with :mod:`ast`: one function of if/else and returns.
 
-The subset is what the exporter writes and what a person editing it would
-naturally write: a module of a docstring, constant assignments and one
-``def NAME(obs)``; inside it, ``if``/``elif``/``else``, ``return`` of a
-float literal (or a conditional expression of them), and conditions
-comparing ``float(obs[i])`` or ``obs[i]`` with a number, joined by
-``and``/``or``/``not``. Anything else is an :class:`ExportError` naming the
-line. The code is never executed here.
+The grammar is what the exporter writes and what a person editing it would
+naturally write, and nothing else:
+
+- the module: a docstring, assignments ``NAME = LITERAL`` whose targets are
+  upper-case plain names (``FEATURES``; never a subscript, attribute,
+  tuple, builtin such as ``float``, dunder or the function's name) and
+  whose values are literals, and one ``def NAME(obs):`` without
+  annotations, decorators, defaults or other parameters;
+- in the function: an optional docstring, ``if``/``elif``/``else``,
+  ``pass``, ``return`` of a float literal or of a conditional expression of
+  them; conditions comparing ``float(obs[i])`` with a number on either
+  side, joined by ``and``/``or``/``not``, or ``True``/``False``.
+
+``float()`` is required: ``obs[i] <= t`` on a NumPy float32 observation
+compares in float32 (NumPy rounds ``t``), so the artifact would not decide
+as the tree does on such inputs, which are part of its domain. Anything else
+is an :class:`ExportError` naming the line and the construct. The code is
+never executed here.
 """
 
 from __future__ import annotations
 
 import ast
+import re
 from dataclasses import dataclass
 
 from romanesco.errors import ExportError
@@ -64,33 +76,56 @@ def read_python(text: str) -> PythonPolicy:
     except SyntaxError as error:
         raise ExportError(f"python artifact, line {error.lineno}: {error.msg}") from error
     functions = [node for node in module.body if isinstance(node, ast.FunctionDef)]
-    for node in module.body:
-        if isinstance(node, ast.FunctionDef):
-            continue
-        if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
-            continue  # docstring
-        if isinstance(node, ast.Assign) and _is_literal(node.value):
-            continue  # FEATURES = (...)
-        raise _fail(node, f"unsupported module statement {type(node).__name__}")
     if len(functions) != 1:
         raise ExportError(f"python artifact must define exactly one function, got {len(functions)}")
     function = functions[0]
+    for index, node in enumerate(module.body):
+        if isinstance(node, ast.FunctionDef):
+            continue
+        if index == 0 and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+            continue  # docstring
+        if isinstance(node, ast.Assign):
+            for target in node.targets:
+                _check_target(target, function.name)
+            if not _is_literal(node.value):
+                raise _fail(node, f"an assigned value must be a literal: {ast.unparse(node.value)}")
+            continue  # FEATURES = (...)
+        raise _fail(node, f"unsupported module statement {type(node).__name__}")
     arguments = function.args
+    if function.decorator_list:
+        raise _fail(function.decorator_list[0], f"a decorator on {function.name}")
+    if function.returns is not None:
+        raise _fail(function.returns, f"a return annotation on {function.name}")
+    if arguments.defaults or arguments.kw_defaults:
+        raise _fail(function, f"a default argument value on {function.name}")
     if (
         [argument.arg for argument in arguments.args] != ["obs"]
         or arguments.vararg
         or arguments.kwarg
         or arguments.kwonlyargs
         or arguments.posonlyargs
-        or arguments.defaults
-        or function.decorator_list
     ):
         raise _fail(function, f"function {function.name} must take exactly one argument, obs")
+    if arguments.args[0].annotation is not None:
+        raise _fail(arguments.args[0], "an annotation on obs")
     body = list(function.body)
     if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
         body = body[1:]
     program = _block(body, function)
     return PythonPolicy(function.name, program)
+
+
+def _check_target(target: ast.expr, function: str) -> None:
+    """A module-level assignment may bind only an upper-case constant name."""
+    if not isinstance(target, ast.Name):
+        raise _fail(target, f"an assignment target must be a plain name, got {ast.unparse(target)}")
+    name = target.id
+    if not re.fullmatch(r"[A-Z][A-Z0-9_]*", name) or name == function:
+        raise _fail(
+            target,
+            f"an assignment target must be an upper-case constant name (not a builtin such as "
+            f"float, a dunder or the function {function}), got {name}",
+        )
 
 
 def _is_literal(node: ast.expr) -> bool:
@@ -147,14 +182,25 @@ def _number(node: ast.expr) -> float | int | None:
 
 
 def _feature(node: ast.expr) -> int | None:
-    if (
+    """``i`` for ``float(obs[i])``; None for anything that is no feature at all."""
+    converted = (
         isinstance(node, ast.Call)
         and isinstance(node.func, ast.Name)
         and node.func.id == "float"
         and len(node.args) == 1
         and not node.keywords
-    ):
-        node = node.args[0]
+    )
+    index = _subscript(node.args[0] if converted else node)  # type: ignore[attr-defined]
+    if index is not None and not converted:
+        raise _fail(
+            node,
+            f"compare float({ast.unparse(node)}), as the exporter does: without float() a "
+            "NumPy float32 observation is compared in float32, not as the tree compares it",
+        )
+    return index
+
+
+def _subscript(node: ast.expr) -> int | None:
     if (
         isinstance(node, ast.Subscript)
         and isinstance(node.value, ast.Name)

@@ -244,14 +244,25 @@ def _unload(handle: ctypes.CDLL) -> None:
         dlclose(handle._handle)
 
 
-def run_python(text: str, name: str, points: npt.NDArray[np.float64]) -> list[object]:
-    """Import ``text`` as a module and call ``name`` on each row (as a list of floats).
+def run_python(
+    text: str,
+    name: str,
+    points: npt.NDArray[Any],
+    *,
+    scalar: type[np.floating[Any]] | None = None,
+) -> list[object]:
+    """Import ``text`` as a module and call ``name`` on each row.
 
-    Returns what each call returned, unconverted, so a non-float result shows.
+    Each row is a list of Python floats, or of NumPy scalars of type
+    ``scalar`` (``np.float32``, ``np.float64``). Returns what each call
+    returned, unconverted, so a non-float result shows.
     """
+    rows: list[list[Any]] = points.tolist()
+    if scalar is not None:
+        rows = [[scalar(value) for value in row] for row in points.astype(scalar)]
     with imported_python(text, name) as function:
         outputs: list[object] = []
-        for row in points.tolist():
+        for row in rows:
             try:
                 outputs.append(function(row))
             except Exception as error:

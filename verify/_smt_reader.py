@@ -1,9 +1,20 @@
 """Read the SMT-LIB exports back with z3's own parser (:func:`z3.parse_smt2_string`).
 
-``smtlib`` and ``smtlib-fp`` must hold one ``define-fun`` and no assertion;
-the reader applies it to fresh inputs and lets z3 expand it. ``smtlib-rules``
-must declare ``obs_i`` inputs and one output constant; its assertions are
-the rules.
+Before z3 sees the file, a tokenizer of the SMT-LIB 2.6 lexicon (``;``
+comments, string literals with ``""`` escapes, ``|quoted symbols|``, both
+able to hold ``;`` and line breaks) splits it into top-level commands, and
+only this grammar is accepted:
+
+- ``smtlib`` and ``smtlib-fp``: exactly one command, ``(define-fun NAME
+  ((P1 S) ... (Pn S)) S BODY)`` with ``n`` the tree's feature count and ``S``
+  ``Real`` or ``(_ FloatingPoint 11 53)`` (``Float64``); nothing else, not
+  ``define-fun-rec``, ``set-info`` or a second definition. z3 then parses
+  the whole file, and the reader applies ``NAME`` to fresh inputs.
+- ``smtlib-rules``: ``(declare-const obs_i (_ FloatingPoint 11 53))`` for
+  inputs, one more ``declare-const`` of that sort for the action, and
+  ``(assert ...)`` commands, which are the rules.
+
+Anything else is an :class:`ExportError` naming the line and the command.
 """
 
 from __future__ import annotations
@@ -39,9 +50,102 @@ class SmtRules:
     assertions: tuple[Any, ...]
 
 
-def _code(text: str) -> str:
-    """The text without ``;`` comments (the exports write no string literals)."""
-    return re.sub(r";[^\n]*", "", text)
+@dataclass(frozen=True, slots=True)
+class _Token:
+    text: str
+    line: int
+
+
+Expression = _Token | list["Expression"]
+
+
+def _tokens(text: str, what: str) -> list[_Token]:
+    """The SMT-LIB 2.6 tokens of ``text``: parentheses, strings, quoted symbols, the rest."""
+    tokens: list[_Token] = []
+    index, line, size = 0, 1, len(text)
+    while index < size:
+        char = text[index]
+        if char == "\n":
+            line += 1
+            index += 1
+        elif char.isspace():
+            index += 1
+        elif char == ";":
+            end = text.find("\n", index)
+            index = size if end < 0 else end
+        elif char in "()":
+            tokens.append(_Token(char, line))
+            index += 1
+        elif char == '"':
+            end = index + 1
+            while True:
+                end = text.find('"', end)
+                if end < 0:
+                    raise ExportError(f"{what} artifact, line {line}: a string is never closed")
+                if text.startswith('""', end):
+                    end += 2  # an escaped quote
+                    continue
+                break
+            tokens.append(_Token(text[index : end + 1], line))
+            line += text.count("\n", index, end)
+            index = end + 1
+        elif char == "|":
+            end = text.find("|", index + 1)
+            if end < 0:
+                raise ExportError(f"{what} artifact, line {line}: a |symbol| is never closed")
+            tokens.append(_Token(text[index : end + 1], line))
+            line += text.count("\n", index, end)
+            index = end + 1
+        else:
+            match = re.compile(r'[^\s()";|]+').match(text, index)
+            assert match is not None
+            tokens.append(_Token(match.group(0), line))
+            index = match.end()
+    return tokens
+
+
+def _commands(text: str, what: str) -> list[list[Expression]]:
+    """The top-level commands of ``text``, each a nested list of tokens."""
+    stack: list[list[Expression]] = [[]]
+    for token in _tokens(text, what):
+        if token.text == "(":
+            opened: list[Expression] = [token]  # the opening token keeps its line
+            stack[-1].append(opened)
+            stack.append(opened)
+        elif token.text == ")":
+            if len(stack) == 1:
+                raise ExportError(f"{what} artifact, line {token.line}: an unmatched ')'")
+            stack.pop()
+        else:
+            if len(stack) == 1:
+                raise ExportError(
+                    f"{what} artifact, line {token.line}: {token.text!r} outside a command"
+                )
+            stack[-1].append(token)
+    if len(stack) != 1:
+        raise ExportError(f"{what} artifact: a '(' is never closed")
+    commands = []
+    for item in stack[0]:
+        assert isinstance(item, list)
+        commands.append(item)
+    return commands
+
+
+def _line(command: list[Expression]) -> int:
+    first = command[0]
+    assert isinstance(first, _Token)
+    return first.line
+
+
+def _head(command: list[Expression]) -> str:
+    """The command's name (``define-fun``), or ``''`` when it has none."""
+    return command[1].text if len(command) > 1 and isinstance(command[1], _Token) else ""
+
+
+def _text(expression: Expression) -> str:
+    if isinstance(expression, _Token):
+        return expression.text
+    return "(" + " ".join(_text(item) for item in expression[1:]) + ")"
 
 
 def _parse(text: str, what: str) -> list[Any]:
@@ -55,14 +159,43 @@ def _parse(text: str, what: str) -> list[Any]:
 def read_smt_function(text: str, n_inputs: int, real: bool) -> SmtFunction:
     """Read an ``smtlib`` (``real``) or ``smtlib-fp`` export for ``n_inputs`` features."""
     what = "smtlib" if real else "smtlib-fp"
-    code = _code(text)
-    names = re.findall(r"\(\s*define-fun\s+([^\s()]+)", code)
-    if len(names) != 1:
-        raise ExportError(f"{what} artifact must hold exactly one define-fun, got {len(names)}")
-    if re.search(r"\(\s*(assert|declare-fun|declare-const|push|pop|check-sat)\b", code):
-        raise ExportError(f"{what} artifact must hold only the define-fun, got other commands")
-    (name,) = names
     sort_text = "Real" if real else _FP64
+    sorts = {"Real"} if real else {_FP64, "Float64"}
+    commands = _commands(text, what)
+    for command in commands:
+        if _head(command) != "define-fun":
+            raise ExportError(
+                f"{what} artifact, line {_line(command)}: the command {_head(command) or '()'} "
+                "is outside the grammar (one define-fun and comments)"
+            )
+    if len(commands) != 1:
+        lines = ", ".join(str(_line(command)) for command in commands)
+        raise ExportError(
+            f"{what} artifact must hold exactly one define-fun, got {len(commands)} (lines {lines})"
+        )
+    (command,) = commands
+    where = f"{what} artifact, line {_line(command)}"
+    if len(command) != 6 or not isinstance(command[2], _Token) or not isinstance(command[3], list):
+        raise ExportError(f"{where}: expected (define-fun NAME ((P S) ...) S BODY)")
+    name = command[2].text
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+        raise ExportError(f"{where}: the function's name must be a plain symbol, got {name}")
+    parameters = command[3][1:]
+    if len(parameters) != n_inputs:
+        raise ExportError(
+            f"{where}: {name} takes {len(parameters)} parameters, the tree has {n_inputs} features"
+        )
+    for parameter in parameters:
+        if not (
+            isinstance(parameter, list)
+            and len(parameter) == 3
+            and isinstance(parameter[1], _Token)
+            and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", parameter[1].text)
+            and _text(parameter[2]) in sorts
+        ):
+            raise ExportError(f"{where}: a parameter must be (NAME {sort_text}), got {_text(parameter)}")
+    if _text(command[4]) not in sorts:
+        raise ExportError(f"{where}: {name} must return {sort_text}, got {_text(command[4])}")
     sort = z3.RealSort() if real else z3.Float64()
     inputs = tuple(z3.Const(f"romanesco_input_{index}", sort) for index in range(n_inputs))
     output = z3.Const("romanesco_output", sort)
@@ -85,8 +218,17 @@ def read_smt_function(text: str, n_inputs: int, real: bool) -> SmtFunction:
 
 def read_smt_rules(text: str, n_inputs: int) -> SmtRules:
     """Read an ``smtlib-rules`` export: inputs ``obs_0 .. obs_{n-1}`` and one output constant."""
-    code = _code(text)
-    declared = re.findall(r"\(\s*declare-const\s+([^\s()]+)\s+(\([^()]*\)|[^\s()]+)\s*\)", code)
+    declared: list[tuple[str, str]] = []
+    for command in _commands(text, "smtlib-rules"):
+        head = _head(command)
+        where = f"smtlib-rules artifact, line {_line(command)}"
+        if head == "declare-const" and len(command) == 4 and isinstance(command[2], _Token):
+            declared.append((command[2].text, _text(command[3])))
+        elif head != "assert":
+            raise ExportError(
+                f"{where}: the command {head or '()'} is outside the grammar "
+                "(declare-const, assert and comments)"
+            )
     outputs = [name for name, _ in declared if not re.fullmatch(r"obs_[0-9]+", name)]
     if len(outputs) != 1:
         raise ExportError(

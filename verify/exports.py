@@ -406,11 +406,24 @@ class _PythonChecker(_Checker):
     def compare(
         self, points: npt.NDArray[Any], expected: npt.NDArray[Any], compilers: Sequence[str] | None
     ) -> Outcome:
-        outputs = run_python(self.text, self.policy.name, points)
-        for point, got, want in zip(points, outputs, expected.tolist(), strict=True):
-            if type(got) is not float or not _same(got, want, "f64"):
-                return self.mismatch(point, got, want)
-        return Outcome(True, f"ok ({len(points)} points)")
+        # Python floats, NumPy float64 scalars, and NumPy float32 scalars (the tree deciding on
+        # their exact float64 value): all are observations the artifact must take.
+        float32 = boundary_points(self.root, self.width(), Semantics("f32"), limit=len(points))
+        runs = [
+            (points, expected, None),
+            (points, expected, np.float64),
+            (float32, self.semantics.tree_values(self.root, float32), np.float32),
+        ]
+        for rows, wanted, scalar in runs:
+            outputs = run_python(self.text, self.policy.name, rows, scalar=scalar)
+            for point, got, want in zip(rows, outputs, wanted.tolist(), strict=True):
+                if type(got) is not float or not _same(got, want, "f64"):
+                    who = f"NumPy {np.dtype(scalar).name} input" if scalar else ""
+                    return self.mismatch(point.astype(np.float64), got, want, who)
+        return Outcome(
+            True,
+            f"ok ({len(points)} points as float and NumPy float64, {len(float32)} as float32)",
+        )
 
 
 #: The format guard each C variant must carry: (fast-math refusal, format, word order).

@@ -113,11 +113,11 @@ def test_c_reader_keeps_the_code_of_an_error_guard() -> None:
         ),
         ("def policy(obs):\n    return 1\n", "must be a float literal, got 1"),
         (
-            "def policy(obs):\n    if obs[0] <= len(obs):\n        return 1.0\n    return 2.0\n",
+            "def policy(obs):\n    if float(obs[0]) <= len(obs):\n        return 1.0\n    return 2.0\n",
             "obs[i] against a number",
         ),
         (
-            "def policy(obs):\n    if 0.0 < obs[0] < 1.0:\n        return 1.0\n    return 2.0\n",
+            "def policy(obs):\n    if 0.0 < float(obs[0]) < 1.0:\n        return 1.0\n    return 2.0\n",
             "chained",
         ),
         ("def policy(obs, extra):\n    return 1.0\n", "exactly one argument, obs"),
@@ -125,7 +125,10 @@ def test_c_reader_keeps_the_code_of_an_error_guard() -> None:
             "def a(obs):\n    return 1.0\ndef b(obs):\n    return 1.0\n",
             "exactly one function, got 2",
         ),
-        ("def policy(obs):\n    if obs[0] <= 1.0:\n        return 1.0\n", "ends without returning"),
+        (
+            "def policy(obs):\n    if float(obs[0]) <= 1.0:\n        return 1.0\n",
+            "ends without returning",
+        ),
         ("def policy(obs):\n    return 1.0 +\n", "line 2: invalid syntax"),
     ],
 )
@@ -138,9 +141,9 @@ def test_python_outside_the_subset_is_a_clear_error(text: str, message: str) -> 
 def test_python_reader_accepts_natural_edits() -> None:
     edited = (
         "def policy(obs):\n"
-        "    if obs[0] <= 0.1 and not obs[0] > 0.1:\n"
+        "    if float(obs[0]) <= 0.1 and not float(obs[0]) > 0.1:\n"
         "        return -1.0\n"
-        "    elif 0.1 >= obs[0]:\n"
+        "    elif 0.1 >= float(obs[0]):\n"
         "        return -1.0\n"
         "    return 1.0 if True else 2.0\n"
     )
@@ -149,10 +152,12 @@ def test_python_reader_accepts_natural_edits() -> None:
 
 def test_smt_reader_refuses_extra_commands_and_bad_sorts() -> None:
     text = str(export(DOCUMENT, "smtlib-fp"))
-    with pytest.raises(ExportError, match="only the define-fun"):
+    with pytest.raises(ExportError, match="line 10: the command assert is outside the grammar"):
         read_smt_function(text + "(assert false)", 1, real=False)
-    with pytest.raises(ExportError, match="z3 cannot parse it"):
+    with pytest.raises(ExportError, match=r"a parameter must be \(NAME Real\)"):
         read_smt_function(text, 1, real=True)
+    with pytest.raises(ExportError, match="z3 cannot parse it"):
+        read_smt_function(text.replace("fp.leq", "fp.less"), 1, real=False)
     with pytest.raises(ExportError, match="exactly one define-fun, got 0"):
         read_smt_function("; nothing\n", 1, real=False)
 
