@@ -171,13 +171,13 @@ def check_name(name: object) -> str:
 def c_quoted(text: str) -> str:
     """``text`` as a double-quoted ASCII string safe inside a C ``/* */`` comment.
 
-    Slashes and question marks are escaped, so neither ``*/``, ``/*`` nor a
-    trigraph can appear; no newline survives.
+    Slashes and question marks become ``\\u002f`` and ``\\u003f``, so neither
+    ``*/``, ``/*``, ``//`` nor a trigraph can appear; no newline survives.
 
-    >>> c_quoted('a */ b??/')
-    '"a *\\\\/ b\\\\u003f\\\\u003f\\\\/"'
+    >>> c_quoted('a */ b/*c??/')
+    '"a *\\\\u002f b\\\\u002f*c\\\\u003f\\\\u003f\\\\u002f"'
     """
-    return json.dumps(text, ensure_ascii=True).replace("/", "\\/").replace("?", "\\u003f")
+    return json.dumps(text, ensure_ascii=True).replace("/", "\\u002f").replace("?", "\\u003f")
 
 
 def python_quoted(text: str) -> str:

@@ -139,8 +139,8 @@ def test_verify_exports_passes_on_every_target(
     assert lines[0].split() == ["target", "proof", "differential", "run"]
     labels = [line.split("  ")[0] for line in lines[1:]]
     assert labels == [
-        "python", "c (double)", "c (float)", "c (fixed:Q16.16)", "smtlib", "smtlib-fp",
-        "smtlib-rules", "rules", "dot",
+        "python", "c (double)", "c (double, bits)", "c (float)", "c (float, bits)",
+        "c (fixed:Q16.16)", "smtlib", "smtlib-fp", "smtlib-rules", "rules", "dot",
     ]  # fmt: skip
     assert all("proved" in line and " ok (" in line for line in lines[1:])
     assert "gcc, clang" in lines[2]
@@ -177,9 +177,14 @@ def test_verify_an_edited_artifact_fails_with_the_counterexample(
         (["--artifact", "x.h", "--to", "c", "python"], "got ['c', 'python']"),
         (
             ["--artifact", "x.h", "--to", "rules", "--c-type", "float"],
-            "--c-type applies only to --to c",
+            "--c-type and --c-compare apply only to --to c",
         ),
-        (["--to", "python", "--c-type", "float"], "--c-type applies only to --to c"),
+        (["--to", "python", "--c-type", "float"], "--c-type and --c-compare apply only to --to c"),
+        (["--to", "c", "--c-compare", "ieee"], "argument --c-compare: invalid choice: 'ieee'"),
+        (
+            ["--to", "c", "--c-type", "fixed:Q16.16", "--c-compare", "bits"],
+            "--c-compare bits applies to double and float",
+        ),
         (["--artifact", "missing.h", "--to", "c"], "--artifact 'missing.h' cannot be read"),
     ],
 )
@@ -189,6 +194,37 @@ def test_verify_usage_errors_are_exit_two(
     code, _, err = run(capsys, "verify", "exports", str(tree_file), *arguments)
     assert code == 2
     assert message in err
+
+
+def test_verify_exports_checks_what_it_can_when_a_variant_cannot_hold_the_tree(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # 40000 is beyond Q16.16: that variant is reported, every other target is still checked.
+    path = tmp_path / "tree.json"
+    write_tree(TreeDocument(Split(0, 0.5, Leaf(1.0), Leaf(40000.0)), ("x",)), path)
+    code, out, err = run(capsys, "verify", "exports", str(path), "--no-differential")
+    assert (code, err) == (0, "")
+    rows = {line.split("  ")[0]: line for line in out.splitlines()[1:]}
+    assert "not checked: action must lie in the fixed:Q16.16 range" in rows["c (fixed:Q16.16)"]
+    assert len(rows) == 11
+    assert all("proved" in row for label, row in rows.items() if label != "c (fixed:Q16.16)")
+    code, _, err = run(
+        capsys, "verify", "exports", str(path), "--to", "c", "--c-type", "fixed:Q16.16"
+    )
+    assert code == 2 and "cannot be exported to any requested target" in err
+
+
+def test_fixed_point_proof_ignores_a_leaf_no_input_reaches(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # 1e6 * 2^16 is beyond int32: every Q16.16 input goes le, and 1e10 needs no Q16.16 value.
+    path = tmp_path / "tree.json"
+    write_tree(TreeDocument(Split(0, 1e6, Leaf(1.0), Leaf(1e10)), ("x",)), path)
+    code, out, err = run(
+        capsys, "verify", "exports", str(path), "--to", "c", "--c-type", "fixed:Q16.16"
+    )
+    assert (code, err) == (0, ""), out
+    assert "proved" in out and " ok (" in out
 
 
 def test_verify_needs_a_check_name(capsys: pytest.CaptureFixture[str]) -> None:

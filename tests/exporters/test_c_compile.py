@@ -15,9 +15,14 @@ from romanesco.tree import Leaf, Node, Split, TreeDocument
 
 from .strategies import documents, golden_document
 
-STRICT = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wconversion"]
+STRICT = [
+    "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wconversion",
+    "-Wdouble-promotion", "-Wcast-qual",
+]  # fmt: skip
 COMPILERS = ["gcc", "clang"]
-VARIANTS = ["double", "float", "fixed:Q16.16", "fixed:Q1.31", "fixed:Q32.0"]
+VARIANTS = [
+    "double", "float", "fixed:Q16.16", "fixed:Q1.31", "fixed:Q32.0", "double,bits", "float,bits",
+]  # fmt: skip
 
 
 def compiler(name: str) -> str:
@@ -36,9 +41,12 @@ def build(cc: str, folder: Path, source: str, *extra: str) -> subprocess.Complet
     )
 
 
-def write_pair(folder: Path, document: TreeDocument, c_type: str) -> None:
-    (folder / "policy.h").write_text(str(export(document, "c", c_type=c_type)))
-    (folder / "policy_main.c").write_text(str(export(document, "c-main", c_type=c_type)))
+def write_pair(folder: Path, document: TreeDocument, variant: str) -> None:
+    """The header and the example main of ``variant``: a C type, ``,bits`` for that mode."""
+    c_type, _, compare = variant.partition(",")
+    options = {"c_type": c_type, "c_compare": compare or "fp"}
+    (folder / "policy.h").write_text(str(export(document, "c", **options)))
+    (folder / "policy_main.c").write_text(str(export(document, "c-main", **options)))
 
 
 @pytest.mark.parametrize("cc", COMPILERS)
@@ -82,12 +90,17 @@ def test_random_trees_with_arbitrary_feature_names_compile_with_both(
     document: TreeDocument, tmp_path_factory: pytest.TempPathFactory
 ) -> None:
     folder = tmp_path_factory.mktemp("c")
-    for c_type in ("double", "float", "fixed:Q16.16"):
-        (folder / "policy.h").write_text(str(export(document, "c", c_type=c_type)))
+    for c_type, compare in [
+        ("double", "fp"), ("float", "fp"), ("fixed:Q16.16", "fp"), ("double", "bits"),
+        ("float", "bits"),
+    ]:  # fmt: skip
+        (folder / "policy.h").write_text(
+            str(export(document, "c", c_type=c_type, c_compare=compare))
+        )
         (folder / "use.c").write_text('#include "policy.h"\n')
         for cc in COMPILERS:
             result = build(cc, folder, "use.c", "-c", "-o", "use.o")
-            assert result.returncode == 0, (c_type, cc, result.stderr)
+            assert result.returncode == 0, (c_type, compare, cc, result.stderr)
 
 
 def avr_clang(folder: Path, source: str) -> subprocess.CompletedProcess[str]:
@@ -154,6 +167,8 @@ def test_example_main_runs_and_prints_the_tree_action(cc: str, tmp_path: Path) -
         ],
         "fixed:Q16.16": [(["-32768", "6553", "0"], "-65536 -1"), (["0", "6554", "5"], "0 0")],
     }
+    cases["double,bits"] = cases["double"]
+    cases["float,bits"] = cases["float"]
     for c_type, runs in cases.items():
         write_pair(tmp_path, document, c_type)
         result = build(cc, tmp_path, "policy_main.c", "-O2", "-o", "policy")

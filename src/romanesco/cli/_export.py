@@ -10,7 +10,7 @@ from typing import Any
 from romanesco._atomic import write_bytes_atomic
 from romanesco.cli._common import EXIT_OK
 from romanesco.errors import SpecError
-from romanesco.exporters import EXPORTERS, check_name, export, parse_c_type
+from romanesco.exporters import C_COMPARES, EXPORTERS, check_name, export, parse_c_type
 from romanesco.tree import TreeDocument, read_tree
 
 
@@ -33,6 +33,16 @@ def register(commands: Any) -> None:
         type=c_type_argument,
         metavar="double|float|fixed:Qm.n",
         help="the C variant (c and c-main only; fixed point needs m + n = 32)",
+    )
+    parser.add_argument(
+        "--c-compare",
+        default="fp",
+        choices=list(C_COMPARES),
+        help=(
+            "how the C decides (c and c-main only): fp, floating-point comparisons; bits, "
+            "integer comparisons of the IEEE bit patterns, exact under -ffast-math, "
+            "flush-to-zero and denormals-are-zero (double and float only)"
+        ),
     )
     parser.add_argument(
         "--name", default="policy", type=name_argument, help="the function's name (policy)"
@@ -75,7 +85,9 @@ def run(args: argparse.Namespace) -> int:
     if args.output is not None and not Path(args.output).parent.is_dir():
         raise SpecError(f"-o {args.output!r}: no such directory")
     document = load_tree(args.tree)
-    artifact = export(document, args.to, name=args.name, c_type=args.c_type)
+    artifact = export(
+        document, args.to, name=args.name, c_type=args.c_type, c_compare=args.c_compare
+    )
     data = artifact if isinstance(artifact, bytes) else artifact.encode("utf-8")
     if args.output is None:
         sys.stdout.write(data.decode("utf-8"))

@@ -15,6 +15,7 @@ from romanesco.cli._verify_checks import register_property, register_search, reg
 from romanesco.cli._verify_reach import register_reach
 from romanesco.cli._verify_replay import register_replay
 from romanesco.errors import SpecError
+from romanesco.exporters import C_COMPARES, parse_c_type
 from romanesco.verify import VERIFIABLE_TARGETS, ExportCheck, check_export, check_exports
 
 _DEFAULT_C_TYPES = ("double", "float", "fixed:Q16.16")
@@ -58,6 +59,14 @@ def _register_exports(checks: Any) -> None:
         help=f"C variants to check (default: {' '.join(_DEFAULT_C_TYPES)})",
     )
     parser.add_argument(
+        "--c-compare",
+        nargs="+",
+        action="extend",
+        choices=list(C_COMPARES),
+        metavar="fp|bits",
+        help="C comparison modes to check (default: fp bits; bits for double and float only)",
+    )
+    parser.add_argument(
         "--artifact",
         metavar="FILE",
         help="check this file (one --to, and one --c-type for c) instead of a fresh export",
@@ -80,13 +89,18 @@ def run_exports(args: argparse.Namespace) -> int:
     document = load_tree(args.tree)
     targets = args.to or list(VERIFIABLE_TARGETS)
     c_types = args.c_type or list(_DEFAULT_C_TYPES)
+    c_compares = args.c_compare or list(C_COMPARES)
     if args.artifact is not None:
         if args.to is None or len(args.to) != 1:
             raise SpecError(f"--artifact needs exactly one --to TARGET, got {args.to or 'none'}")
         if args.to[0] == "c" and args.c_type is not None and len(args.c_type) != 1:
             raise SpecError(f"--artifact needs at most one --c-type, got {' '.join(c_types)}")
-        if args.to[0] != "c" and args.c_type is not None:
-            raise SpecError(f"--c-type applies only to --to c, got --to {args.to[0]}")
+        if args.to[0] == "c" and args.c_compare is not None and len(args.c_compare) != 1:
+            raise SpecError(
+                f"--artifact needs at most one --c-compare, got {' '.join(args.c_compare)}"
+            )
+        if args.to[0] != "c" and (args.c_type is not None or args.c_compare is not None):
+            raise SpecError(f"--c-type and --c-compare apply only to --to c, got --to {args.to[0]}")
         try:
             with open(args.artifact, encoding="utf-8") as stream:
                 text = stream.read()
@@ -97,20 +111,42 @@ def run_exports(args: argparse.Namespace) -> int:
         except UnicodeDecodeError as error:
             raise SpecError(f"--artifact {args.artifact!r} is not UTF-8 text: {error}") from error
         c_type = args.c_type[0] if args.c_type else "double"
-        checks = [
-            check_export(
+        c_compare = args.c_compare[0] if args.c_compare else "fp"
+        try:
+            check = check_export(
                 document,
                 args.to[0],
                 c_type=c_type if args.to[0] == "c" else "double",
+                c_compare=c_compare if args.to[0] == "c" else "fp",
                 artifact=text,
                 differential=not args.no_differential,
             )
-        ]
+        except SpecError as error:
+            raise SpecError(f"--c-compare {c_compare}: {error}") from error
+        checks = [check]
     else:
-        if args.c_type is not None and "c" not in targets:
-            raise SpecError(f"--c-type applies only to --to c, got --to {' '.join(targets)}")
+        if (args.c_type is not None or args.c_compare is not None) and "c" not in targets:
+            raise SpecError(
+                f"--c-type and --c-compare apply only to --to c, got --to {' '.join(targets)}"
+            )
+        if args.c_compare == ["bits"] and all(
+            parse_c_type(c_type).kind == "fixed" for c_type in c_types
+        ):
+            raise SpecError(
+                f"--c-compare bits applies to double and float, got --c-type {' '.join(c_types)}"
+            )
         checks = check_exports(
-            document, targets, c_types=c_types, differential=not args.no_differential
+            document,
+            targets,
+            c_types=c_types,
+            c_compares=c_compares,
+            differential=not args.no_differential,
+        )
+    unexportable = [check for check in checks if check.unexportable is not None]
+    if len(unexportable) == len(checks):
+        raise SpecError(
+            f"TREE {args.tree!r} cannot be exported to any requested target: "
+            + "; ".join(f"{check.label}: {check.unexportable}" for check in unexportable)
         )
     print(_table(checks))
     failures = [check for check in checks if not check.ok]
@@ -126,6 +162,9 @@ def run_exports(args: argparse.Namespace) -> int:
 def _table(checks: list[ExportCheck]) -> str:
     rows = [("target", "proof", "differential run")]
     for check in checks:
+        if check.unexportable is not None:
+            rows.append((check.label, f"not checked: {check.unexportable}", ""))
+            continue
         cells = []
         for outcome in (check.proof, check.differential):
             if outcome is None:
