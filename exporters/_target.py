@@ -5,9 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from romanesco.tree import TreeDocument
-
 from romanesco.errors import SpecError
+from romanesco.tree import TreeDocument
 
 from ._names import check_name
 from ._numbers import CType, parse_c_type

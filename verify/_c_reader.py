@@ -343,9 +343,7 @@ def _check_macros(directives: _Directives, name: str) -> None:
     identifiers = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", directives.bare))
     for macro, number in directives.macros:
         if not macro.startswith(prefix):
-            raise _line_error(
-                number, f"#define {macro}: the only macros are {prefix}* constants"
-            )
+            raise _line_error(number, f"#define {macro}: the only macros are {prefix}* constants")
         if macro in identifiers:
             raise _line_error(number, f"#define {macro}: the code uses the macro")
 
@@ -615,7 +613,8 @@ class _FunctionReader:
                 feature, other, op = self.feature(node.right), node.left, _FLIPPED[op]
             if feature is None:
                 raise _fail(
-                    node, f"a comparison must be {'key' if self.bits else 'obs'}[i] against a constant"
+                    node,
+                    f"a comparison must be {'key' if self.bits else 'obs'}[i] against a constant",
                 )
             if self.bits:
                 return Compare(feature, op, self.word(other), "bits")

@@ -193,7 +193,9 @@ def read_smt_function(text: str, n_inputs: int, real: bool) -> SmtFunction:
             and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", parameter[1].text)
             and _text(parameter[2]) in sorts
         ):
-            raise ExportError(f"{where}: a parameter must be (NAME {sort_text}), got {_text(parameter)}")
+            raise ExportError(
+                f"{where}: a parameter must be (NAME {sort_text}), got {_text(parameter)}"
+            )
     if _text(command[4]) not in sorts:
         raise ExportError(f"{where}: {name} must return {sort_text}, got {_text(command[4])}")
     sort = z3.RealSort() if real else z3.Float64()

@@ -203,10 +203,14 @@ class _DotParser:
     def graph(self) -> None:
         first = self.peek()
         if first is not None and first.kind == "keyword" and first.text == "strict":
-            raise ExportError(f"dot artifact, line {first.line}: a strict graph is outside the grammar")
+            raise ExportError(
+                f"dot artifact, line {first.line}: a strict graph is outside the grammar"
+            )
         opening = self.take("keyword", "'digraph'")
         if opening.text != "digraph":
-            raise ExportError(f"dot artifact, line {opening.line}: expected 'digraph', got {opening.text!r}")
+            raise ExportError(
+                f"dot artifact, line {opening.line}: expected 'digraph', got {opening.text!r}"
+            )
         token = self.peek()
         if token is not None and token.kind == "id":
             self.index += 1

@@ -519,9 +519,7 @@ class _CChecker(_Checker):
             return Outcome(False, "no C compiler (gcc or clang) on PATH")
         builds: list[tuple[tuple[str, ...], bool]] = [(("-O2",), False)]
         if self.policy.bits:
-            builds += [
-                build for build in _HOSTILE_BUILDS if not build[1] or ftz_daz_available()
-            ]
+            builds += [build for build in _HOSTILE_BUILDS if not build[1] or ftz_daz_available()]
         for compiler in chosen:
             for flags, ftz_daz in builds:
                 outputs = run_c(
@@ -547,7 +545,8 @@ class _CChecker(_Checker):
         hostile = ""
         if len(builds) > 1:
             hostile = "; also " + ", ".join(
-                " ".join(flags) + (" with FTZ/DAZ" if ftz_daz else "") for flags, ftz_daz in builds[1:]
+                " ".join(flags) + (" with FTZ/DAZ" if ftz_daz else "")
+                for flags, ftz_daz in builds[1:]
             )
         return Outcome(True, f"ok ({', '.join(chosen)}; {len(points)} points{hostile})")
 

@@ -109,9 +109,7 @@ def test_bits_variant_is_proved_and_runs_exactly_on_random_trees(document: TreeD
 
 
 @pytest.mark.parametrize("cc", COMPILERS)
-def test_a_feature_named_like_a_comment_compiles_without_a_warning(
-    cc: str, tmp_path: Path
-) -> None:
+def test_a_feature_named_like_a_comment_compiles_without_a_warning(cc: str, tmp_path: Path) -> None:
     document = TreeDocument(Split(0, 0.5, Leaf(-1.0), Leaf(1.0)), ("a/*b", "c*/d", "e//f??/"))
     for c_type, compare in [("double", "fp"), ("float", "bits"), ("fixed:Q16.16", "fp")]:
         (tmp_path / "policy.h").write_text(

@@ -113,11 +113,13 @@ def test_c_reader_keeps_the_code_of_an_error_guard() -> None:
         ),
         ("def policy(obs):\n    return 1\n", "must be a float literal, got 1"),
         (
-            "def policy(obs):\n    if float(obs[0]) <= len(obs):\n        return 1.0\n    return 2.0\n",
+            "def policy(obs):\n    if float(obs[0]) <= len(obs):\n"
+            "        return 1.0\n    return 2.0\n",
             "obs[i] against a number",
         ),
         (
-            "def policy(obs):\n    if 0.0 < float(obs[0]) < 1.0:\n        return 1.0\n    return 2.0\n",
+            "def policy(obs):\n    if 0.0 < float(obs[0]) < 1.0:\n"
+            "        return 1.0\n    return 2.0\n",
             "chained",
         ),
         ("def policy(obs, extra):\n    return 1.0\n", "exactly one argument, obs"),

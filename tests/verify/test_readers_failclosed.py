@@ -169,3 +169,40 @@ DOT_WRONG = {
 def test_wrong_dot_is_refused(case: str) -> None:
     artifact, what = DOT_WRONG[case]
     assert what in refused("dot", artifact)
+
+
+def _mutation_benchmark():  # type: ignore[no-untyped-def]
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "bench" / "mutations.py"
+    spec = importlib.util.spec_from_file_location("bench_mutations", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("family", ["c", "python", "smt", "dot"])
+def test_mutation_benchmark_kills_every_wrong_artifact_and_proves_every_equivalent(
+    family: str,
+) -> None:
+    bench = _mutation_benchmark()
+    wrong, equivalent = getattr(bench, f"{family}_cases")()
+    assert len(wrong) >= 9 and len(equivalent) >= 2
+    document = bench.DOCUMENT
+    for cases, must_prove in ((wrong, False), (equivalent, True)):
+        for name, case in cases.items():
+            if family == "c":
+                target, c_type, text = "c", *case
+            elif family == "smt":
+                target, c_type, text = case[0], "double", case[1]
+            else:
+                target, c_type, text = family, "double", case
+            compare = "bits" if name.startswith("bits:") else "fp"
+            check = check_export(
+                document, target, c_type=c_type, c_compare=compare, artifact=text,
+                differential=False,
+            )  # fmt: skip
+            assert check.proof is not None
+            assert check.proof.ok is must_prove, (name, check.proof.detail)
