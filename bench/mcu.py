@@ -1,7 +1,7 @@
 """Microcontroller sizes: each C variant built for Cortex-M0 and AVR, bytes and undefined symbols.
 
 For a small tree (5 splits, 3 features) and a 45-split tree (4 features),
-both seeded, every C variant
+both seeded and with every leaf reachable, every C variant
 (``double``, ``float``, ``fixed:Q16.16``, and ``--c-compare bits`` for
 ``double`` and ``float``) is compiled at ``-Os`` into an object holding one
 non-inline function that calls the policy:
@@ -48,21 +48,27 @@ FLAGS = ["-std=c99", "-Os", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wconv
 
 
 def split_tree(splits: int, n_features: int, seed: int) -> TreeDocument:
-    """A seeded tree of exactly ``splits`` splits, thresholds in [-2, 2], actions in [-1, 1]."""
+    """A seeded tree of exactly ``splits`` splits, every leaf reachable, actions in [-1, 1].
+
+    Each threshold is drawn inside the interval the enclosing splits leave
+    its feature (within [-2, 2]), so no split is decided by another and the
+    compiler cannot drop any.
+    """
     generator = np.random.default_rng(seed)
 
-    def build(count: int) -> Node:
+    def build(count: int, bounds: tuple[tuple[float, float], ...]) -> Node:
         if count == 0:
             return Leaf(float(np.round(generator.uniform(-1.0, 1.0), 3)))
         left = int(generator.integers(0, count))
-        return Split(
-            int(generator.integers(n_features)),
-            float(generator.uniform(-2.0, 2.0)),
-            build(left),
-            build(count - 1 - left),
-        )
+        feature = int(generator.integers(n_features))
+        low, high = bounds[feature]
+        threshold = float(generator.uniform(low, high))
+        below = bounds[:feature] + ((low, threshold),) + bounds[feature + 1 :]
+        above = bounds[:feature] + ((threshold, high),) + bounds[feature + 1 :]
+        return Split(feature, threshold, build(left, below), build(count - 1 - left, above))
 
-    return TreeDocument(build(splits), tuple(f"x{index}" for index in range(n_features)))
+    root = build(splits, ((-2.0, 2.0),) * n_features)
+    return TreeDocument(root, tuple(f"x{index}" for index in range(n_features)))
 
 
 def measure(document: TreeDocument, c_type: str, compare: str, target: str) -> dict[str, object]:

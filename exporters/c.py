@@ -339,8 +339,10 @@ def bits_prelude(n: int, width: int) -> list[str]:
 
     sign = 1 << (width - 1)
     infinity = 0x7FF0000000000000 if width == 64 else 0x7F800000
+    # volatile: the double read back from the bits is opaque to the optimiser, which under
+    # -fno-signed-zeros would otherwise merge a 0.0 leaf with a -0.0 leaf.
     return [
-        "    union {",
+        "    volatile union {",
         f"        {scalar} value;",
         f"        {word} bits;",
         "    } cell;",

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 
 from romanesco.exporters import export
 from romanesco.tree import Leaf, Split, TreeDocument
@@ -100,6 +100,9 @@ def test_ftz_daz_changes_what_a_floating_point_export_decides(cc: str) -> None:
     max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(document=documents())
+# gcc -O3 -ffast-math merged a 0.0 leaf with a -0.0 leaf until the union was volatile.
+@example(document=TreeDocument(Split(0, 0.0, Leaf(0.0), Leaf(-0.0)), ("a", "b")))
+@example(document=TreeDocument(Split(0, 5e-324, Leaf(1e-45), Leaf(-5e-324)), ("a",)))
 def test_bits_variant_is_proved_and_runs_exactly_on_random_trees(document: TreeDocument) -> None:
     for c_type in ("double", "float"):
         check = check_export(document, "c", c_type=c_type, c_compare="bits", points=512)

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from romanesco.exporters import export
-from romanesco.exporters._numbers import c_hex, smt_fp64, smt_rational
+from romanesco.exporters._numbers import c_hex, float_bits, float_key, smt_fp64, smt_rational
 from romanesco.tree import Leaf, Split, TreeDocument
 from romanesco.verify import check_export
 
@@ -69,6 +69,28 @@ def _fixed_threshold(t: float) -> tuple[str, str, str]:
     return str(value), str(value + 1), str(value - 1)
 
 
+def _key_threshold(kind: str) -> Callable[[float], tuple[str, str, str]]:
+    """The bits variant's threshold: its key, and the keys one float up and one down."""
+    width = 64 if kind == "f64" else 32
+
+    def spell(t: float) -> tuple[str, str, str]:
+        value = t if kind == "f64" else _float32_below(t)
+        key = float_key(value, kind)  # type: ignore[arg-type]
+        return tuple(f"UINT{width}_C({k:#x})" for k in (key, key + 1, key - 1))  # type: ignore[return-value]
+
+    return spell
+
+
+def _bits_action(kind: str) -> Callable[[float], str]:
+    width = 64 if kind == "f64" else 32
+
+    def spell(a: float) -> str:
+        value = a if kind == "f64" else float(np.float32(a))
+        return f"UINT{width}_C({float_bits(value, kind):#x})"  # type: ignore[arg-type]
+
+    return spell
+
+
 C_COMMENT = r"/\*.*?\*/"
 SPELLINGS: dict[str, tuple[str, str, Spelling]] = {
     "python": (
@@ -90,6 +112,16 @@ SPELLINGS: dict[str, tuple[str, str, Spelling]] = {
         Spelling(
             _fixed_threshold, lambda a: str(round(Fraction(a) * 2**16)), " <= ", " < ", C_COMMENT
         ),
+    ),
+    "c double bits": (
+        "c",
+        "double,bits",
+        Spelling(_key_threshold("f64"), _bits_action("f64"), " <= ", " < ", C_COMMENT),
+    ),
+    "c float bits": (
+        "c",
+        "float,bits",
+        Spelling(_key_threshold("f32"), _bits_action("f32"), " <= ", " < ", C_COMMENT),
     ),
     "smtlib": (
         "smtlib",
@@ -165,17 +197,19 @@ def mutants(text: str, document: TreeDocument, spelling: Spelling) -> list[tuple
 
 @pytest.mark.parametrize("case", list(SPELLINGS))
 def test_every_mutation_is_caught_by_the_proof_and_the_differential_run(case: str) -> None:
-    target, c_type, spelling = SPELLINGS[case]
+    target, variant, spelling = SPELLINGS[case]
+    c_type, _, compare = variant.partition(",")
+    options = {"c_type": c_type, "c_compare": compare or "fp"}
     document = mutation_document()
-    text = export(document, target, c_type=c_type)
+    text = export(document, target, **options)
     assert isinstance(text, str)
-    assert check_export(document, target, c_type=c_type, artifact=text).ok  # the original passes
+    assert check_export(document, target, artifact=text, **options).ok  # the original passes
     escaped = []
     found = mutants(text, document, spelling)
     assert len(found) >= 3 * 2 + 3 + 2  # three thresholds up and down, three <=, two swaps
     for description, mutant in found:
         assert mutant != text
-        check = check_export(document, target, c_type=c_type, artifact=mutant)
+        check = check_export(document, target, artifact=mutant, **options)
         assert check.proof is not None and check.differential is not None
         if check.proof.ok or check.differential.ok:
             escaped.append(

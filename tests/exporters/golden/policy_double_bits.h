@@ -30,7 +30,7 @@
 #else
 static inline double policy(const double obs[3])
 {
-    union {
+    volatile union {
         double value;
         uint64_t bits;
     } cell;

@@ -32,7 +32,7 @@
 #else
 static inline float policy(const float obs[3])
 {
-    union {
+    volatile union {
         float value;
         uint32_t bits;
     } cell;
