@@ -87,6 +87,7 @@ __all__ = [
 #: Targets whose artifacts are read back and checked (png is a picture; c-main calls c).
 VERIFIABLE_TARGETS = ("python", "c", "smtlib", "smtlib-fp", "smtlib-rules", "rules", "dot")
 
+_TOO_DEEP = "the artifact nests deeper than the reader follows (Python's recursion limit)"
 # z3 evaluates SMT-LIB terms one point at a time, so those runs take fewer points.
 _SMT_POINTS = 256
 
@@ -257,6 +258,8 @@ def _timed(check: Callable[[], Outcome]) -> Outcome:
         outcome = check()
     except ExportError as error:
         outcome = Outcome(False, f"cannot check: {error}")
+    except RecursionError:
+        outcome = Outcome(False, f"cannot check: {_TOO_DEEP}")
     seconds = time.perf_counter() - start
     return Outcome(outcome.ok, outcome.detail, outcome.counterexample, seconds)
 
@@ -744,6 +747,8 @@ class _Failed(_Checker):
             self.inner = cls(document, text, options)
         except ExportError as error:
             self.error = error
+        except RecursionError:
+            self.error = ExportError(_TOO_DEEP)
 
     def prove(self) -> Outcome:
         if self.inner is None:

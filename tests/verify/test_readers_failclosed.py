@@ -206,3 +206,15 @@ def test_mutation_benchmark_kills_every_wrong_artifact_and_proves_every_equivale
             )  # fmt: skip
             assert check.proof is not None
             assert check.proof.ok is must_prove, (name, check.proof.detail)
+
+
+@pytest.mark.parametrize(
+    ("to", "artifact"),
+    [
+        ("c", BODY.replace("return -0x1p+0;", "return " + "(" * 3000 + "1.0" + ")" * 3000 + ";")),
+        ("python", "def policy(obs):\n    return " + "(" * 3000 + "1.0" + ")" * 3000 + "\n"),
+    ],
+)
+def test_an_absurdly_nested_artifact_is_a_failed_check_not_a_crash(to: str, artifact: str) -> None:
+    detail = refused(to, artifact)
+    assert "nest" in detail, detail
