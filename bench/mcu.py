@@ -63,8 +63,8 @@ def split_tree(splits: int, n_features: int, seed: int) -> TreeDocument:
         feature = int(generator.integers(n_features))
         low, high = bounds[feature]
         threshold = float(generator.uniform(low, high))
-        below = bounds[:feature] + ((low, threshold),) + bounds[feature + 1 :]
-        above = bounds[:feature] + ((threshold, high),) + bounds[feature + 1 :]
+        below = (*bounds[:feature], (low, threshold), *bounds[feature + 1 :])
+        above = (*bounds[:feature], (threshold, high), *bounds[feature + 1 :])
         return Split(feature, threshold, build(left, below), build(count - 1 - left, above))
 
     root = build(splits, ((-2.0, 2.0),) * n_features)
