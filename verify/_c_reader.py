@@ -28,7 +28,9 @@ compiler compiles:
 - Constants: integers (decimal, hex, octal, ``l``/``ll`` suffixes) of at
   most ``INT32_MAX`` in magnitude, so every C compiler gives them a signed
   type; floating constants (hex or decimal, ``f`` suffix) read exactly and
-  rounded once, refused when they overflow or underflow to zero. Integer
+  rounded once, refused when they overflow or underflow to zero (a decimal
+  constant is read as C rounds it where ``FLT_EVAL_METHOD`` is 0; on x87
+  without SSE, C evaluates it in long double: write hex floats there). Integer
   ``+``/``-`` of constants only where no ``int`` of 16 bits could overflow.
   Comparisons follow C's usual arithmetic conversions.
 """

@@ -2,12 +2,17 @@
 
 For every target the artifact is read back (Python with :mod:`ast`, C with
 pycparser, SMT-LIB with z3's parser, rules and DOT with their own small
-grammars) and z3 searches for an input on which it differs from the tree:
+grammars; each reader accepts exactly its documented grammar and anything
+else is "cannot check") and z3 searches for an input on which it differs
+from the tree:
 
 ==============  =================================================================
 python, c       float64 inputs, NaN going to ``gt``; bit-level equality of the
 (double),       result (``-0.0`` differs from ``0.0``)
 smtlib-fp, dot
+c (double,      every 64-bit (32-bit) input pattern, every NaN among them; the
+bits), c        returned bit pattern must be the tree's (float) action's
+(float, bits)
 c (float)       float32 inputs; the result must be ``(float)`` of the tree's action
 c (fixed:Qm.n)  int32 inputs ``q`` meaning ``q / 2**n``; the result must be the
                 nearest Qm.n value of the tree's action on ``q / 2**n``
@@ -18,9 +23,12 @@ rules           applies gives the tree's action
 
 The differential run then evaluates the real artifact on the boundary points
 of :func:`~romanesco.verify._points.boundary_points`: the C compiled by gcc
-and clang (strict flags, ``-O2``) and called through ctypes, the Python module
-imported and called, the SMT-LIB evaluated by z3, the rules and DOT by their
-readers. Results are compared bit for bit with :meth:`Node.act_batch`.
+and clang (strict flags, ``-O2``) and called through ctypes (the bits
+variant also built with ``-O3 -ffast-math``, and run with flush-to-zero and
+denormals-are-zero set, each in a child process), the Python module
+imported and called with floats, NumPy float64 and NumPy float32 scalars,
+the SMT-LIB evaluated by z3, the rules and DOT by their readers. Results are
+compared bit for bit with :meth:`Node.act_batch`.
 
 Examples
 --------
