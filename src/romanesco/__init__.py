@@ -20,4 +20,21 @@ from romanesco.search import Result
 
 register_gymnasium()
 
-__all__ = ["Result", "RomanescoError", "SpecError", "TreeFormatError", "__version__", "synthesise"]
+__all__ = [
+    "Result",
+    "RomanescoError",
+    "SpecError",
+    "TreeFormatError",
+    "TreePolicy",
+    "__version__",
+    "synthesise",
+]
+
+
+def __getattr__(name: str) -> object:
+    # TreePolicy is loaded on first use: its users come from the RL stack, others need not pay.
+    if name == "TreePolicy":
+        from romanesco.policy import TreePolicy
+
+        return TreePolicy
+    raise AttributeError(f"module 'romanesco' has no attribute {name!r}")
