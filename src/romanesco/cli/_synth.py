@@ -28,7 +28,7 @@ from romanesco._atomic import write_text_atomic
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.discretise import DISCRETISERS, StaticDiscretiser, resolve_discretiser
 from romanesco.envs import make
-from romanesco.errors import SpecError
+from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import (
     EXECUTORS,
     ActionSet,
@@ -43,7 +43,7 @@ from romanesco.search import (
 )
 from romanesco.search._checkpoint import CHECKPOINT_NAME
 from romanesco.search._parallel import AUTO_MIN_TREES
-from romanesco.tree import format_tree
+from romanesco.tree import Node, format_tree, read_tree
 from romanesco.verify import self_check
 
 DEFAULT_ENV = "MountainCarContinuous-v0"
@@ -120,6 +120,11 @@ def register(commands: Any) -> None:
         "--resume", default=None, metavar="OUT",
         help="continue the search checkpointed in OUT (same settings), writing to OUT",
     )  # fmt: skip
+    parser.add_argument(
+        "--incumbent", default=None, metavar="TREE",
+        help="a romanesco.tree/1 file of a tree in the search space (a distilled tree, a "
+        "smaller optimum): it seeds the search's bound; same answer, fewer trees rolled out",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print the result JSON to stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -170,6 +175,10 @@ def run(args: argparse.Namespace) -> int:
     writer = None
     if args.checkpoint_every > 0 and not staged:
         writer = CheckpointWriter(out, args.checkpoint_every)
+    try:
+        incumbent = _incumbent(args, env.spec.features, staged)
+    except SpecError as error:
+        return _usage(str(error))
     bar = None if args.quiet else ProgressBar(sys.stderr)
     options = {"workers": args.workers, "executor": args.executor}
     try:
@@ -181,8 +190,9 @@ def run(args: argparse.Namespace) -> int:
             result = search_naive(env, config, progress=bar)
         else:
             result = search_pruned(
-                env, config, progress=bar, checkpoint=writer, resume=resume, **options
-            )
+                env, config, progress=bar, checkpoint=writer, resume=resume, **options,
+                incumbent=incumbent,
+            )  # fmt: skip
     except SpecError as error:
         if bar is not None:
             bar.close()
@@ -208,6 +218,25 @@ def run(args: argparse.Namespace) -> int:
     if args.no_verify:
         return EXIT_OK
     return _self_check(result, out, sys.stderr if args.json else sys.stdout)
+
+
+def _incumbent(args: argparse.Namespace, features: tuple[str, ...], staged: bool) -> Node | None:
+    """``--incumbent``'s tree; its features must be the environment's."""
+    if args.incumbent is None:
+        return None
+    if staged:
+        what = "--oracle" if args.oracle else f"the searching discretiser {args.actions!r}"
+        raise SpecError(f"--incumbent seeds a single pruned search, not {what}")
+    try:
+        document = read_tree(args.incumbent)
+    except (OSError, RomanescoError) as error:
+        raise SpecError(f"--incumbent {args.incumbent!r}: {error}") from None
+    if document.features != features:
+        raise SpecError(
+            f"--incumbent {args.incumbent!r} reads features {list(document.features)}, "
+            f"but {args.env} has {list(features)}"
+        )
+    return document.root
 
 
 def _usage(message: str) -> int:
@@ -281,6 +310,7 @@ _FLAGS = {
     "aggregate": "--aggregate",
     "workers": "--workers",
     "executor": "--executor",
+    "incumbent": "--incumbent",
 }
 
 

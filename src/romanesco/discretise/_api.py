@@ -20,6 +20,7 @@ from romanesco.search import (
 )
 from romanesco.search import synthesise as search_synthesise
 from romanesco.search._search import ProgressCallback
+from romanesco.tree import Node
 
 __all__ = ["synthesise"]
 
@@ -39,6 +40,7 @@ def synthesise(
     progress: ProgressCallback | None = None,
     workers: int | None = None,
     executor: str = "process",
+    incumbent: Node | None = None,
 ) -> Result:
     """:func:`romanesco.search.synthesise`, with ``actions`` any discretiser spec.
 
@@ -49,6 +51,7 @@ def synthesise(
     specs load (or train) their teacher, choose the actions and search them
     the same way, recording what they did under ``discretiser``. ``workers``
     and ``executor`` shard each search (see :func:`romanesco.search.synthesise`).
+    ``incumbent`` (a tree of the space: a warm start) needs a static action set.
 
     Examples
     --------
@@ -63,6 +66,11 @@ def synthesise(
     if isinstance(actions, str):
         discretiser = resolve_discretiser(actions)
         if not isinstance(discretiser, StaticDiscretiser):
+            if incumbent is not None:
+                raise SpecError(
+                    f"incumbent needs a static action set, not the searching discretiser "
+                    f"{actions!r}"
+                )
             # The discretiser's own searches replace this stand-in action set.
             stand_in = ActionSet.of([environment.spec.action_high], environment.spec)
             _, config = resolve_config(
@@ -97,4 +105,5 @@ def synthesise(
         progress=progress,
         workers=workers,
         executor=executor,
+        incumbent=incumbent,
     )

@@ -12,6 +12,7 @@ from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._result import Result, SearchConfig
 from romanesco.search._search import ProgressCallback, search_naive, search_pruned
+from romanesco.tree import Node
 
 __all__ = ["resolve_config", "synthesise"]
 
@@ -89,6 +90,7 @@ def synthesise(
     progress: ProgressCallback | None = None,
     workers: int | None = None,
     executor: str = "process",
+    incumbent: Node | None = None,
 ) -> Result:
     """Find the optimal tree: the best of depth <= ``depth`` with <= ``max_nodes`` splits.
 
@@ -102,7 +104,10 @@ def synthesise(
     space of fewer than 5 million trees; 1: this process alone), or with
     ``executor="ray"`` over a Ray cluster (every CPU of it for None); the
     result is the same tree and score for any number of workers. The naive
-    search ignores both.
+    search ignores both. ``incumbent``, a tree that lies in the space (a
+    distilled tree, the optimum of a smaller search), seeds the pruned
+    search's bound with its result: the same tree and score, fewer trees
+    rolled out; outside the space it is refused, naming what is outside.
 
     Examples
     --------
@@ -126,5 +131,14 @@ def synthesise(
         aggregate=aggregate,
     )
     if naive:
+        if incumbent is not None:
+            raise SpecError("incumbent seeds the pruned search; the naive search takes none")
         return search_naive(environment, config, progress=progress)
-    return search_pruned(environment, config, progress=progress, workers=workers, executor=executor)
+    return search_pruned(
+        environment,
+        config,
+        progress=progress,
+        workers=workers,
+        executor=executor,
+        incumbent=incumbent,
+    )

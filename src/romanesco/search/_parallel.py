@@ -471,6 +471,7 @@ def _search_pool(
     meanwhile; it searches units of its own once the kernel is compiled.
     """
     search = pool.begin(tracker.prefix.found)
+    _offer(pool.bound, search, problem.known)  # a warm start's tree (None: no warm start)
     merger = Merger(tracker, plan_units(problem, tracker, pool.workers, unit_trees))
     task = (problem.env.spec.id, compiled_kernels(problem.env), problem.config, search)
     running: dict[Future[UnitResult], Unit] = {}

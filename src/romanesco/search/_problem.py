@@ -148,6 +148,9 @@ class Problem:
                 n_codes = n_actions**shape.n_leaves
                 blocks.append(Block(len(blocks), shape_index, shape, features, n_codes, per_code))
         self.blocks: tuple[Block, ...] = tuple(blocks)
+        # A tree of the space known before the search (a warm start, see _incumbent.py):
+        # every kernel call's bound is at least its result.
+        self.known: Found | None = None
 
     def size(self) -> int:
         """Trees in the space, before any pruning."""
@@ -188,6 +191,7 @@ class Problem:
         """
         le, gt = self.shape_arrays[block.shape_index]
         k = self.env_kernels
+        bound = self._with_known(bound)
         improved = self.kernel(
             k[0], k[1], k[2], k[3],
             self.initial, self.config.horizon, self.env.spec.goal, self.mean,
@@ -197,6 +201,18 @@ class Problem:
             bound, self.reward_bounds, _kernel.RULES, *state,
         )  # fmt: skip
         return bool(improved)
+
+    def _with_known(self, bound: np.ndarray) -> np.ndarray:
+        """``bound``, or a copy raised to :attr:`known`'s result where that is better."""
+        known = self.known
+        if known is None or (
+            bound[_kernel.HAVE_BEST] != 0.0
+            and not _kernel.better(
+                known.goal, known.score, bound[_kernel.BEST_GOAL] != 0.0, bound[_kernel.BEST_SCORE]
+            )
+        ):
+            return bound
+        return np.array([1.0, float(known.goal), known.score])
 
     def compile(self) -> None:
         """Compile the kernel for this problem's types: one call on no codes at all."""

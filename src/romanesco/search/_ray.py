@@ -57,7 +57,7 @@ def search_ray(problem: Problem, tracker: Tracker, workers: int, unit_trees: int
         merger = Merger(tracker, plan_units(problem, tracker, workers, unit_trees))
         task = ray.remote(num_cpus=1)(_ray_unit)
         config = ray.put(problem.config)
-        known: Found | None = tracker.prefix.found
+        known: Found | None = merge(tracker.prefix.found, problem.known)  # only the bound
         running: dict[Any, Unit] = {}
         try:
             while not merger.finished:

@@ -20,6 +20,7 @@ from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import _kernel, _parallel
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
 from romanesco.search._ctrl_c import catching_ctrl_c
+from romanesco.search._incumbent import incumbent_found
 from romanesco.search._parallel import Outcome, ShardPool
 from romanesco.search._problem import Found, Position, Problem, found_from, merge
 from romanesco.search._result import Result, SearchConfig, SearchStats
@@ -131,6 +132,7 @@ def search_pruned(
     resume: Checkpoint | None = None,
     unit_trees: int | None = None,
     pool: ShardPool | None = None,
+    incumbent: Node | None = None,
 ) -> Result:
     """Broccoli's search with trace-based threshold pruning (``config.prune``).
 
@@ -154,8 +156,13 @@ def search_pruned(
     checkpoint, which must be of this ``config``. ``pool``, a
     :class:`~romanesco.search._parallel.ShardPool`, shards the search over
     its processes instead of starting new ones (``workers`` is then the pool's).
+    ``incumbent``, a tree of the space, starts the search's bound at its
+    result (:mod:`romanesco.search._incumbent`): the same tree and score,
+    usually fewer trees rolled out; a tree outside the space is refused.
     """
     problem = Problem(env, config)
+    if incumbent is not None:
+        problem.known = incumbent_found(problem, incumbent)
     if resume is not None:
         resume.require_config(config)
     tracker = Tracker(problem, progress, checkpoint, resume)
@@ -180,6 +187,7 @@ def search_pruned(
         prefix.trees + trees, prefix.rollouts + rollouts, prefix.steps + steps, tracker.seconds()
     )
     best = merge(prefix.found, outcome.extra_found)
+    _check_known(problem, best, outcome.interrupted)
     result = None
     if best is not None:
         tree = problem.tree(best)
@@ -188,6 +196,19 @@ def search_pruned(
         raise SearchInterrupted(result)
     assert result is not None  # every space holds the single-leaf trees
     return result
+
+
+def _check_known(problem: Problem, best: Found | None, interrupted: bool) -> None:
+    """A finished search's best is at least the known tree's result, which the space holds."""
+    known = problem.known
+    if known is None or interrupted:
+        return
+    if best is None or _kernel.better(known.goal, known.score, best.goal, best.score):
+        found = None if best is None else (best.goal, best.score)
+        raise RomanescoError(
+            f"internal error: the search's best {found!r} is worse than the incumbent's "
+            f"{(known.goal, known.score)!r}, a tree of the same space"
+        )
 
 
 def _search_here(
