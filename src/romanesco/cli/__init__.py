@@ -13,13 +13,22 @@ import sys
 from collections.abc import Sequence
 
 from romanesco import __version__
-from romanesco.cli import _envs, _experiment, _export, _replay, _synth, _teacher, _verify
+from romanesco.cli import (
+    _distil,
+    _envs,
+    _experiment,
+    _export,
+    _replay,
+    _synth,
+    _teacher,
+    _verify,
+)
 from romanesco.cli._common import EXIT_OK, EXIT_USAGE
 from romanesco.errors import RomanescoError
 
 __all__ = ["main"]
 
-COMMANDS = (_synth, _export, _replay, _verify, _envs, _experiment, _teacher)
+COMMANDS = (_synth, _export, _replay, _verify, _envs, _experiment, _teacher, _distil)
 
 
 def _parser() -> argparse.ArgumentParser:
