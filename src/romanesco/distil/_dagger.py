@@ -238,9 +238,14 @@ def _whole(name: str, value: object, least: int) -> None:
 
 
 def _load_teacher(env: Environment, teacher: str) -> Any:
-    from romanesco.teacher import load_teacher, shipped_teacher
+    from romanesco.teacher import SHIPPED, load_teacher, shipped_teacher
 
     if teacher == "shipped":
+        if env.spec.id not in SHIPPED:
+            raise SpecError(
+                f"teacher 'shipped' exists for {', '.join(SHIPPED)}, not for env {env.spec.id!r}; "
+                "give a saved one (romanesco teacher train)"
+            )
         return shipped_teacher(env.spec.id)
     loaded = load_teacher(teacher)
     if loaded.env_id != env.spec.id:
