@@ -20,10 +20,12 @@ written to ``bench/results/optimal_vs_distilled/`` and checked with
 ``romanesco verify exports``.
 
 Then the warm start: each depth-2 search again with ``incumbent=`` the
-depth-1 optimum, and with the depth-2 distilled tree moved into the search
+depth-1 optimum, with the depth-2 distilled tree moved into the search
 space (each threshold to the nearest grid threshold of its feature, each
-action to the nearest action of the set); the figures are trees, rollouts
-and steps with and without, and the check that tree and score are identical.
+action to the nearest action of the set) and, as the most a warm start can
+give, with the depth-2 optimum itself; the figures are the incumbent's
+score, trees, rollouts and steps with and without, and the check that tree
+and score are identical.
 
 Writes ``bench/results/optimal_vs_distilled.json`` and ``.md``, with the
 machine and the load average around each step.
@@ -53,6 +55,7 @@ from romanesco.envs import GYMNASIUM_IDS, make
 from romanesco.experiments._machine import machine
 from romanesco.policy import TreePolicy
 from romanesco.search import ActionSet, PredicateGrid, Result
+from romanesco.search import evaluate as tree_returns
 from romanesco.teacher import SHIPPED, shipped_teacher
 from romanesco.tree import Leaf, Node, Split, TreeDocument, format_tree, write_tree
 from romanesco.verify import record_trace
@@ -204,7 +207,10 @@ def main() -> None:
         for name, incumbent in (
             ("depth-1 optimum", optima[1].tree.root),
             ("distilled depth 2, snapped", snapped(distilled[2].root, config.grid, config.actions)),
+            ("the depth-2 optimum itself", optima[2].tree.root),
         ):
+            env = make(env_id)
+            returns = tree_returns(env, [incumbent], config.initial_state_array, config.horizon)
             seeded = search(env_id, 2, incumbent)
             same = (seeded.tree == optima[2].tree) and (seeded.score == optima[2].score)
             warm.append({
@@ -212,6 +218,8 @@ def main() -> None:
                 "depth": 2,
                 "incumbent": name,
                 "incumbent_tree": format_tree(incumbent, config_features(env_id)),
+                "incumbent_score": float(np.min(returns.returns[0])),
+                "optimum_score": optima[2].score,
                 "without": plain,
                 "with": stats(seeded),
                 "identical_tree_and_score": same,
@@ -264,13 +272,15 @@ def markdown(record: dict[str, Any]) -> str:
         "",
         "## Warm start (depth 2)",
         "",
-        "| environment | incumbent | trees | rollouts | steps | identical |",
+        "| environment | incumbent (its score; the optimum's) | trees | rollouts | steps "
+        "| identical |",
         "|---|---|---|---|---|---|",
     ]
     for w in record["warm_start"]:
         a, b = w["without"], w["with"]
         lines.append(
-            f"| {w['env']} | {w['incumbent']} | {a['trees']:,} -> {b['trees']:,} | "
+            f"| {w['env']} | {w['incumbent']} ({w['incumbent_score']:.6g}; "
+            f"{w['optimum_score']:.6g}) | {a['trees']:,} -> {b['trees']:,} | "
             f"{a['rollouts']:,} -> {b['rollouts']:,} | {a['steps']:,} -> {b['steps']:,} | "
             f"{'yes' if w['identical_tree_and_score'] else 'NO'} |"
         )

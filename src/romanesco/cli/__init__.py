@@ -13,16 +13,7 @@ import sys
 from collections.abc import Sequence
 
 from romanesco import __version__
-from romanesco.cli import (
-    _distil,
-    _envs,
-    _experiment,
-    _export,
-    _replay,
-    _synth,
-    _teacher,
-    _verify,
-)
+from romanesco.cli import _distil, _envs, _experiment, _export, _replay, _synth, _teacher, _verify
 from romanesco.cli._common import EXIT_OK, EXIT_USAGE
 from romanesco.errors import RomanescoError
 
