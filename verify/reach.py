@@ -23,12 +23,25 @@ a verdict:
 ``unknown``
     neither, within the time budget or the finest bisection.
 
-A sub-box the proof fails on is searched for a counterexample (its center,
-its corners and random points) and bisected along its relatively widest
-dimension: ``[lo, mid]`` and ``[next float after mid, hi]``, disjoint, so
-that a counterexample belongs to one box only; the right half holds every
-float of ``(mid, hi]`` and is measured so, so the shares add up to 1. Larger boxes go first, so the
-map is refined evenly while the budget lasts.
+A sub-box the affine proof fails on is first tried by exhaustion
+(:mod:`romanesco.verify.reach_exhaust`): when the box holds few float64
+states, or its reached sets after some step few float32 states
+(MountainCar), every one is rolled out with the exact kernel, which proves
+the box or, for the box's own states, refutes it. Otherwise it is searched
+for a counterexample (its center, its corners and random points) and
+bisected along its relatively widest dimension: ``[lo, mid]`` and ``[next
+float after mid, hi]``, disjoint, so that a counterexample belongs to one
+box only; the right half holds every float of ``(mid, hi]`` and is measured
+so, so the shares add up to 1 (12 levels deep, where proofs keep failing,
+a box is cut into 16 parts at once). Larger boxes go first, so the map is
+refined evenly while the budget lasts.
+
+With ``min_return`` the return is enclosed beside the state: each set
+carries the least and the greatest return of its rollouts so far, summed
+as the kernel sums it (``fl(r + w)`` is monotone in both operands, so the
+kernel's own sums of the bounds bound every rollout's), with the step's
+reward enclosed by the model; an episode that may end (or reach the
+horizon) with a return below the bound fails the proof.
 
 Examples
 --------
@@ -58,10 +71,21 @@ from romanesco.tree import Leaf, Node, TreeDocument
 
 from ._interval_affine import Affine, join, renormalise
 from .property import Formula
+from .reach_exhaust import lattice, lattice_size
 from .reach_models import MODELS, Bounds, ReachModel, State
 from .reach_safe import parse_safe, safe_holds, safe_over
 
-__all__ = ["REACH_FORMAT", "VERDICTS", "ReachBox", "ReachReport", "check_reach", "reach_names"]
+__all__ = [
+    "REACH_FORMAT",
+    "VERDICTS",
+    "ReachBox",
+    "ReachReport",
+    "check_reach",
+    "check_start_box",
+    "reach_names",
+    "start_box_warnings",
+    "state_ranges",
+]
 
 #: The format tag of ``reach.json``.
 REACH_FORMAT = "romanesco.reach/1"
@@ -72,6 +96,8 @@ _MAX_SETS = 32  # forks alive at once before the proof gives up on a box
 _SYMBOLS = 24  # error symbols kept per set beyond the initial box's own
 _TOO_WIDE = 0.25  # a set wider than this share of a variable's scale is hopeless
 _REFUTE_DEPTH = 8  # bisections of a refuted box, to locate its failure on the map
+_FINE_DEPTH = 12  # from this depth on, a box whose proof fails is cut into ...
+_FINE_PARTS = 16  # ... this many parts
 _SAMPLES = 8  # random points tried per failed box, besides its center and corners
 
 
@@ -81,7 +107,10 @@ class ReachBox:
 
     ``fraction`` is its share of the initial box's measure (over the
     non-degenerate dimensions); ``reason`` says why a proof failed or how the
-    counterexample fails.
+    counterexample fails; ``method`` how the verdict was reached: ``affine``
+    (the set pushed through the loop), ``exhaustive`` (every float state
+    rolled out, see :mod:`romanesco.verify.reach_exhaust`), ``search`` (a
+    sampled counterexample) or ``""`` for an unknown box.
     """
 
     lo: tuple[float, ...]
@@ -90,12 +119,14 @@ class ReachBox:
     counterexample: tuple[float, ...] | None
     reason: str
     fraction: float
+    method: str = ""
 
     def to_json(self) -> dict[str, Any]:
         return {
             "lo": list(self.lo),
             "hi": list(self.hi),
             "verdict": self.verdict,
+            "method": self.method,
             "counterexample": None if self.counterexample is None else list(self.counterexample),
             "reason": self.reason,
             "fraction": self.fraction,
@@ -118,10 +149,16 @@ class ReachReport:
     seconds: float
     boxes: tuple[ReachBox, ...]
     max_boxes: int | None = None
+    min_return: float | None = None
+    interrupted: bool = False
 
-    def share(self, verdict: str) -> float:
-        """The share of the initial box's measure with this verdict."""
-        return math.fsum(box.fraction for box in self.boxes if box.verdict == verdict)
+    def share(self, verdict: str, method: str | None = None) -> float:
+        """The share of the initial box's measure with this verdict (and method)."""
+        return math.fsum(
+            box.fraction
+            for box in self.boxes
+            if box.verdict == verdict and (method is None or box.method == method)
+        )
 
     @property
     def proved_fraction(self) -> float:
@@ -134,9 +171,14 @@ class ReachReport:
 
     @property
     def property_text(self) -> str:
-        if self.goal:
-            return f"reaches the goal within {self.horizon} actions"
-        return f"stays in {self.safe} for {self.horizon} actions"
+        text = (
+            f"reaches the goal within {self.horizon} actions"
+            if self.goal
+            else f"stays in {self.safe} for {self.horizon} actions"
+        )
+        if self.min_return is not None:
+            text += f" with a return >= {self.min_return!r}"
+        return text
 
     def to_json(self) -> dict[str, Any]:
         """The ``reach.json`` document; floats are JSON numbers that read back exactly."""
@@ -146,19 +188,35 @@ class ReachReport:
             "tree": self.tree.to_json(),
             "state_variables": list(self.state_variables),
             "box": {"lo": list(self.lo), "hi": list(self.hi)},
-            "property": {"goal": self.goal, "safe": self.safe, "horizon": self.horizon},
+            "property": {
+                "goal": self.goal,
+                "safe": self.safe,
+                "horizon": self.horizon,
+                "min_return": self.min_return,
+            },
             "budget_seconds": self.budget,
             "max_boxes": self.max_boxes,
             "seconds": self.seconds,
             "proved_fraction": self.proved_fraction,
             "refuted_fraction": self.share("refuted"),
             "unknown_fraction": self.share("unknown"),
+            "by_method": {
+                f"{verdict}/{method}": self.share(verdict, method)
+                for verdict, method in self.methods()
+            },
+            "interrupted": self.interrupted,
             "boxes": [box.to_json() for box in self.boxes],
         }
 
     @property
     def state_variables(self) -> tuple[str, ...]:
         return self.names[: len(self.lo)]
+
+    def methods(self) -> list[tuple[str, str]]:
+        """The ``(verdict, method)`` pairs of the boxes, in a fixed order."""
+        order = {name: k for k, name in enumerate(VERDICTS)}
+        pairs = {(box.verdict, box.method) for box in self.boxes}
+        return sorted(pairs, key=lambda pair: (order[pair[0]], pair[1]))
 
     def text(self) -> str:
         """The readable report: shares, counts and every counterexample."""
@@ -172,13 +230,21 @@ class ReachReport:
         lines = [
             f"verify reach: {self.env}, the tree {self.property_text}",
             f"initial box: {box}",
-            f"{len(self.boxes)} sub-boxes in {self.seconds:.1f} s (budget {self.budget:g} s)",
+            f"{len(self.boxes)} sub-boxes in {self.seconds:.1f} s (budget {self.budget:g} s)"
+            + (", interrupted" if self.interrupted else ""),
         ]
         for verdict in VERDICTS:
             lines.append(
                 f"  {verdict:8} {100 * self.share(verdict):9.5f} % of the {measure}"
                 f" ({counts[verdict]} boxes)"
             )
+            for found, method in self.methods():
+                if found == verdict and method:
+                    count = sum(b.verdict == verdict and b.method == method for b in self.boxes)
+                    lines.append(
+                        f"    by {method:10} {100 * self.share(verdict, method):9.5f} %"
+                        f" ({count} boxes)"
+                    )
         refuted = [b for b in self.boxes if b.verdict == "refuted"]
         if refuted:
             lines.append("counterexamples (exact rollouts, replayed):")
@@ -225,6 +291,20 @@ class _Problem:
     goal: bool
     horizon: int
     fails_on_termination: bool
+    min_return: float | None
+
+
+# One reached set: its state forms and the bounds of the returns of its rollouts so far.
+_Set = tuple[State, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class _Snapshot:
+    """The reached sets after ``step`` steps, as boxes of float states with return lower bounds."""
+
+    step: int
+    boxes: tuple[tuple[tuple[tuple[float, float], ...], float], ...]
+    size: int
 
 
 def check_reach(
@@ -239,6 +319,8 @@ def check_reach(
     budget: float = 60.0,
     max_boxes: int | None = None,
     seed: int = 0,
+    min_return: float | None = None,
+    exhaust: int = 200_000,
 ) -> ReachReport:
     """Prove or refute, box by box, that the tree's rollouts from ``[lo, hi]`` satisfy the property.
 
@@ -267,57 +349,43 @@ def check_reach(
         left when it runs out are ``unknown``.
     seed : int
         Seed of the random points tried for counterexamples.
+    min_return : float, optional
+        Also prove that every episode's return (the kernel's float64 sum of
+        its rewards, to the goal or to the horizon) is at least this.
+    exhaust : int
+        Where the affine proof of a box stalls, roll out every float state
+        of the box, or of its reached sets after some step, when there are
+        at most this many (0: never).
+
+    A Ctrl-C (``KeyboardInterrupt``) stops the work: the boxes not decided
+    yet are ``unknown`` and the report says ``interrupted``.
     """
-    problem = _problem(document, env, lo, hi, goal, safe, horizon, budget)
-    if max_boxes is not None and (
-        isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1
-    ):
-        raise SpecError(f"--max-boxes must be a whole number >= 1, got {max_boxes!r}")
-    attempts = 0
+    problem = _problem(document, env, lo, hi, goal, safe, horizon, budget, min_return)
+    for name, value, least in (("--max-boxes", max_boxes, 1), ("--exhaust", exhaust, 0)):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < least
+        ):
+            raise SpecError(f"{name} must be a whole number >= {least}, got {value!r}")
     started = time.monotonic()
-    deadline = started + budget
-    rng = np.random.default_rng(seed)
-    dims = [i for i in range(len(problem.lo)) if problem.lo[i] < problem.hi[i]]
+    search = _Search(problem, started + budget, np.random.default_rng(seed), max_boxes, exhaust)
     counter = itertools.count()
-    queue: list[
-        tuple[float, int, tuple[float, ...], tuple[float, ...], int, tuple[float, ...] | None]
-    ]
-    queue = [(-1.0, next(counter), problem.lo, problem.hi, 0, None)]
+    queue: list[_Entry] = [(-1.0, next(counter), problem.lo, problem.hi, 0, None)]
     boxes: list[ReachBox] = []
-    confirmed: dict[tuple[float, ...], str] = {}
-    while queue:
-        negative_share, _, box_lo, box_hi, depth, known = heapq.heappop(queue)
-        share = -negative_share
-        if time.monotonic() > deadline and known is None:
-            boxes.append(ReachBox(box_lo, box_hi, "unknown", None, "budget ran out", share))
-            continue
-        if max_boxes is not None and attempts >= max_boxes and known is None:
-            boxes.append(ReachBox(box_lo, box_hi, "unknown", None, "box limit reached", share))
-            continue
-        reason: str | None = "a counterexample inside"
-        if known is None:
-            attempts += 1
-            reason = _prove(problem, box_lo, box_hi, deadline)
-            if reason is None:
-                boxes.append(ReachBox(box_lo, box_hi, "proved", None, "", share))
-                continue
-            known = _search(problem, box_lo, box_hi, rng)
-        splittable = _splittable(box_lo, box_hi, dims)
-        if splittable and (known is None or depth < _REFUTE_DEPTH) and reason != "budget ran out":
-            for child_lo, child_hi, part in _halves(problem, box_lo, box_hi, dims):
-                inside = known is not None and all(
-                    a <= v <= b for a, v, b in zip(child_lo, known, child_hi, strict=True)
-                )
-                child_share = share * part
-                entry = (-child_share, next(counter), child_lo, child_hi, depth + 1)
-                heapq.heappush(queue, (*entry, known if inside else None))
-            continue
-        if known is not None:
-            if known not in confirmed:
-                confirmed[known] = _confirm(problem, known)
-            boxes.append(ReachBox(box_lo, box_hi, "refuted", known, confirmed[known], share))
-        else:
-            boxes.append(ReachBox(box_lo, box_hi, "unknown", None, reason or "", share))
+    interrupted = False
+    try:
+        while queue:
+            entry = queue[0]
+            decided, children = search.decide(entry)
+            # Only now is the box taken off the queue: a Ctrl-C while deciding it
+            # leaves it there, to be reported unknown with the rest.
+            heapq.heappop(queue)
+            boxes.extend(decided)
+            for share, _, child_lo, child_hi, depth, known in children:
+                heapq.heappush(queue, (share, next(counter), child_lo, child_hi, depth, known))
+    except KeyboardInterrupt:
+        interrupted = True
+        for negative_share, _, box_lo, box_hi, _, _ in queue:
+            boxes.append(ReachBox(box_lo, box_hi, "unknown", None, "interrupted", -negative_share))
     boxes.sort(key=lambda box: (box.lo, box.hi))
     return ReachReport(
         env=problem.env.spec.id,
@@ -332,7 +400,83 @@ def check_reach(
         seconds=time.monotonic() - started,
         boxes=tuple(boxes),
         max_boxes=max_boxes,
+        min_return=problem.min_return,
+        interrupted=interrupted,
     )
+
+
+# A queued box: minus its share (larger first), a tie-breaker, its bounds, its
+# bisection depth and a counterexample known to lie inside it (or None).
+_Entry = tuple[float, int, tuple[float, ...], tuple[float, ...], int, tuple[float, ...] | None]
+
+
+class _Search:
+    """The verdict of one queued box at a time, with the budget and the counterexamples found."""
+
+    def __init__(
+        self,
+        problem: _Problem,
+        deadline: float,
+        rng: np.random.Generator,
+        max_boxes: int | None,
+        exhaust: int,
+    ) -> None:
+        self.problem = problem
+        self.deadline = deadline
+        self.rng = rng
+        self.max_boxes = max_boxes
+        self.exhaust = exhaust
+        self.attempts = 0
+        self.dims = [i for i in range(len(problem.lo)) if problem.lo[i] < problem.hi[i]]
+        self.confirmed: dict[tuple[float, ...], str] = {}
+        self.found_by: dict[tuple[float, ...], str] = {}
+
+    def decide(self, entry: _Entry) -> tuple[list[ReachBox], list[_Entry]]:
+        """The box's verdict, or the halves to try instead (their tie-breakers to be set)."""
+        negative_share, _, lo, hi, depth, known = entry
+        share = -negative_share
+        problem = self.problem
+        if known is None:
+            if time.monotonic() > self.deadline:
+                return [ReachBox(lo, hi, "unknown", None, "budget ran out", share)], []
+            if self.max_boxes is not None and self.attempts >= self.max_boxes:
+                return [ReachBox(lo, hi, "unknown", None, "box limit reached", share)], []
+            self.attempts += 1
+            reason, snapshot = _prove(problem, lo, hi, self.deadline, self.exhaust)
+            if reason is None:
+                return [ReachBox(lo, hi, "proved", None, "", share, "affine")], []
+            if reason != "budget ran out" and self.exhaust:
+                outcome = _exhaust(problem, lo, hi, snapshot, self.exhaust, self.deadline)
+                if isinstance(outcome, str):
+                    return [ReachBox(lo, hi, "proved", None, outcome, share, "exhaustive")], []
+                if outcome is not None:
+                    known = outcome
+                    self.found_by.setdefault(known, "exhaustive")
+            if known is None:
+                known = _search(problem, lo, hi, self.rng)
+                if known is not None:
+                    self.found_by.setdefault(known, "search")
+        else:
+            reason = "a counterexample inside"
+        splittable = _splittable(lo, hi, self.dims)
+        if splittable and (known is None or depth < _REFUTE_DEPTH) and reason != "budget ran out":
+            children: list[_Entry] = []
+            # Deep in the bisection, where proofs keep failing, many parts at once
+            # save the failed attempts of the levels in between.
+            count = _FINE_PARTS if depth >= _FINE_DEPTH and known is None else 2
+            for child_lo, child_hi, part in _parts(problem, lo, hi, self.dims, count):
+                inside = known is not None and all(
+                    a <= v <= b for a, v, b in zip(child_lo, known, child_hi, strict=True)
+                )
+                child = (-share * part, 0, child_lo, child_hi, depth + 1, known if inside else None)
+                children.append(child)
+            return [], children
+        if known is None:
+            return [ReachBox(lo, hi, "unknown", None, reason or "", share)], []
+        if known not in self.confirmed:
+            self.confirmed[known] = _confirm(problem, known)
+        why = self.confirmed[known]
+        return [ReachBox(lo, hi, "refuted", known, why, share, self.found_by[known])], []
 
 
 def _problem(
@@ -344,6 +488,7 @@ def _problem(
     safe: str | None,
     horizon: int | None,
     budget: float,
+    min_return: float | None,
 ) -> _Problem:
     if env_id not in MODELS:
         raise SpecError(f"--env: verify reach supports {', '.join(MODELS)}, got {env_id!r}")
@@ -359,6 +504,7 @@ def _problem(
     for name, a, b in zip(names, lows, highs, strict=True):
         if not (math.isfinite(a) and math.isfinite(b)) or a > b:
             raise SpecError(f"--box: {name} needs finite LO <= HI, got {a!r}:{b!r}")
+    check_start_box(env, lows, highs)
     if goal == (safe is not None):
         raise SpecError("give exactly one of --goal and --safe EXPR")
     if goal and not spec.goal:
@@ -376,6 +522,12 @@ def _problem(
         raise SpecError(f"--horizon must be a whole number >= 0, got {horizon!r}")
     if not (isinstance(budget, int | float) and math.isfinite(budget) and budget > 0):
         raise SpecError(f"--budget must be a number of seconds > 0, got {budget!r}")
+    if min_return is not None and (
+        isinstance(min_return, bool)
+        or not isinstance(min_return, int | float)
+        or not math.isfinite(min_return)
+    ):
+        raise SpecError(f"--min-return must be a finite number, got {min_return!r}")
     return _Problem(
         env=env,
         model=MODELS[env_id],
@@ -387,31 +539,72 @@ def _problem(
         goal=goal,
         horizon=steps,
         fails_on_termination=not spec.goal,
+        min_return=None if min_return is None else float(min_return),
     )
+
+
+def check_start_box(env: Environment, lo: Sequence[float], hi: Sequence[float]) -> None:
+    """Refuse an initial box outside the range the environment keeps its state in.
+
+    MountainCar clips the position to ``[min_position, max_position]`` and
+    the speed to ``max_speed``; a start state beyond them is not one the
+    environment can be in. The other environments accept any finite state.
+    """
+    ranges = state_ranges(env)
+    for name, a, b, limits in zip(env.spec.state_variables, lo, hi, ranges, strict=False):
+        if limits is None:
+            continue
+        low, high = limits
+        if a < low or b > high:
+            raise SpecError(
+                f"--box: {name} must lie in [{low!r}, {high!r}] for {env.spec.id} "
+                f"(its state range), got {a!r}:{b!r}"
+            )
+
+
+def state_ranges(env: Environment) -> list[tuple[float, float] | None]:
+    """The range each state variable is kept in (None where any finite value is allowed)."""
+    params = env.params if hasattr(env, "params") else None
+    if env.spec.id in ("MountainCarContinuous-v0", "broccoli/mcc") and params is not None:
+        return [
+            (params.min_position, params.max_position),
+            (-params.max_speed, params.max_speed),
+        ]
+    return [None] * len(env.spec.state_variables)
 
 
 def _splittable(lo: tuple[float, ...], hi: tuple[float, ...], dims: list[int]) -> bool:
     return any(math.nextafter(lo[i], math.inf) < hi[i] for i in dims)
 
 
-def _halves(
-    problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], dims: list[int]
+def _parts(
+    problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], dims: list[int], count: int
 ) -> list[tuple[tuple[float, ...], tuple[float, ...], float]]:
+    """``count`` disjoint boxes covering the box, cut along its relatively widest dimension.
+
+    The first is ``[lo, c1]``, the next ``[next float after c1, c2]`` and so on:
+    each holds every float of ``(c_k, c_k+1]`` and is measured from ``c_k``, so
+    the parts' shares add up to the parent's.
+    """
+
     def width(i: int) -> float:
         if math.nextafter(lo[i], math.inf) >= hi[i]:
             return -1.0
         return (hi[i] - lo[i]) / (problem.hi[i] - problem.lo[i])
 
     axis = max(dims, key=width)
-    mid = lo[axis] + (hi[axis] - lo[axis]) / 2.0
-    left_hi = list(hi)
-    left_hi[axis] = mid
-    right_lo = list(lo)
-    right_lo[axis] = math.nextafter(mid, math.inf)
-    # The right half holds every float of (mid, hi]: it is measured from mid, so
-    # that the halves' shares add up to the parent's.
-    left = (mid - lo[axis]) / (hi[axis] - lo[axis])
-    return [(lo, tuple(left_hi), left), (tuple(right_lo), hi, 1.0 - left)]
+    a, b = lo[axis], hi[axis]
+    cuts = sorted({min(max(a + (b - a) * k / count, a), b) for k in range(1, count)} - {b})
+    edges = [a, *cuts, b]
+    parts = []
+    for k in range(len(edges) - 1):
+        start = edges[k] if k == 0 else math.nextafter(edges[k], math.inf)
+        if start > edges[k + 1]:
+            continue
+        part_lo, part_hi = list(lo), list(hi)
+        part_lo[axis], part_hi[axis] = start, edges[k + 1]
+        parts.append((tuple(part_lo), tuple(part_hi), (edges[k + 1] - edges[k]) / (b - a)))
+    return parts
 
 
 def _actions(node: Node, observation: list[Bounds]) -> list[float]:
@@ -448,47 +641,135 @@ def _set_values(problem: _Problem, state: State) -> list[Bounds]:
 
 
 def _prove(
-    problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], deadline: float
-) -> str | None:
-    """None when the property is proved for the box, else why the proof stopped."""
+    problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], deadline: float, most: int
+) -> tuple[str | None, _Snapshot | None]:
+    """None when the property is proved for the box, else why the proof stopped.
+
+    Beside it, the reached sets of the step with the fewest float states
+    (at most ``most``), when the model stores its states as float32.
+    """
     keep = sum(1 for i in range(len(lo)) if lo[i] < hi[i])
     model = problem.model
+    best: _Snapshot | None = None
     try:
         state = _initial_set(problem, lo, hi)
-        reason = _admit(problem, state, model.start(state), 0)
+        started = model.start(state)
+        reason = _admit(problem, state, started, 0)
+        if reason is None and started is not False:
+            reason = _enough(problem, model.start_returns[1], 0)
         if reason is not None:
-            return reason
-        frontier = [] if problem.goal and model.start(state) is True else [state]
+            return reason, None
+        initial = model.start_returns[0]
+        frontier: list[_Set] = (
+            [] if problem.goal and started is True else [(state, initial, initial)]
+        )
         for step in range(problem.horizon):
             if not frontier:
-                return None
+                return None, best
             if time.monotonic() > deadline:
-                return "budget ran out"
-            successors: list[State] = []
-            for current in frontier:
+                return "budget ran out", best
+            successors: list[_Set] = []
+            for current, low, high in frontier:
                 for action in _actions(problem.root, model.observe(current)):
                     after, terminated = model.step(current, action)
+                    moving, ending = model.reward(current, action, after)
                     after = renormalise(after, keep=keep, most=keep + _SYMBOLS)
                     reason = _admit(problem, after, terminated, step + 1)
+                    if reason is None and terminated is not False:
+                        reason = _enough(problem, low + ending[0], step + 1)
                     if reason is not None:
-                        return reason
+                        return reason, best
                     if not (terminated is True and not problem.fails_on_termination):
-                        successors.append(after)
+                        # fl(r + w) is monotone in r and w: the kernel's own sums of
+                        # the least and the greatest operands bound every return.
+                        successors.append((after, low + moving[0], high + moving[1]))
             if len(successors) > _MAX_SETS:
                 successors = _merged(successors, model.scales, _MAX_SETS // 2)
-            for current in successors:
+            for current, _, _ in successors:
                 for x, scale in zip(current, model.scales, strict=False):
                     if x.radius() > _TOO_WIDE * scale:
-                        return f"the set grew too wide at step {step + 1}"
+                        return f"the set grew too wide at step {step + 1}", best
             frontier = successors
+            if model.float32_after_step and most:
+                best = _better(problem, best, frontier, step + 1, most)
     except (OverflowError, ZeroDivisionError) as error:
-        return f"the enclosure broke down: {error}"
+        return f"the enclosure broke down: {error}", best
     if problem.goal and frontier:
-        return f"may not reach the goal within {problem.horizon} actions"
+        return f"may not reach the goal within {problem.horizon} actions", best
+    if problem.min_return is not None:
+        for _, low, _ in frontier:
+            reason = _enough(problem, low, problem.horizon)
+            if reason is not None:
+                return reason, best
+    return None, best
+
+
+def _enough(problem: _Problem, low: float, step: int) -> str | None:
+    """Why an episode ending with a return of at least ``low`` may fail ``--min-return``."""
+    if problem.min_return is not None and not low >= problem.min_return:
+        return f"may end with a return below {problem.min_return!r} at step {step}"
     return None
 
 
-def _merged(sets: list[State], scales: tuple[float, ...], most: int) -> list[State]:
+def _better(
+    problem: _Problem, best: _Snapshot | None, frontier: list[_Set], step: int, most: int
+) -> _Snapshot | None:
+    """The snapshot of ``frontier`` when it holds fewer float32 states than ``best``."""
+    boxes = []
+    size = 0
+    for state, low, _ in frontier:
+        # Every column: after a step each is a float32 (MountainCar's flag is 1.0).
+        ranges = tuple(x.bounds() for x in state)
+        size += lattice_size(ranges, "float32")
+        if size > most or (best is not None and size >= best.size):
+            return best
+        boxes.append((ranges, low))
+    return _Snapshot(step, tuple(boxes), size)
+
+
+def _exhaust(
+    problem: _Problem,
+    lo: tuple[float, ...],
+    hi: tuple[float, ...],
+    snapshot: _Snapshot | None,
+    most: int,
+    deadline: float,
+) -> str | tuple[float, ...] | None:
+    """Decide the box by rolling out every float state of it, or of its reached sets.
+
+    A description of the proof when every rollout satisfies the property; a
+    counterexample when the box's own float64 states were enumerated and
+    one fails; None when there are too many states, the budget ran out, or
+    some state of a reached set fails (it may not be reachable).
+    """
+    ranges = list(zip(lo, hi, strict=True))
+    if lattice_size(ranges, "float64") <= most:
+        points = lattice(ranges, "float64")
+        initial = np.array([problem.env.make_state(tuple(row)) for row in points.tolist()])
+        why = _failures(problem, initial, deadline=deadline)
+        if why is None:
+            return None
+        for point, reason in zip(points.tolist(), why, strict=True):
+            if reason is not None:
+                return tuple(point)
+        return f"all {len(points)} float64 initial states rolled out"
+    if snapshot is None:
+        return None
+    for ranges_k, low in snapshot.boxes:
+        states = lattice(ranges_k, "float32")
+        why = _failures(
+            problem,
+            states,
+            returns=np.full(len(states), low),
+            first=snapshot.step,
+            deadline=deadline,
+        )
+        if why is None or any(reason is not None for reason in why):
+            return None
+    return f"all {snapshot.size} float32 states reached after step {snapshot.step} rolled out"
+
+
+def _merged(sets: list[_Set], scales: tuple[float, ...], most: int) -> list[_Set]:
     """Join the closest sets (centers, relative to the scales) until at most ``most`` remain."""
     sets = list(sets)
     while len(sets) > most:
@@ -496,11 +777,15 @@ def _merged(sets: list[State], scales: tuple[float, ...], most: int) -> list[Sta
         for i, j in itertools.combinations(range(len(sets)), 2):
             distance = sum(
                 abs(x.center - y.center) / scale
-                for x, y, scale in zip(sets[i], sets[j], scales, strict=False)
+                for x, y, scale in zip(sets[i][0], sets[j][0], scales, strict=False)
             )
             best = min(best, (distance, i, j))
         _, i, j = best
-        merged = join(sets[i], sets[j])
+        merged = (
+            join(sets[i][0], sets[j][0]),
+            min(sets[i][1], sets[j][1]),
+            max(sets[i][2], sets[j][2]),
+        )
         sets = [s for k, s in enumerate(sets) if k not in (i, j)] + [merged]
     return sets
 
@@ -524,45 +809,73 @@ def _values(problem: _Problem, states: np.ndarray) -> np.ndarray:
     return np.hstack([states[:, :count], observed[:, extra]])
 
 
-def _failures(problem: _Problem, initial: np.ndarray) -> list[str | None]:
-    """Run every initial state exactly; why each fails (None when it satisfies the property)."""
+def _failures(
+    problem: _Problem,
+    initial: np.ndarray,
+    *,
+    returns: np.ndarray | None = None,
+    first: int = 0,
+    deadline: float = math.inf,
+) -> list[str | None] | None:
+    """Run every state exactly; why each fails (None when it satisfies the property).
+
+    Without ``returns`` the states are initial states of episodes; with
+    them, states reached after ``first`` steps whose rollouts so far
+    returned at least ``returns`` (the property's earlier steps already
+    hold). None when the deadline passes first.
+    """
     env = problem.env
     states = np.array(initial, dtype=np.float64)
     n = states.shape[0]
     why: list[str | None] = [None] * n
-    _, done = env.start(states)
-    done = np.array(done, dtype=np.bool_)
+    if returns is None:
+        ret, done = env.start(states)
+        ret = np.array(ret, dtype=np.float64)
+        done = np.array(done, dtype=np.bool_)
+    else:
+        ret = np.array(returns, dtype=np.float64)
+        done = np.zeros(n, dtype=np.bool_)
+    minimum = problem.min_return
 
     def check(rows: np.ndarray, terminated: np.ndarray, step: int) -> None:
-        if problem.formula is None:
-            return
-        values = _values(problem, states[rows])
-        for k, row in enumerate(rows.tolist()):
-            if why[row] is not None:
-                continue
-            if not safe_holds(problem.formula, tuple(float(v) for v in values[k])):
-                why[row] = f"leaves the safe set at step {step}"
-            elif problem.fails_on_termination and terminated[k]:
-                why[row] = f"terminates (fails) at step {step}"
+        if problem.formula is not None:
+            values = _values(problem, states[rows])
+            for k, row in enumerate(rows.tolist()):
+                if why[row] is not None:
+                    continue
+                if not safe_holds(problem.formula, tuple(float(v) for v in values[k])):
+                    why[row] = f"leaves the safe set at step {step}"
+                elif problem.fails_on_termination and terminated[k]:
+                    why[row] = f"terminates (fails) at step {step}"
+        if minimum is not None:
+            for row in rows[terminated].tolist():
+                if why[row] is None and not ret[row] >= minimum:
+                    why[row] = f"ends at step {step} with the return {ret[row]!r} < {minimum!r}"
 
-    check(np.arange(n), done, 0)
+    if returns is None:
+        check(np.arange(n), done, first)
     if problem.fails_on_termination:
         done = np.array([w is not None for w in why], dtype=np.bool_)
-    for step in range(1, problem.horizon + 1):
+    for step in range(first + 1, problem.horizon + 1):
         active = np.flatnonzero(~done)
         if active.size == 0:
             break
+        if time.monotonic() > deadline:
+            return None
         actions = problem.root.act_batch(env.observe(states[active]))
         stepped = env.step(states[active], actions)
         states[active] = stepped.states
+        ret[active] += stepped.rewards
         check(active, stepped.terminated, step)
         done[active] = stepped.terminated
         if problem.formula is not None:
             done |= np.array([w is not None for w in why], dtype=np.bool_)
-    if problem.goal:
-        for row in range(n):
-            if why[row] is None and not done[row]:
+    for row in range(n):
+        if why[row] is None and not done[row]:
+            if problem.goal:
                 why[row] = f"does not reach the goal within {problem.horizon} actions"
+            elif minimum is not None and not ret[row] >= minimum:
+                why[row] = f"returns {ret[row]!r} < {minimum!r} in {problem.horizon} actions"
     return why
 
 
@@ -582,7 +895,9 @@ def _search(
         points.append(tuple(float(v) for v in rng.uniform(lo, hi)))
     points = [tuple(min(max(v, a), b) for v, a, b in zip(p, lo, hi, strict=True)) for p in points]
     rows = np.array([problem.env.make_state(p) for p in points])
-    for candidate, reason in zip(points, _failures(problem, rows), strict=True):
+    why = _failures(problem, rows)
+    assert why is not None  # no deadline
+    for candidate, reason in zip(points, why, strict=True):
         if reason is not None:
             return candidate
     return None
@@ -598,7 +913,7 @@ def _confirm(problem: _Problem, point: tuple[float, ...]) -> str:
     episode = trace.episodes[0]
     states = np.array([episode.initial_state] + [step.state for step in episode.steps])
     flags = [episode.initial_terminated] + [step.terminated for step in episode.steps]
-    reason = _episode_failure(problem, states, flags, episode.terminated)
+    reason = _episode_failure(problem, states, flags, episode.terminated, episode.final_return)
     if reason is None:
         raise RomanescoError(
             f"internal error: the counterexample {point!r} satisfies the property when replayed"
@@ -617,7 +932,7 @@ def _confirm(problem: _Problem, point: tuple[float, ...]) -> str:
 
 
 def _episode_failure(
-    problem: _Problem, states: np.ndarray, flags: list[bool], terminated: bool
+    problem: _Problem, states: np.ndarray, flags: list[bool], terminated: bool, final: float
 ) -> str | None:
     """How a recorded episode fails the property, or None."""
     if problem.formula is not None:
@@ -627,7 +942,24 @@ def _episode_failure(
                 return f"leaves the safe set at step {step}"
             if problem.fails_on_termination and flags[step]:
                 return f"terminates (fails) at step {step}"
-        return None
-    if not terminated:
+    elif not terminated:
         return f"does not reach the goal within {problem.horizon} actions"
+    if problem.min_return is not None and not final >= problem.min_return:
+        return f"ends with the return {final!r} < {problem.min_return!r}"
     return None
+
+
+def start_box_warnings(env: Environment, lo: Sequence[float], hi: Sequence[float]) -> list[str]:
+    """Where an allowed initial box leaves the range the environment's grids and plots use."""
+    spec = env.spec
+    warnings = []
+    for name, a, b, limits in zip(spec.state_variables, lo, hi, state_ranges(env), strict=False):
+        if limits is not None or name not in spec.features:
+            continue
+        low, high = spec.ranges[spec.features.index(name)]
+        if a < low or b > high:
+            warnings.append(
+                f"--box: {name} = {a!r}:{b!r} leaves [{low!r}, {high!r}], the range "
+                f"{spec.id} observes it in; its rollouts are verified as given"
+            )
+    return warnings

@@ -9,6 +9,13 @@ they hold for none or every value of the set, ``None`` when the set
 straddles them; a branch that may go either way takes the hull of both
 outcomes.
 
+Every constant comes from the environment's params object (the kernel's
+own ``p``), never a copy of it; ``tests/verify/test_reach_models.py`` checks
+each model's containment of the exact kernel on at least 10,000 random
+states and actions per environment, clipping, walls and wrapping included.
+The reward of a step is enclosed as well (:attr:`ReachModel.reward`), for
+the return properties.
+
 ``MODELS`` maps an environment ID to its :class:`ReachModel`.
 
 Examples
@@ -27,11 +34,11 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from romanesco.envs._kernel import BROCCOLI_TOLERANCE
-from romanesco.envs.broccoli import BroccoliMountainCarParams, BroccoliPendulumParams
-from romanesco.envs.cartpole import CartPoleParams
-from romanesco.envs.mountain_car import MountainCarParams
-from romanesco.envs.pendulum import PendulumParams
+from romanesco.envs._kernel import BROCCOLI_TOLERANCE, pow32, pow64
+from romanesco.envs.broccoli import BroccoliCartPole, BroccoliMountainCar, BroccoliPendulum
+from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
+from romanesco.envs.mountain_car import MountainCarContinuous
+from romanesco.envs.pendulum import Pendulum, angle_normalize
 
 from ._interval import cos_bounds, f32, f32_bounds, sin_bounds
 from ._interval_affine import (
@@ -118,12 +125,25 @@ class ReachModel:
     bounds of each feature``; ``start(state) -> terminated`` says whether an initial state
     already ends the episode. ``scales`` are typical magnitudes of the state
     variables, for deciding when a set has grown too wide to be useful.
+
+    ``reward(state, action, after) -> (if_continuing, if_terminating)``
+    encloses the reward of the step from ``state`` to ``after`` (the forms
+    :attr:`step` returned, before any renormalisation) as the kernel
+    computes it, for the states of the set whose step does not end the
+    episode and for those whose step does. ``start_returns`` are the
+    kernel's initial returns of a state that does not and of one that does
+    end the episode at once. ``float32_after_step`` says that every state
+    after a step is a pair of float32 values (MountainCar's storage), which
+    makes the states of a bounded set finitely many.
     """
 
     step: Callable[[State, float], tuple[State, Tri]]
     observe: Callable[[State], list[Bounds]]
     start: Callable[[State], Tri]
     scales: tuple[float, ...]
+    reward: Callable[[State, float, State], tuple[Bounds, Bounds]]
+    start_returns: tuple[float, float]
+    float32_after_step: bool = False
 
 
 def _never(state: State) -> Tri:
@@ -140,7 +160,7 @@ def _rounded(state: State) -> list[Bounds]:
 
 # --- MountainCarContinuous-v0 -------------------------------------------------
 
-_MC = MountainCarParams()
+_MC = MountainCarContinuous.params
 
 
 def _mc_step(state: State, action: float) -> tuple[State, Tri]:
@@ -149,7 +169,7 @@ def _mc_step(state: State, action: float) -> tuple[State, Tri]:
     stored32 = flag.center != 0.0
     a = f32(action)
     angle = round32(mul_const(position, 3.0)) if stored32 else mul_const(position, 3.0)
-    c = mul_const(cos(angle), 0.0025)
+    c = mul_const(cos(angle), p.gravity)
     if a > p.max_action:
         change = sub_const(p.max_action * p.power, c)
     elif a < p.min_action:
@@ -187,9 +207,17 @@ def _mc_observe(state: State) -> list[Bounds]:
     return [f32_bounds(*state[0].bounds()), f32_bounds(*state[1].bounds())]
 
 
+def _mc_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+    # The kernel's own expression: it depends on the action and the goal flag only.
+    p = _MC
+    cost = pow64(f32(action), p.pow_two) * p.action_cost
+    moving, reached = 0.0 - cost, p.goal_reward - cost
+    return (moving, moving), (reached, reached)
+
+
 # --- broccoli/mcc -------------------------------------------------------------
 
-_BMC = BroccoliMountainCarParams()
+_BMC = BroccoliMountainCar.params
 
 
 def _bmc_step(state: State, action: float) -> tuple[State, Tri]:
@@ -210,9 +238,16 @@ def _bmc_start(state: State) -> Tri:
     return at_least(state[0], _BMC.goal_position)
 
 
+def _bmc_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+    p = _BMC
+    moving = -p.action_cost * (action * action)
+    reached = moving + p.goal_reward
+    return (moving, moving), (reached, reached)
+
+
 # --- Pendulum-v1 --------------------------------------------------------------
 
-_PEN = PendulumParams()
+_PEN = Pendulum.params
 
 
 def _pen_step(state: State, action: float) -> tuple[State, Tri]:
@@ -227,6 +262,32 @@ def _pen_step(state: State, action: float) -> tuple[State, Tri]:
     return [add(th, mul_const(newthdot, p.dt)), newthdot], False
 
 
+def _square_bounds(lo: float, hi: float, square: Callable[[float], float]) -> Bounds:
+    """``square(x)`` over ``[lo, hi]`` for a ``square`` monotone in ``|x|`` (a rounded x^2)."""
+    least = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+    return square(least), square(max(abs(lo), abs(hi)))
+
+
+def _pen_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+    # costs = n^2 + c thdot^2 + torque, each step rounded and monotone in its
+    # operands: the kernel's own expression on the least and the greatest
+    # operands bounds its value on every state of the set.
+    p = _PEN
+    lo, hi = state[0].bounds()
+    if -math.pi <= lo and hi < math.pi:
+        # No wrap: angle_normalize is fl(fl(th + pi) - pi), monotone in th.
+        angle = (angle_normalize(lo), angle_normalize(hi))
+    else:
+        angle = (-math.pi, math.pi)
+    u = min(max(f32(action), -p.max_torque), p.max_torque)
+    torque = f32(f32(p.torque_cost) * pow32(u, p.pow_two))
+    a_lo, a_hi = _square_bounds(*angle, lambda x: pow64(x, p.pow_two))
+    s_lo, s_hi = _square_bounds(*state[1].bounds(), lambda x: pow64(x, p.pow_two))
+    low = a_lo + p.speed_cost * s_lo + torque
+    high = a_hi + p.speed_cost * s_hi + torque
+    return (-high, -low), (-high, -low)
+
+
 def _pen_observe(state: State) -> list[Bounds]:
     theta = state[0].bounds()
     return [
@@ -238,7 +299,7 @@ def _pen_observe(state: State) -> list[Bounds]:
 
 # --- broccoli/penc ------------------------------------------------------------
 
-_BPEN = BroccoliPendulumParams()
+_BPEN = BroccoliPendulum.params
 
 
 def _within(x: Affine, low: float, high: float) -> Tri:
@@ -301,13 +362,28 @@ def _bpen_start(state: State) -> Tri:
     return _bpen_at_goal(state[0], state[1])
 
 
+def _bpen_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+    # cost = theta'^2 + c (theta' - theta)^2 + k u: monotone in the squares'
+    # operands, so the kernel's expression at their extremes bounds it. The
+    # change's form keeps the correlation of theta' and theta (same symbols).
+    p = _BPEN
+    theta = after[0].bounds()
+    change = sub(after[0], state[0]).bounds()
+    t_lo, t_hi = _square_bounds(*theta, lambda x: x * x)
+    c_lo, c_hi = _square_bounds(*change, lambda x: x * x)
+    torque = p.torque_cost * action
+    low = t_lo + p.speed_cost * c_lo + torque
+    high = t_hi + p.speed_cost * c_hi + torque
+    return (-high, -low), (-high, -low)
+
+
 # --- cart-pole ----------------------------------------------------------------
 
-_CP = CartPoleParams()
+_CP = CartPoleContinuous.params
+_BCP = BroccoliCartPole.params
 
 
-def _cartpole_dynamics(state: State, force: float) -> State:
-    p = _CP
+def _cartpole_dynamics(state: State, force: float, p: CartPoleParams) -> State:
     x, x_dot, theta, theta_dot = state
     total_mass = p.masspole + p.masscart
     polemass_length = p.masspole * p.length
@@ -328,10 +404,18 @@ def _cartpole_dynamics(state: State, force: float) -> State:
     ]
 
 
+def _cp_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+    return (1.0, 1.0), (1.0, 1.0)
+
+
+def _cpc_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+    return (1.0, 1.0), (0.0, 0.0)
+
+
 def _cp_step(state: State, action: float) -> tuple[State, Tri]:
     p = _CP
     force = p.force_mag * min(max(f32(action), -1.0), 1.0)
-    out = _cartpole_dynamics(state, force)
+    out = _cartpole_dynamics(state, force, p)
     limit = p.theta_threshold_radians
     outside = either(
         either(below(out[0], -p.x_threshold), above(out[0], p.x_threshold)),
@@ -341,7 +425,7 @@ def _cp_step(state: State, action: float) -> tuple[State, Tri]:
 
 
 def _cpc_inside(state: State) -> Tri:
-    p = _CP
+    p = _BCP
     limit = p.theta_threshold_radians
     return both(_within(state[0], -p.x_threshold, p.x_threshold), _within(state[2], -limit, limit))
 
@@ -351,7 +435,7 @@ def _not(value: Tri) -> Tri:
 
 
 def _cpc_step(state: State, action: float) -> tuple[State, Tri]:
-    out = _cartpole_dynamics(state, _CP.force_mag * action)
+    out = _cartpole_dynamics(state, _BCP.force_mag * action, _BCP)
     return out, _not(_cpc_inside(out))
 
 
@@ -359,13 +443,33 @@ def _cpc_start(state: State) -> Tri:
     return _not(_cpc_inside(state))
 
 
-_CARTPOLE_SCALES = (2.4, 1.0, 0.21, 1.0)
+# How wide a set may grow before it is hopeless: the ranges the dynamics live in.
+_MC_SCALES = (*(hi - lo for lo, hi in MountainCarContinuous.spec.ranges), 1.0)
+_BMC_SCALES = tuple(hi - lo for lo, hi in BroccoliMountainCar.spec.ranges)
+_CARTPOLE_SCALES = (_CP.x_threshold, 1.0, _CP.theta_threshold_radians, 1.0)
 
 MODELS: dict[str, ReachModel] = {
-    "MountainCarContinuous-v0": ReachModel(_mc_step, _mc_observe, _never, (1.8, 0.14, 1.0)),
-    "broccoli/mcc": ReachModel(_bmc_step, _identity, _bmc_start, (1.8, 0.14)),
-    "Pendulum-v1": ReachModel(_pen_step, _pen_observe, _never, (2 * math.pi, 16.0)),
-    "broccoli/penc": ReachModel(_bpen_step, _identity, _bpen_start, (2 * math.pi, 16.0)),
-    "CartPoleContinuous-v1": ReachModel(_cp_step, _rounded, _never, _CARTPOLE_SCALES),
-    "broccoli/cpc": ReachModel(_cpc_step, _identity, _cpc_start, _CARTPOLE_SCALES),
+    "MountainCarContinuous-v0": ReachModel(
+        _mc_step, _mc_observe, _never, _MC_SCALES, _mc_reward, (0.0, 0.0), True
+    ),
+    "broccoli/mcc": ReachModel(
+        _bmc_step, _identity, _bmc_start, _BMC_SCALES, _bmc_reward, (0.0, _BMC.goal_reward)
+    ),
+    "Pendulum-v1": ReachModel(
+        _pen_step, _pen_observe, _never, (2 * math.pi, 2 * _PEN.max_speed), _pen_reward, (0.0, 0.0)
+    ),
+    "broccoli/penc": ReachModel(
+        _bpen_step,
+        _identity,
+        _bpen_start,
+        (2 * math.pi, 2 * _BPEN.max_speed),
+        _bpen_reward,
+        (_BPEN.initial_return, _BPEN.initial_return),
+    ),
+    "CartPoleContinuous-v1": ReachModel(
+        _cp_step, _rounded, _never, _CARTPOLE_SCALES, _cp_reward, (0.0, 0.0)
+    ),
+    "broccoli/cpc": ReachModel(
+        _cpc_step, _identity, _cpc_start, _CARTPOLE_SCALES, _cpc_reward, (1.0, 0.0)
+    ),
 }

@@ -26,6 +26,9 @@ class MountainCarParams(NamedTuple):
     goal_velocity: float = 0.0
     power: float = 0.0015
     pow_two: float = POW_TWO
+    gravity: float = 0.0025
+    goal_reward: float = 100.0
+    action_cost: float = 0.1
 
 
 @register_jitable
@@ -34,7 +37,7 @@ def _velocity_change(a: float, position: float, p: MountainCarParams, stored32: 
     # is a float32 scalar, so NumPy 2 evaluates the product and the difference
     # in float32; a clipped force is a Python float and both stay float64.
     angle = f32(3.0 * position) if stored32 else 3.0 * position
-    c = 0.0025 * math.cos(angle)
+    c = p.gravity * math.cos(angle)
     if a > p.max_action:
         return p.max_action * p.power - c
     if a < p.min_action:
@@ -74,7 +77,7 @@ def step_one(
         if position == p.min_position and velocity < 0.0:
             velocity = 0.0
         terminated = position >= p.goal_position and velocity >= p.goal_velocity
-    reward = (100.0 if terminated else 0.0) - pow64(a, p.pow_two) * 0.1
+    reward = (p.goal_reward if terminated else 0.0) - pow64(a, p.pow_two) * p.action_cost
     out[0] = f32(position)
     out[1] = f32(velocity)
     out[2] = 1.0

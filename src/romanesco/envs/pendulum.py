@@ -24,6 +24,8 @@ class PendulumParams(NamedTuple):
     m: float = 1.0
     l: float = 1.0  # noqa: E741  (gymnasium's name for the length)
     pow_two: float = POW_TWO
+    speed_cost: float = 0.1
+    torque_cost: float = 0.001
 
 
 @register_jitable
@@ -48,8 +50,10 @@ def step_one(
     thdot = state[1]
     u = min(max(f32(action), -p.max_torque), p.max_torque)
     # u is a float32 scalar: u ** 2, 0.001 * u ** 2 and 3.0 * u are float32 in NumPy 2.
-    torque_cost = f32(f32(0.001) * pow32(u, p.pow_two))
-    costs = pow64(angle_normalize(th), p.pow_two) + 0.1 * pow64(thdot, p.pow_two) + torque_cost
+    torque_cost = f32(f32(p.torque_cost) * pow32(u, p.pow_two))
+    costs = (
+        pow64(angle_normalize(th), p.pow_two) + p.speed_cost * pow64(thdot, p.pow_two) + torque_cost
+    )
     newthdot = thdot + (3 * p.g / (2 * p.l) * math.sin(th) + f32(3.0 / (p.m * p.l**2) * u)) * p.dt
     newthdot = min(max(newthdot, -p.max_speed), p.max_speed)
     out[0] = th + newthdot * p.dt
