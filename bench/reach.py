@@ -1,61 +1,331 @@
-"""Regenerate ``bench/results/reach/``: ``verify reach`` on ``romanesco synth``'s default tree.
+"""Regenerate ``bench/results/reach/``: ``verify reach`` on the published closed-loop benchmarks.
 
-The tree is the one ``romanesco synth`` finds with its defaults
-(``MountainCarContinuous-v0``, depth 2, initial states ``gym-seeds:0-9``);
-the initial box is gymnasium's whole start distribution, position in
-[-0.6, -0.4] with velocity 0, and the property is reaching the goal within
-the environment's 999 actions. Prints the proved share and the run times
-and writes them to ``figures.json`` beside the report.
+The rows, each a tree, an environment, a start set and a property:
 
-    python bench/reach.py [--budget SECONDS]
+- ``mc-gym``: MountainCarContinuous-v0 over gymnasium's whole start set,
+  position in [-0.6, -0.4] and velocity 0: the goal with a return of at
+  least 90 (gymnasium's ``reward_threshold``) within 999 actions;
+- ``mc-verisig``: the same over Verisig's start set, position in
+  [-0.59, -0.40];
+- ``mcc-exp2`` and ``mcc-exp3``: the paper's mountain car (``broccoli/mcc``)
+  with the trees of ``bench/results/experiments/exp2`` (uniform, 9 actions)
+  and ``exp3`` (cheap trees), the same property over [-0.6, -0.4];
+- ``cartpole-gym``: CartPoleContinuous-v1 over gymnasium's whole start box,
+  all four state variables in [-0.05, 0.05], no termination for 500 steps;
+- ``cartpole-veritree-a`` and ``-b``: VeriTree's union of boxes for 25
+  steps, (all four in [-0.05, 0.05]) and (x, x_dot in [-0.05, 0.05], theta
+  in [-0.025, 0.025], theta_dot in [-0.2, 0.2]);
+- ``pendulum-upright``: Pendulum-v1 from theta in [-0.05, 0.05] and
+  theta_dot in [-0.05, 0.05] (near upright, where the tree balances):
+  ``cos_theta >= 0.95`` (|theta| <= 18 degrees) for the whole 200 steps.
+
+The MountainCar, CartPole and Pendulum trees are those ``romanesco synth``
+finds with its defaults on each faithful environment (run here, or read
+from ``--trees DIR`` of earlier runs). Each row records the share proved
+(by the affine sets and by exhaustion), refuted (counterexamples replayed
+by the IR and gymnasium) and unknown, the boxes, the wall and CPU seconds
+and the 1-minute load average; then ``--samples`` random start states of
+the proved boxes are replayed with the exact kernel and gymnasium and
+must satisfy the property. Writes ``ROW/reach.{json,txt,png}`` per row and
+``summary.json``, ``summary.txt`` and ``summary.png``.
+
+    python bench/reach.py [--rows mc-gym,...] [--trees DIR] [--samples N]
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
+import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from romanesco import synthesise
-from romanesco._atomic import write_text_atomic
-from romanesco.tree import TreeDocument, write_tree
-from romanesco.verify.reach import check_reach
-from romanesco.verify.reach_report import write_reach
+from romanesco._atomic import write_bytes_atomic, write_text_atomic
+from romanesco.tree import TreeDocument, loads_tree, read_tree, write_tree
+from romanesco.verify import record_trace
+from romanesco.verify.reach import ReachReport, check_reach
+from romanesco.verify.reach_report import COLOURS, write_reach
+from romanesco.verify.reach_safe import parse_safe, safe_holds
+from romanesco.verify.replay import replay_trace
 
 OUT = Path(__file__).parent / "results" / "reach"
+EXPERIMENTS = Path(__file__).parent / "results" / "experiments"
+CP_SAFE = "x >= -2.4 and x <= 2.4"
+
+
+@dataclass(frozen=True)
+class Row:
+    name: str
+    env: str
+    tree: str  # "synth" or "exp2"/"exp3"
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    goal: bool
+    safe: str | None
+    horizon: int
+    min_return: float | None
+    budget: float
+
+
+ROWS = (
+    Row(
+        "mc-gym",
+        "MountainCarContinuous-v0",
+        "synth",
+        (-0.6, 0.0),
+        (-0.4, 0.0),
+        True,
+        None,
+        999,
+        90.0,
+        900.0,
+    ),
+    Row(
+        "mc-verisig",
+        "MountainCarContinuous-v0",
+        "synth",
+        (-0.59, 0.0),
+        (-0.40, 0.0),
+        True,
+        None,
+        999,
+        90.0,
+        900.0,
+    ),
+    Row("mcc-exp2", "broccoli/mcc", "exp2", (-0.6, 0.0), (-0.4, 0.0), True, None, 999, 90.0, 300.0),
+    Row("mcc-exp3", "broccoli/mcc", "exp3", (-0.6, 0.0), (-0.4, 0.0), True, None, 999, 90.0, 300.0),
+    Row(
+        "cartpole-gym",
+        "CartPoleContinuous-v1",
+        "synth",
+        (-0.05,) * 4,
+        (0.05,) * 4,
+        False,
+        CP_SAFE,
+        500,
+        None,
+        300.0,
+    ),
+    Row(
+        "cartpole-veritree-a",
+        "CartPoleContinuous-v1",
+        "synth",
+        (-0.05,) * 4,
+        (0.05,) * 4,
+        False,
+        CP_SAFE,
+        25,
+        None,
+        300.0,
+    ),
+    Row(
+        "cartpole-veritree-b",
+        "CartPoleContinuous-v1",
+        "synth",
+        (-0.05, -0.05, -0.025, -0.2),
+        (0.05, 0.05, 0.025, 0.2),
+        False,
+        CP_SAFE,
+        25,
+        None,
+        300.0,
+    ),
+    Row(
+        "pendulum-upright",
+        "Pendulum-v1",
+        "synth",
+        (-0.05, -0.05),
+        (0.05, 0.05),
+        False,
+        "cos_theta >= 0.95",
+        200,
+        None,
+        300.0,
+    ),
+)
+
+
+def _load() -> float:
+    return float(Path("/proc/loadavg").read_text(encoding="utf-8").split()[0])
+
+
+def _tree(row: Row, trees: Path | None, record: dict[str, object]) -> TreeDocument:
+    """The row's tree: synthesised with the defaults, read from ``trees``, or an experiment's."""
+    if row.tree in ("exp2", "exp3"):
+        if row.tree == "exp3":
+            path = EXPERIMENTS / "exp3" / "exp3-broccoli-mcc-result.json"
+            data = json.loads(path.read_text(encoding="utf-8"))["tree"]
+            return loads_tree(json.dumps(data))
+        with (EXPERIMENTS / "exp2" / "exp2.csv").open(encoding="utf-8") as handle:
+            for line in csv.DictReader(handle):
+                if line["env"] == row.env and line["discretisation"] == "uniform":
+                    features = ("position", "velocity")
+                    text = json.dumps({"format": "romanesco.tree/1", "features": features})
+                    data = json.loads(text)
+                    data["root"] = json.loads(line["tree"])
+                    return loads_tree(json.dumps(data))
+        raise SystemExit(f"no exp2 uniform tree for {row.env}")
+    target = OUT / "trees" / f"{row.env}.json"
+    source = None if trees is None else trees / f"{row.env}.json"
+    if source is not None and source.exists():
+        return read_tree(source)
+    started = time.monotonic()
+    result = synthesise(row.env)
+    record[f"synth_seconds[{row.env}]"] = round(time.monotonic() - started, 1)
+    document = result.tree
+    assert isinstance(document, TreeDocument)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    write_tree(document, target)
+    return document
+
+
+def _sound(report: ReachReport, samples: int, seed: int) -> dict[str, object]:
+    """Replay random start states of the proved boxes (IR and gymnasium); each must satisfy."""
+    proved = [box for box in report.boxes if box.verdict == "proved"]
+    if not proved or samples == 0:
+        return {"samples": 0, "failures": 0}
+    rng = np.random.default_rng(seed)
+    weights = np.array([box.fraction for box in proved])
+    picks = rng.choice(len(proved), size=samples, p=weights / weights.sum())
+    starts = [tuple(float(v) for v in rng.uniform(proved[k].lo, proved[k].hi)) for k in picks]
+    from romanesco.envs import make
+
+    env = make(report.env)
+    rows = np.array([env.make_state(s) for s in starts])
+    trace = record_trace(report.tree, report.env, rows, report.horizon)
+    statuses = {
+        result.implementation: result.status for result in replay_trace(trace, ["ir", "gymnasium"])
+    }
+    formula = None if report.safe is None else parse_safe(report.safe, report.names)
+    failures = 0
+    for episode in trace.episodes:
+        ok = True
+        if report.goal:
+            ok = episode.terminated
+        else:
+            states = [episode.initial_state] + [step.state for step in episode.steps]
+            observations = env.observe(np.array(states))
+            spec = env.spec
+            extra = [k for k, n in enumerate(spec.features) if n not in spec.state_variables]
+            count = len(spec.state_variables)
+            assert formula is not None
+            for state, observed in zip(states, observations, strict=True):
+                values = tuple(state[:count]) + tuple(float(observed[k]) for k in extra)
+                ok = ok and safe_holds(formula, values)
+            ok = ok and not episode.terminated
+        if report.min_return is not None:
+            ok = ok and episode.final_return >= report.min_return
+        failures += not ok
+    return {"samples": samples, "failures": failures, "replay": statuses}
+
+
+def _summary_png(records: list[dict[str, object]]) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot
+
+    figure, axes = pyplot.subplots(figsize=(8, 0.5 + 0.45 * len(records)))
+    for k, record in enumerate(records):
+        left = 0.0
+        for verdict in ("proved", "refuted", "unknown"):
+            share = float(record[f"{verdict}_fraction"])  # type: ignore[arg-type]
+            axes.barh(
+                k, 100 * share, left=left, color=COLOURS[verdict], label=verdict if k == 0 else None
+            )
+            left += 100 * share
+    axes.set_yticks(range(len(records)), [str(r["row"]) for r in records])
+    axes.invert_yaxis()
+    axes.set_xlim(0, 100)
+    axes.set_xlabel("share of the start set (%)")
+    axes.legend(loc="lower right", fontsize=8)
+    figure.tight_layout()
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=120)
+    pyplot.close(figure)
+    return buffer.getvalue()
+
+
+def _text(records: list[dict[str, object]]) -> str:
+    lines = [
+        f"{'row':22} {'proved':>10} {'affine':>10} {'exhaust':>10} {'refuted':>10} {'unknown':>10}"
+        f" {'boxes':>6} {'wall s':>7} {'cpu s':>7} {'load':>5}  samples"
+    ]
+    for r in records:
+        lines.append(
+            f"{r['row']!s:22} {100 * r['proved_fraction']:9.5f}% {100 * r['proved_affine']:9.5f}%"  # type: ignore[operator]
+            f" {100 * r['proved_exhaustive']:9.5f}% {100 * r['refuted_fraction']:9.5f}%"  # type: ignore[operator]
+            f" {100 * r['unknown_fraction']:9.5f}% {r['boxes']!s:>6} {r['seconds']!s:>7}"  # type: ignore[operator]
+            f" {r['cpu_seconds']!s:>7} {r['load']!s:>5}  {r['soundness']}"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--budget", type=float, default=150.0, help="seconds (150)")
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--rows", help="comma-separated row names (default: all)")
+    parser.add_argument("--trees", type=Path, help="read ENV.json trees from here instead of synth")
+    parser.add_argument("--samples", type=int, default=200, help="soundness replays per row (200)")
+    parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every budget")
     args = parser.parse_args()
-    started = time.monotonic()
-    result = synthesise("MountainCarContinuous-v0")
-    synth_seconds = time.monotonic() - started
-    document = result.tree
-    assert isinstance(document, TreeDocument)
+    wanted = None if args.rows is None else set(args.rows.split(","))
     OUT.mkdir(parents=True, exist_ok=True)
-    write_tree(document, OUT / "tree.json")
-    report = check_reach(
-        document,
-        "MountainCarContinuous-v0",
-        (-0.6, 0.0),
-        (-0.4, 0.0),
-        goal=True,
-        budget=args.budget,
-    )
-    write_reach(report, OUT)
-    figures = {
-        "synth_seconds": round(synth_seconds, 1),
-        "reach_seconds": round(report.seconds, 1),
-        "budget_seconds": args.budget,
-        "proved_fraction": report.proved_fraction,
-        "boxes": len(report.boxes),
-    }
-    write_text_atomic(OUT / "figures.json", json.dumps(figures, indent=1) + "\n")
-    print(report.text(), end="")
-    print(json.dumps(figures))
+    summary_path = OUT / "summary.json"
+    previous = json.loads(summary_path.read_text(encoding="utf-8")) if summary_path.exists() else []
+    records = {str(r["row"]): r for r in previous}
+    for row in ROWS:
+        if wanted is not None and row.name not in wanted:
+            continue
+        record: dict[str, object] = {"row": row.name, "env": row.env, "tree_source": row.tree}
+        document = _tree(row, args.trees, record)
+        load, cpu, started = _load(), time.process_time(), time.monotonic()
+        report = check_reach(
+            document,
+            row.env,
+            row.lo,
+            row.hi,
+            goal=row.goal,
+            safe=row.safe,
+            horizon=row.horizon,
+            budget=row.budget * args.budget_scale,
+            min_return=row.min_return,
+        )
+        cpu = time.process_time() - cpu
+        write_reach(report, OUT / row.name)
+        record.update(
+            {
+                "box": {"lo": list(row.lo), "hi": list(row.hi)},
+                "property": report.property_text,
+                "proved_fraction": report.proved_fraction,
+                "proved_affine": report.share("proved", "affine"),
+                "proved_exhaustive": report.share("proved", "exhaustive"),
+                "refuted_fraction": report.share("refuted"),
+                "unknown_fraction": report.share("unknown"),
+                "boxes": len(report.boxes),
+                "counterexamples": len(
+                    {b.counterexample for b in report.boxes if b.counterexample}
+                ),
+                "seconds": round(time.monotonic() - started, 1),
+                "cpu_seconds": round(cpu, 1),
+                "budget_seconds": row.budget * args.budget_scale,
+                "load": round((load + _load()) / 2, 2),
+                "cpus": os.cpu_count(),
+            }
+        )
+        record["soundness"] = _sound(report, args.samples, seed=0)
+        records[row.name] = record
+        print(report.text(), end="")
+        print(json.dumps(record))
+        ordered = [records[r.name] for r in ROWS if r.name in records]
+        write_text_atomic(summary_path, json.dumps(ordered, indent=1) + "\n")
+        write_text_atomic(OUT / "summary.txt", _text(ordered))
+        write_bytes_atomic(OUT / "summary.png", _summary_png(ordered))
 
 
 if __name__ == "__main__":

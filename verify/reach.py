@@ -67,11 +67,11 @@ import numpy as np
 
 from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
-from romanesco.tree import Leaf, Node, TreeDocument
+from romanesco.tree import Leaf, Node, Split, TreeDocument
 
 from ._interval_affine import Affine, join, renormalise
 from .property import Formula
-from .reach_exhaust import lattice, lattice_size
+from .reach_exhaust import below32, codes32, float_count, lattice, lattice_size, values32
 from .reach_models import MODELS, Bounds, ReachModel, State
 from .reach_safe import parse_safe, safe_holds, safe_over
 
@@ -717,10 +717,14 @@ def _better(
     """The snapshot of ``frontier`` when it holds fewer float32 states than ``best``."""
     boxes = []
     size = 0
+    runs = problem.model.runs if problem.formula is None else None
     for state, low, _ in frontier:
         # Every column: after a step each is a float32 (MountainCar's flag is 1.0).
         ranges = tuple(x.bounds() for x in state)
-        size += lattice_size(ranges, "float32")
+        if runs is None:
+            size += lattice_size(ranges, "float32")
+        else:  # one run of the runs column per float point of the others
+            size += math.prod(float_count(*r, "float32") for i, r in enumerate(ranges) if i != runs)
         if size > most or (best is not None and size >= best.size):
             return best
         boxes.append((ranges, low))
@@ -755,6 +759,8 @@ def _exhaust(
         return f"all {len(points)} float64 initial states rolled out"
     if snapshot is None:
         return None
+    if problem.model.runs is not None and problem.formula is None:
+        return _roll_runs(problem, snapshot, most, deadline)
     for ranges_k, low in snapshot.boxes:
         states = lattice(ranges_k, "float32")
         why = _failures(
@@ -767,6 +773,122 @@ def _exhaust(
         if why is None or any(reason is not None for reason in why):
             return None
     return f"all {snapshot.size} float32 states reached after step {snapshot.step} rolled out"
+
+
+def _roll_runs(problem: _Problem, snapshot: _Snapshot, most: int, deadline: float) -> str | None:
+    """Roll out every float32 state of the snapshot as runs of the model's ``runs`` column.
+
+    A run is one float32 value of every other column and a range of
+    consecutive float32 values of the runs column (MountainCar: a position
+    and a velocity range). The tree's thresholds on that column cut the
+    runs, so that a run takes one action; the kernel steps both ends, and
+    since the step is monotone in the column for the others fixed, every
+    state of the run steps between the two results when those agree on the
+    other columns and on termination; a run whose ends disagree is halved
+    (by float32 codes) until they agree. The rewards of a run are one
+    float (they depend on the action and the goal flag only), added to the
+    run's least return as the kernel adds them. A description of the proof,
+    or None when some run may fail, there are more than ``most`` runs, or
+    the deadline passes.
+    """
+    env = problem.env
+    column = problem.model.runs
+    assert column is not None
+    name = env.spec.state_variables[column]
+    if name not in env.spec.features:
+        return None
+    feature = env.spec.features.index(name)
+    thresholds = sorted(
+        {
+            node.threshold
+            for node in problem.root.nodes()
+            if isinstance(node, Split) and node.feature == feature
+        }
+    )
+    rows, lows, highs, returns = [], [], [], []
+    for ranges, low in snapshot.boxes:
+        # The runs column is a placeholder here (1.0: one float, no second zero).
+        others = [(1.0, 1.0) if i == column else r for i, r in enumerate(ranges)]
+        values = lattice(others, "float32")
+        inner = np.array(ranges[column], dtype=np.float64)
+        codes = codes32(inner)
+        first, last = values32(codes)
+        if first < inner[0]:
+            first = values32(codes[:1] + 1)[0]
+        if last > inner[1]:
+            last = values32(codes[1:] - 1)[0]
+        if first > last:
+            continue
+        rows.append(values)
+        lows.append(np.full(len(values), first))
+        highs.append(np.full(len(values), last))
+        returns.append(np.full(len(values), low))
+    if not rows:
+        return "no state reached"
+    states = np.concatenate(rows)
+    low_v, high_v, ret = np.concatenate(lows), np.concatenate(highs), np.concatenate(returns)
+    total = len(states)
+    minimum = problem.min_return
+    for _ in range(snapshot.step, problem.horizon):
+        if len(states) == 0:
+            break
+        if len(states) > most or time.monotonic() > deadline:
+            return None
+        for threshold in thresholds:
+            t32 = below32(threshold)
+            cut = (low_v <= t32) & (high_v > t32)
+            if cut.any():
+                upper = values32(codes32(np.array([t32])) + 1)[0]
+                states = np.concatenate([states, states[cut]])
+                low_v = np.concatenate([low_v, np.full(int(cut.sum()), upper)])
+                high_v = np.concatenate([np.where(cut, t32, high_v), high_v[cut]])
+                ret = np.concatenate([ret, ret[cut]])
+        done_states, done_low, done_high, done_ret, done_flag = [], [], [], [], []
+        while len(states):
+            at_low, at_high = states.copy(), states.copy()
+            at_low[:, column], at_high[:, column] = low_v, high_v
+            actions = problem.root.act_batch(env.observe(at_low))
+            first_end, last_end = env.step(at_low, actions), env.step(at_high, actions)
+            fixed = np.ones(states.shape[1], dtype=np.bool_)
+            fixed[column] = False
+            agree = np.all(first_end.states[:, fixed] == last_end.states[:, fixed], axis=1)
+            agree &= first_end.terminated == last_end.terminated
+            agree |= low_v == high_v
+            if not np.all(first_end.rewards[agree] == last_end.rewards[agree]):
+                return None
+            done_states.append(first_end.states[agree])
+            done_low.append(first_end.states[agree, column])
+            done_high.append(last_end.states[agree, column])
+            done_ret.append(ret[agree] + first_end.rewards[agree])
+            done_flag.append(first_end.terminated[agree])
+            split = ~agree
+            codes_low, codes_high = codes32(low_v[split]), codes32(high_v[split])
+            middle = (codes_low + codes_high) // 2
+            states = np.concatenate([states[split], states[split]])
+            low_v = np.concatenate([low_v[split], values32(middle + 1)])
+            high_v = np.concatenate([values32(middle), high_v[split]])
+            ret = np.concatenate([ret[split], ret[split]])
+        states, low_v, high_v = (
+            np.concatenate(done_states),
+            np.concatenate(done_low),
+            np.concatenate(done_high),
+        )
+        ret, ended = np.concatenate(done_ret), np.concatenate(done_flag)
+        if np.any(high_v < low_v):
+            return None
+        if ended.any():
+            if problem.fails_on_termination:
+                return None
+            if minimum is not None and not np.all(ret[ended] >= minimum):
+                return None
+        states, low_v, high_v, ret = states[~ended], low_v[~ended], high_v[~ended], ret[~ended]
+    unfinished = len(states) > 0
+    if unfinished and (problem.goal or (minimum is not None and not np.all(ret >= minimum))):
+        return None
+    return (
+        f"all float32 states reached after step {snapshot.step} rolled out as {total} runs of "
+        f"{env.spec.state_variables[column]}"
+    )
 
 
 def _merged(sets: list[_Set], scales: tuple[float, ...], most: int) -> list[_Set]:

@@ -9,6 +9,16 @@ states of the box (or of the bounds of its reached sets after ``k`` steps)
 with :func:`lattice_size` and, when they are few enough, rolls each of
 :func:`lattice` out with the exact kernel: a proof by exhaustion.
 
+Tiny velocities make a float32 box hold billions of states (a valley
+bottom's velocities of ``1e-8`` hold ``1.7e9`` float32 values), but
+MountainCar's step is monotone in the velocity for a fixed position (every
+operation of it is, for the one action a velocity range takes), so a *run*
+of consecutive float32 velocities at one float32 position steps to a run:
+the kernel's values at the run's two ends bound every one in between.
+:mod:`romanesco.verify.reach` rolls such runs out exactly (see
+``_roll_runs``), one per float32 position, which enumerates every position
+and covers every velocity.
+
 The floats of a range are enumerated through their ordered integer codes
 (the bits of a non-negative float grow with its value; a negative float's
 code is minus its magnitude's), so a count is a subtraction and the values
@@ -33,7 +43,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["float_count", "float_values", "lattice", "lattice_size"]
+__all__ = [
+    "below32",
+    "codes32",
+    "float_count",
+    "float_values",
+    "lattice",
+    "lattice_size",
+    "values32",
+]
 
 _TYPES: dict[str, tuple[Any, Any]] = {
     "float32": (np.float32, np.int32),
@@ -101,3 +119,24 @@ def lattice(ranges: Sequence[tuple[float, float]], kind: str) -> np.ndarray:
     axes = [float_values(lo, hi, kind) for lo, hi in ranges]
     grid = np.meshgrid(*axes, indexing="ij")
     return np.stack([g.ravel() for g in grid], axis=1)
+
+
+def codes32(values: np.ndarray) -> np.ndarray:
+    """The ordered integer codes of float32 values (held as float64); both zeros give 0."""
+    bits = np.asarray(values, dtype=np.float64).astype(np.float32).view(np.int32).astype(np.int64)
+    return np.where(bits >= 0, bits, -(bits - np.iinfo(np.int32).min))
+
+
+def values32(codes: np.ndarray) -> np.ndarray:
+    """The float32 values (as float64) of ordered codes; code 0 is ``+0.0``."""
+    codes = np.asarray(codes, dtype=np.int64)
+    bits = np.where(codes >= 0, codes, np.iinfo(np.int32).min - codes)
+    return bits.astype(np.int32).view(np.float32).astype(np.float64)
+
+
+def below32(threshold: float) -> float:
+    """The greatest float32 ``<= threshold``."""
+    value = np.float32(threshold)
+    if float(value) > threshold:
+        value = np.nextafter(value, np.float32(-np.inf))
+    return float(value)

@@ -134,7 +134,11 @@ class ReachModel:
     kernel's initial returns of a state that does not and of one that does
     end the episode at once. ``float32_after_step`` says that every state
     after a step is a pair of float32 values (MountainCar's storage), which
-    makes the states of a bounded set finitely many.
+    makes the states of a bounded set finitely many. ``runs`` names the
+    state column in which the step is monotone for fixed other columns
+    (MountainCar's velocity: every operation of its step is monotone in it,
+    for one action), so that a run of consecutive floats of it steps to a
+    run bounded by the kernel's values at its ends; None when no column is.
     """
 
     step: Callable[[State, float], tuple[State, Tri]]
@@ -144,6 +148,7 @@ class ReachModel:
     reward: Callable[[State, float, State], tuple[Bounds, Bounds]]
     start_returns: tuple[float, float]
     float32_after_step: bool = False
+    runs: int | None = None
 
 
 def _never(state: State) -> Tri:
@@ -450,7 +455,7 @@ _CARTPOLE_SCALES = (_CP.x_threshold, 1.0, _CP.theta_threshold_radians, 1.0)
 
 MODELS: dict[str, ReachModel] = {
     "MountainCarContinuous-v0": ReachModel(
-        _mc_step, _mc_observe, _never, _MC_SCALES, _mc_reward, (0.0, 0.0), True
+        _mc_step, _mc_observe, _never, _MC_SCALES, _mc_reward, (0.0, 0.0), True, 1
     ),
     "broccoli/mcc": ReachModel(
         _bmc_step, _identity, _bmc_start, _BMC_SCALES, _bmc_reward, (0.0, _BMC.goal_reward)

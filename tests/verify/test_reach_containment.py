@@ -175,3 +175,42 @@ def test_the_start_returns_and_flags_are_the_kernels(env_id: str) -> None:
     for row, ret, flag in zip(states, returns, done, strict=True):
         assert ret == model.start_returns[1 if flag else 0]
         assert model.start([Affine.constant(float(v)) for v in row]) == bool(flag)
+
+
+def test_mountain_car_steps_monotone_in_the_velocity_at_a_fixed_position() -> None:
+    """What the float32 runs of the exhaustive proof rely on (``ReachModel.runs``).
+
+    For a float32 position and two float32 velocities ``v1 <= v2`` under one
+    action, the kernel's next position of ``v1`` is at most that of ``v2``,
+    and where the two next positions agree so are the next velocities and
+    the rewards ordered and equal; the walls, the speed limit and the goal
+    line included.
+    """
+    env = make("MountainCarContinuous-v0")
+    assert MODELS["MountainCarContinuous-v0"].runs == 1
+    p = env.params
+    rng = np.random.default_rng(3)
+    n = CASES
+    position = rng.uniform(p.min_position, p.max_position, n)
+    position[: n // 4] = p.min_position + rng.uniform(0, 0.005, n // 4)
+    position[n // 4 : n // 2] = p.goal_position + rng.uniform(-0.01, 0.01, n // 4)
+    scale = rng.choice([1e-9, 1e-6, 1e-3, 0.07], n)
+    first = rng.uniform(-1, 1, n) * scale
+    second = first + rng.uniform(0, 1, n) * scale
+    velocity = np.clip(np.stack([first, second]), -p.max_speed, p.max_speed)
+    velocity = velocity.astype(np.float32).astype(np.float64)
+    low, high = np.sort(velocity, axis=0)
+    actions = rng.uniform(-1.5, 1.5, n)
+    f32 = np.float32
+    states = [
+        np.stack([position.astype(f32).astype(float), v, np.ones(n)], axis=1) for v in (low, high)
+    ]
+    a, b = (env.step(s, actions) for s in states)
+    assert np.all(a.states[:, 0] <= b.states[:, 0])
+    same = a.states[:, 0] == b.states[:, 0]
+    assert same.sum() > n // 4
+    assert np.all(a.states[same, 1] <= b.states[same, 1])
+    ended = same & (a.terminated == b.terminated)
+    assert np.all(a.rewards[ended] == b.rewards[ended])
+    walls = same & (a.states[:, 0] == np.float32(p.min_position))
+    assert walls.sum() > 100
