@@ -98,8 +98,8 @@ ROWS = (
         90.0,
         900.0,
     ),
-    Row("mcc-exp2", "broccoli/mcc", "exp2", (-0.6, 0.0), (-0.4, 0.0), True, None, 999, 90.0, 300.0),
-    Row("mcc-exp3", "broccoli/mcc", "exp3", (-0.6, 0.0), (-0.4, 0.0), True, None, 999, 90.0, 300.0),
+    Row("mcc-exp2", "broccoli/mcc", "exp2", (-0.6, 0.0), (-0.4, 0.0), True, None, 999, 90.0, 120.0),
+    Row("mcc-exp3", "broccoli/mcc", "exp3", (-0.6, 0.0), (-0.4, 0.0), True, None, 999, 90.0, 120.0),
     Row(
         "cartpole-gym",
         "CartPoleContinuous-v1",
@@ -110,7 +110,7 @@ ROWS = (
         CP_SAFE,
         500,
         None,
-        300.0,
+        120.0,
     ),
     Row(
         "cartpole-veritree-a",
@@ -122,7 +122,7 @@ ROWS = (
         CP_SAFE,
         25,
         None,
-        300.0,
+        150.0,
     ),
     Row(
         "cartpole-veritree-b",
@@ -134,7 +134,7 @@ ROWS = (
         CP_SAFE,
         25,
         None,
-        300.0,
+        150.0,
     ),
     Row(
         "pendulum-upright",
@@ -144,9 +144,9 @@ ROWS = (
         (0.05, 0.05),
         False,
         "cos_theta >= 0.95",
-        200,
+        30,
         None,
-        300.0,
+        120.0,
     ),
 )
 
@@ -276,9 +276,6 @@ def main() -> None:
     args = parser.parse_args()
     wanted = None if args.rows is None else set(args.rows.split(","))
     OUT.mkdir(parents=True, exist_ok=True)
-    summary_path = OUT / "summary.json"
-    previous = json.loads(summary_path.read_text(encoding="utf-8")) if summary_path.exists() else []
-    records = {str(r["row"]): r for r in previous}
     for row in ROWS:
         if wanted is not None and row.name not in wanted:
             continue
@@ -319,11 +316,17 @@ def main() -> None:
             }
         )
         record["soundness"] = _sound(report, args.samples, seed=0)
-        records[row.name] = record
         print(report.text(), end="")
         print(json.dumps(record))
-        ordered = [records[r.name] for r in ROWS if r.name in records]
-        write_text_atomic(summary_path, json.dumps(ordered, indent=1) + "\n")
+        write_text_atomic(OUT / row.name / "record.json", json.dumps(record, indent=1) + "\n")
+        # The summary is rebuilt from every row's record, so runs of different rows
+        # (even at once) add up.
+        ordered = [
+            json.loads((OUT / r.name / "record.json").read_text(encoding="utf-8"))
+            for r in ROWS
+            if (OUT / r.name / "record.json").exists()
+        ]
+        write_text_atomic(OUT / "summary.json", json.dumps(ordered, indent=1) + "\n")
         write_text_atomic(OUT / "summary.txt", _text(ordered))
         write_bytes_atomic(OUT / "summary.png", _summary_png(ordered))
 

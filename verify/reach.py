@@ -845,6 +845,8 @@ def _roll_runs(problem: _Problem, snapshot: _Snapshot, most: int, deadline: floa
                 ret = np.concatenate([ret, ret[cut]])
         done_states, done_low, done_high, done_ret, done_flag = [], [], [], [], []
         while len(states):
+            if len(states) + sum(map(len, done_low)) > most or time.monotonic() > deadline:
+                return None  # a run that spreads over too many states: not worth it
             at_low, at_high = states.copy(), states.copy()
             at_low[:, column], at_high[:, column] = low_v, high_v
             actions = problem.root.act_batch(env.observe(at_low))
@@ -1075,10 +1077,14 @@ def start_box_warnings(env: Environment, lo: Sequence[float], hi: Sequence[float
     """Where an allowed initial box leaves the range the environment's grids and plots use."""
     spec = env.spec
     warnings = []
-    for name, a, b, limits in zip(spec.state_variables, lo, hi, state_ranges(env), strict=False):
-        if limits is not None or name not in spec.features:
+    same = len(spec.features) == len(spec.state_variables)
+    ranges = zip(spec.state_variables, lo, hi, state_ranges(env), strict=False)
+    for i, (name, a, b, limits) in enumerate(ranges):
+        # The feature observing the variable: of its name, or at its place (cart-pole).
+        feature = spec.features.index(name) if name in spec.features else i if same else None
+        if limits is not None or feature is None:
             continue
-        low, high = spec.ranges[spec.features.index(name)]
+        low, high = spec.ranges[feature]
         if a < low or b > high:
             warnings.append(
                 f"--box: {name} = {a!r}:{b!r} leaves [{low!r}, {high!r}], the range "

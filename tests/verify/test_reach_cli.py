@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -163,3 +167,103 @@ def test_a_missing_tree_file_is_named(tmp_path: Path, capsys: pytest.CaptureFixt
         ]
     )
     assert code == 2 and "none.json" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("box", "message"),
+    [
+        ("-inf:0,0:0", "--box: each range needs finite LO <= HI, got '-inf:0'"),
+        ("-0.5:inf,0:0", "--box: each range needs finite LO <= HI, got '-0.5:inf'"),
+        ("-NaN:0,0:0", "--box: each range needs finite LO <= HI"),
+        ("5:6,0:0", "--box: position must lie in [-1.2, 0.6] for MountainCarContinuous-v0"),
+        ("-0.5:-0.4,0:0.08", "--box: velocity must lie in [-0.07, 0.07]"),
+        ("-1.3:-1.2,0:0", "got -1.3:-1.2"),
+    ],
+)
+@pytest.mark.parametrize("joined", [False, True])
+def test_negative_infinite_and_out_of_range_boxes_are_refused_with_exit_2(
+    tree: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    box: str,
+    message: str,
+    joined: bool,
+) -> None:
+    out = tmp_path / "out"
+    given = [f"--box={box}"] if joined else ["--box", box]
+    code = main(
+        [
+            "verify",
+            "reach",
+            str(tree),
+            "--env",
+            "MountainCarContinuous-v0",
+            *given,
+            "--goal",
+            "--out",
+            str(out),
+        ]
+    )
+    assert code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_a_box_outside_the_observed_range_is_warned_about_and_verified(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    tree = tmp_path / "cartpole.json"
+    features = ("cart_position", "cart_velocity", "pole_angle", "pole_angular_velocity")
+    write_tree(TreeDocument(Split(3, 0.0, Leaf(-1.0), Leaf(1.0)), features), tree)
+    out = tmp_path / "out"
+    code = main(
+        [
+            "verify",
+            "reach",
+            str(tree),
+            "--env",
+            "CartPoleContinuous-v1",
+            "--box",
+            "5:5,0:0,0:0,0:0",
+            "--safe",
+            "x >= -10",
+            "--horizon",
+            "3",
+            "--out",
+            str(out),
+        ]
+    )
+    captured = capsys.readouterr()
+    assert "warning: --box: x = 5.0:5.0 leaves [-2.4, 2.4]" in captured.err
+    # Verified as given: x = 5 terminates (fails) at the first step.
+    assert code == 1 and "terminates (fails) at step 1" in captured.out
+    assert json.loads((out / "reach.json").read_text(encoding="utf-8"))["refuted_fraction"] == 1.0
+
+
+@pytest.mark.parametrize(("signal_number", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_ctrl_c_and_sigterm_exit_130_and_143_writing_the_partial_report(
+    tree: Path, tmp_path: Path, signal_number: int, code: int
+) -> None:
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "romanesco", "verify", "reach", str(tree)]
+    command += ["--env", "MountainCarContinuous-v0", "--box", "-0.6:-0.4,0:0", "--goal"]
+    command += ["--budget", "600", "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert process.stderr is not None
+        # The first line says the proof is under way: interrupt it there.
+        first = process.stderr.readline()
+        assert "proving over" in first
+        time.sleep(1.0)
+        process.send_signal(signal_number)
+        _, rest = process.communicate(timeout=300)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == code, rest
+    assert "Traceback" not in rest and "interrupted" in rest
+    data = json.loads((out / "reach.json").read_text(encoding="utf-8"))
+    assert data["interrupted"] is True
+    assert abs(sum(box["fraction"] for box in data["boxes"]) - 1.0) < 1e-12
+    assert any(box["reason"] == "interrupted" for box in data["boxes"])

@@ -163,6 +163,12 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
     if args.env in _reach_envs():
         for warning in start_box_warnings(make(args.env), lows, highs):
             print(f"romanesco verify reach: warning: {warning}", file=sys.stderr)
+    print(
+        f"romanesco verify reach: proving over {args.box} for at most {args.budget:g} s "
+        "(Ctrl-C stops it and writes what is decided)",
+        file=sys.stderr,
+        flush=True,
+    )
     report = check_reach(
         document,
         args.env,
