@@ -843,9 +843,14 @@ def _roll_runs(problem: _Problem, snapshot: _Snapshot, most: int, deadline: floa
                 low_v = np.concatenate([low_v, np.full(int(cut.sum()), upper)])
                 high_v = np.concatenate([np.where(cut, t32, high_v), high_v[cut]])
                 ret = np.concatenate([ret, ret[cut]])
-        done_states, done_low, done_high, done_ret, done_flag = [], [], [], [], []
+        done_states: list[np.ndarray] = []
+        done_low: list[np.ndarray] = []
+        done_high: list[np.ndarray] = []
+        done_ret: list[np.ndarray] = []
+        done_flag: list[np.ndarray] = []
         while len(states):
-            if len(states) + sum(map(len, done_low)) > most or time.monotonic() > deadline:
+            finished = sum(len(part) for part in done_low)
+            if len(states) + finished > most or time.monotonic() > deadline:
                 return None  # a run that spreads over too many states: not worth it
             at_low, at_high = states.copy(), states.copy()
             at_low[:, column], at_high[:, column] = low_v, high_v
