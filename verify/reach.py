@@ -59,7 +59,7 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -321,6 +321,7 @@ def check_reach(
     seed: int = 0,
     min_return: float | None = None,
     exhaust: int = 200_000,
+    on_start: Callable[[], None] | None = None,
 ) -> ReachReport:
     """Prove or refute, box by box, that the tree's rollouts from ``[lo, hi]`` satisfy the property.
 
@@ -356,6 +357,8 @@ def check_reach(
         Where the affine proof of a box stalls, roll out every float state
         of the box, or of its reached sets after some step, when there are
         at most this many (0: never).
+    on_start : callable, optional
+        Called once the arguments are checked, before the proof starts.
 
     A Ctrl-C (``KeyboardInterrupt``) stops the work: the boxes not decided
     yet are ``unknown`` and the report says ``interrupted``.
@@ -366,6 +369,8 @@ def check_reach(
             isinstance(value, bool) or not isinstance(value, int) or value < least
         ):
             raise SpecError(f"{name} must be a whole number >= {least}, got {value!r}")
+    if on_start is not None:
+        on_start()
     started = time.monotonic()
     search = _Search(problem, started + budget, np.random.default_rng(seed), max_boxes, exhaust)
     counter = itertools.count()

@@ -113,7 +113,7 @@ def test_a_refuted_box_exits_1_and_prints_the_counterexample(
             "--box: each range needs finite LO <= HI, got '1:0'",
         ),
         (
-            ["--env", "broccoli/mcc", "--box", "0:1,0:0", "--safe", "position >"],
+            ["--env", "broccoli/mcc", "--box", "0:0.5,0:0", "--safe", "position >"],
             "--safe: expected a feature name",
         ),
         (
@@ -121,7 +121,7 @@ def test_a_refuted_box_exits_1_and_prints_the_counterexample(
             "--budget must be a number of seconds > 0, got '-3'",
         ),
         (
-            ["--env", "broccoli/mcc", "--box", "0:1,0:0", "--goal", "--max-boxes", "0"],
+            ["--env", "broccoli/mcc", "--box", "0:0.5,0:0", "--goal", "--max-boxes", "0"],
             "--max-boxes must be a whole number >= 1, got 0",
         ),
         (
@@ -147,7 +147,8 @@ def test_bad_input_exits_2_naming_the_parameter_and_writes_nothing(
     except SystemExit as exit_:  # argparse's own errors
         code = exit_.code  # type: ignore[assignment]
     assert code == 2
-    assert message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err and "proving over" not in err
     assert not out.exists()
 
 

@@ -163,12 +163,6 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
     if args.env in _reach_envs():
         for warning in start_box_warnings(make(args.env), lows, highs):
             print(f"romanesco verify reach: warning: {warning}", file=sys.stderr)
-    print(
-        f"romanesco verify reach: proving over {args.box} for at most {args.budget:g} s "
-        "(Ctrl-C stops it and writes what is decided)",
-        file=sys.stderr,
-        flush=True,
-    )
     report = check_reach(
         document,
         args.env,
@@ -181,6 +175,12 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
         max_boxes=args.max_boxes,
         min_return=args.min_return,
         exhaust=args.exhaust,
+        on_start=lambda: print(
+            f"romanesco verify reach: proving over {args.box} for at most {args.budget:g} s "
+            "(Ctrl-C stops it and writes what is decided)",
+            file=sys.stderr,
+            flush=True,
+        ),
     )
     try:
         paths = write_reach(report, args.out)
