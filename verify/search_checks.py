@@ -34,7 +34,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from romanesco.envs import ENVIRONMENTS, Environment, make
-from romanesco.errors import SpecError
+from romanesco.errors import SearchCheckFailure, SpecError
 from romanesco.search import (
     ActionSet,
     PredicateGrid,
@@ -64,10 +64,6 @@ __all__ = [
 
 #: The naive search rolls out every tree: the largest space an instance may have.
 MAX_TREES = 6000
-
-
-class SearchCheckFailure(AssertionError):
-    """A search property failed on an instance; the message says which and how."""
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ import numpy as np
 
 from romanesco._atomic import write_text_atomic
 from romanesco.envs import Environment, make
-from romanesco.errors import RomanescoError, SpecError
+from romanesco.errors import RomanescoError, SpecError, TraceDigestError, TraceFormatError
 from romanesco.search import Result
 from romanesco.tree import TreeDocument
 
@@ -69,21 +69,6 @@ __all__ = [
 TRACE_FORMAT = "romanesco.trace/1"
 #: The version of the layout below ``format``; readers refuse others.
 TRACE_VERSION = 1
-
-
-class TraceFormatError(RomanescoError, ValueError):
-    """A file is not a well-formed ``romanesco.trace/1`` document.
-
-    The message names the file (when there is one) and the JSON path of the
-    offending value, for example ``$.episodes[0].steps[3].reward``.
-    """
-
-
-class TraceDigestError(RomanescoError):
-    """A trace's recorded digest is not the SHA-256 of its contents: it was altered.
-
-    The message names the file and both digests.
-    """
 
 
 @dataclass(frozen=True, slots=True)

@@ -2,12 +2,25 @@
 
 Every error is a :class:`RomanescoError`; the subclasses say which boundary
 refused the input. Messages name the parameter, what was expected and what
-arrived, for example ``depth must be >= 0, got -1``.
+arrived, for example ``depth must be >= 0, got -1``; the command line turns
+the parameter into the flag a user typed and exits with code 2.
 """
 
 from __future__ import annotations
 
-__all__ = ["ExportError", "RomanescoError", "SpecError", "TreeFormatError"]
+__all__ = [
+    "CheckpointFormatError",
+    "DocumentError",
+    "ExportError",
+    "MissingExtraError",
+    "ResultFormatError",
+    "RomanescoError",
+    "SearchCheckFailure",
+    "SpecError",
+    "TraceDigestError",
+    "TraceFormatError",
+    "TreeFormatError",
+]
 
 
 class RomanescoError(Exception):
@@ -22,11 +35,52 @@ class SpecError(RomanescoError, ValueError):
     """
 
 
-class TreeFormatError(RomanescoError, ValueError):
+class DocumentError(RomanescoError, ValueError):
+    """A JSON document romanesco reads is malformed; the subclasses say which kind.
+
+    The message names the file (when there is one) and the JSON path of the
+    offending value, for example ``result 'out/result.json': $.config.horizon:
+    must be an integer, got 1.5``.
+    """
+
+
+class TreeFormatError(DocumentError):
     """A tree document is not valid ``romanesco.tree/1``.
 
     The message starts with the JSON path of the offending node, for example
     ``$.root.le.threshold: must be a finite number, got NaN``.
+    """
+
+
+class ResultFormatError(DocumentError):
+    """A search result is not valid ``romanesco.result/1``, or contradicts itself.
+
+    Besides malformed values, a score that is not its returns' aggregate, a
+    goal flag that is not its per-state flags' conjunction, or a count of
+    returns that is not the count of initial states are refused.
+    """
+
+
+class CheckpointFormatError(DocumentError, SpecError):
+    """A checkpoint file is not valid ``romanesco.checkpoint/1`` or was altered.
+
+    It is also a :class:`SpecError`: resuming from it is a bad argument.
+    """
+
+
+class TraceFormatError(DocumentError):
+    """A file is not a well-formed ``romanesco.trace/1`` document.
+
+    The message names the file (when there is one) and the JSON path of the
+    offending value, for example ``$.episodes[0].steps[3].reward``.
+    """
+
+
+class TraceDigestError(RomanescoError):
+    """A trace's recorded digest is not the SHA-256 of its contents: it was altered.
+
+    The message names the file and both digests. It is a failed check (the
+    command line exits with 1), not bad input.
     """
 
 
@@ -37,4 +91,17 @@ class ExportError(RomanescoError, ValueError):
     the fixed-point range, say) and when an export reader meets text outside
     the subset the exporters write. The message names the value and where it
     is, for example ``line 12: unsupported statement 'while'``.
+    """
+
+
+class MissingExtraError(RomanescoError, ImportError):
+    """An optional dependency of romanesco is not installed; the message names the extra."""
+
+
+class SearchCheckFailure(RomanescoError):
+    """A property of the search failed on an instance; the message says which and how.
+
+    Raised by :mod:`romanesco.verify.search_checks` (pruned against naive,
+    monotonicity, determinism). It is a failed check, not bad input, and not
+    an :class:`AssertionError`, so running Python with ``-O`` changes nothing.
     """

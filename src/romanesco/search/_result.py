@@ -12,15 +12,26 @@ from typing import Any
 import numpy as np
 
 from romanesco._atomic import write_text_atomic
-from romanesco.errors import SpecError
+from romanesco._documents import Reader, check_format, load, show
+from romanesco.errors import DocumentError, ResultFormatError, RomanescoError, SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
+from romanesco.search._rollout import aggregate
 from romanesco.tree import TreeDocument, dumps_tree
 
 __all__ = ["RESULT_FORMAT", "Result", "SearchConfig", "SearchStats"]
 
 RESULT_FORMAT = "romanesco.result/1"
 AGGREGATES = ("min", "mean")
+_CONFIG_KEYS = (
+    "env", "grid", "actions", "initial_states", "horizon", "depth", "max_nodes", "prune",
+    "aggregate",
+)  # fmt: skip
+_RESULT_KEYS = (
+    "format", "version", "env", "config", "tree", "score", "goal", "returns", "reached_goal",
+    "proven_optimal", "stats",
+)  # fmt: skip
+_STATS_KEYS = ("trees_considered", "rollouts", "env_steps", "seconds")
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,24 +78,70 @@ class SearchConfig:
         }
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> SearchConfig:
-        grid = data["grid"]
-        actions = data["actions"]
+    def from_json(cls, data: object, reader: Reader | None = None, path: str = "$") -> SearchConfig:
+        """Read :meth:`to_json`'s output strictly; ``reader`` names the document in errors.
+
+        Raises
+        ------
+        ResultFormatError
+            (or ``reader``'s error) naming the JSON path of the first bad value.
+        """
+        reader = reader or Reader(ResultFormatError, "search config")
+        config = reader.fields(data, path, required=_CONFIG_KEYS)
+        grid = reader.fields(config["grid"], f"{path}.grid", required=("spec", "thresholds"))
+        thresholds = reader.array(grid["thresholds"], f"{path}.grid.thresholds")
+        actions = reader.fields(config["actions"], f"{path}.actions", required=("spec", "values"))
+        states = reader.fields(
+            config["initial_states"], f"{path}.initial_states", required=("spec", "states")
+        )
+        rows = reader.array(states["states"], f"{path}.initial_states.states", non_empty=True)
+        aggregate = reader.string(config["aggregate"], f"{path}.aggregate")
+        if aggregate not in AGGREGATES:
+            raise reader.fail(
+                f"{path}.aggregate", f"must be one of {AGGREGATES}, got {aggregate!r}"
+            )
+        parts: dict[str, Any] = {}
+        for key, make in (
+            (
+                "grid",
+                lambda: PredicateGrid(
+                    tuple(
+                        reader.numbers(values, f"{path}.grid.thresholds[{i}]")
+                        for i, values in enumerate(thresholds)
+                    ),
+                    spec=reader.optional_string(grid["spec"], f"{path}.grid.spec"),
+                ),
+            ),
+            (
+                "actions",
+                lambda: ActionSet(
+                    reader.numbers(actions["values"], f"{path}.actions.values"),
+                    spec=reader.optional_string(actions["spec"], f"{path}.actions.spec"),
+                ),
+            ),
+        ):
+            try:
+                parts[key] = make()
+            except SpecError as error:
+                if isinstance(error, DocumentError):
+                    raise
+                raise reader.fail(f"{path}.{key}", str(error)) from None
         return cls(
-            env=data["env"],
-            grid=PredicateGrid(
-                tuple(tuple(float(t) for t in f) for f in grid["thresholds"]), spec=grid["spec"]
-            ),
-            actions=ActionSet(tuple(float(a) for a in actions["values"]), spec=actions["spec"]),
+            env=reader.string(config["env"], f"{path}.env"),
+            grid=parts["grid"],
+            actions=parts["actions"],
             initial_states=tuple(
-                tuple(float(v) for v in s) for s in data["initial_states"]["states"]
+                reader.numbers(row, f"{path}.initial_states.states[{i}]")
+                for i, row in enumerate(rows)
             ),
-            initial_states_spec=data["initial_states"]["spec"],
-            horizon=int(data["horizon"]),
-            depth=int(data["depth"]),
-            max_nodes=int(data["max_nodes"]),
-            prune=bool(data["prune"]),
-            aggregate=data["aggregate"],
+            initial_states_spec=reader.optional_string(
+                states["spec"], f"{path}.initial_states.spec"
+            ),
+            horizon=reader.integer(config["horizon"], f"{path}.horizon", minimum=0),
+            depth=reader.integer(config["depth"], f"{path}.depth", minimum=0),
+            max_nodes=reader.integer(config["max_nodes"], f"{path}.max_nodes", minimum=0),
+            prune=reader.boolean(config["prune"], f"{path}.prune"),
+            aggregate=aggregate,
         )
 
 
@@ -151,35 +208,86 @@ class Result:
         return json.dumps(self.to_json(), indent=2, allow_nan=False)
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> Result:
-        if not isinstance(data, dict) or data.get("format") != RESULT_FORMAT:
-            found = data.get("format") if isinstance(data, dict) else type(data).__name__
-            raise SpecError(f"result must have format {RESULT_FORMAT!r}, got {found!r}")
-        stats = data["stats"]
-        discretiser = data.get("discretiser")
+    def from_json(cls, data: object, *, name: str = "result") -> Result:
+        """Read a ``romanesco.result/1`` document strictly; ``name`` starts every message.
+
+        Every key must be present with its type (no extra key), and the
+        document must agree with itself: one return and goal flag per
+        initial state, the score the aggregate of the returns, the goal flag
+        true exactly when every initial state reached the goal.
+
+        Raises
+        ------
+        ResultFormatError
+            Naming the JSON path of the first bad value.
+
+        Examples
+        --------
+        >>> Result.from_json({"format": "romanesco.result/1"})
+        Traceback (most recent call last):
+        ...
+        romanesco.errors.ResultFormatError: result: $: missing key 'version'
+        """
+        reader = Reader(ResultFormatError, name)
+        check_format(reader, data, RESULT_FORMAT)
+        document = reader.fields(data, "$", required=_RESULT_KEYS, optional=("discretiser",))
+        config = SearchConfig.from_json(document["config"], reader, "$.config")
+        env = reader.string(document["env"], "$.env")
+        if env != config.env:
+            raise reader.fail("$.env", f"must be the config's env {config.env!r}, got {env!r}")
+        try:
+            tree = TreeDocument.from_json(document["tree"])
+        except RomanescoError as error:
+            raise reader.fail("$.tree", str(error)) from None
+        n = len(config.initial_states)
+        returns = tuple(
+            reader.number_or_nonfinite(value, f"$.returns[{i}]")
+            for i, value in enumerate(_count(reader, document["returns"], "$.returns", n))
+        )
+        reached = tuple(
+            reader.boolean(value, f"$.reached_goal[{i}]")
+            for i, value in enumerate(_count(reader, document["reached_goal"], "$.reached_goal", n))
+        )
+        score = reader.number_or_nonfinite(document["score"], "$.score")
+        expected = aggregate(np.array(returns), config.aggregate == "mean")
+        if not (score == expected or (math.isnan(score) and math.isnan(expected))):
+            raise reader.fail(
+                "$.score",
+                f"must be the {config.aggregate} of the returns, {expected!r}, got {score!r}",
+            )
+        goal = reader.boolean(document["goal"], "$.goal")
+        if goal != all(reached):
+            raise reader.fail(
+                "$.goal",
+                f"must say whether every reached_goal is true ({all(reached)}), got {goal}",
+            )
+        stats = reader.fields(document["stats"], "$.stats", required=_STATS_KEYS)
+        discretiser = document.get("discretiser")
         if discretiser is not None and not isinstance(discretiser, dict):
-            raise SpecError(f"result discretiser must be an object, got {discretiser!r}")
+            raise reader.fail("$.discretiser", f"must be an object, got {show(discretiser)}")
         return cls(
-            config=SearchConfig.from_json(data["config"]),
-            tree=TreeDocument.from_json(data["tree"]),
-            score=_from_number(data["score"]),
-            goal=bool(data["goal"]),
-            returns=tuple(_from_number(r) for r in data["returns"]),
-            reached_goal=tuple(bool(g) for g in data["reached_goal"]),
-            proven_optimal=bool(data["proven_optimal"]),
+            config=config,
+            tree=tree,
+            score=score,
+            goal=goal,
+            returns=returns,
+            reached_goal=reached,
+            proven_optimal=reader.boolean(document["proven_optimal"], "$.proven_optimal"),
             stats=SearchStats(
-                int(stats["trees_considered"]),
-                int(stats["rollouts"]),
-                int(stats["env_steps"]),
-                float(stats["seconds"]),
+                reader.integer(stats["trees_considered"], "$.stats.trees_considered", minimum=0),
+                reader.integer(stats["rollouts"], "$.stats.rollouts", minimum=0),
+                reader.integer(stats["env_steps"], "$.stats.env_steps", minimum=0),
+                reader.number(stats["seconds"], "$.stats.seconds"),
             ),
-            version=str(data["version"]),
+            version=reader.string(document["version"], "$.version"),
             discretiser=discretiser,
         )
 
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> Result:
-        return cls.from_json(json.loads(Path(path).read_text(encoding="utf-8")))
+        """Read and check a ``result.json`` (see :meth:`from_json`); errors name the file."""
+        reader, data = load(path, RESULT_FORMAT, ResultFormatError, "result")
+        return cls.from_json(data, name=reader.name)
 
     def write(self, out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
         """Write ``result.json`` and ``tree.json`` into ``out_dir``, each atomically."""
@@ -196,5 +304,8 @@ def _number(value: float) -> float | str:
     return value if math.isfinite(value) else repr(value)
 
 
-def _from_number(value: float | str) -> float:
-    return float(value)
+def _count(reader: Reader, value: object, path: str, n: int) -> list[Any]:
+    items = reader.array(value, path)
+    if len(items) != n:
+        raise reader.fail(path, f"must hold one value per initial state ({n}), got {len(items)}")
+    return items

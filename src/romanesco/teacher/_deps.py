@@ -7,13 +7,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import ModuleType
 
-from romanesco.errors import RomanescoError
+from romanesco.errors import MissingExtraError
 
 __all__ = ["MissingExtraError", "one_torch_thread", "require"]
-
-
-class MissingExtraError(RomanescoError, ImportError):
-    """An optional dependency of romanesco is not installed; the message names the extra."""
 
 
 def require(module: str) -> ModuleType:
