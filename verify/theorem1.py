@@ -29,7 +29,6 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from romanesco.envs import make
@@ -85,19 +84,10 @@ class Theorem1Check:
 
 
 def read_theorem1(path: str) -> tuple[Result, dict[str, Any]]:
-    """Read a result JSON file and its ``discretiser`` record; SpecError naming the file."""
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as error:
-        raise SpecError(f"RESULT {path!r} cannot be read: {error.strerror}") from error
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise SpecError(f"RESULT {path!r} is not JSON: {error}") from error
-    try:
-        result = Result.from_json(data)
-    except (KeyError, TypeError, ValueError) as error:
-        raise SpecError(f"RESULT {path!r} is not a valid result: {error}") from error
-    discretiser = data.get("discretiser")
-    if not isinstance(discretiser, dict):
+    """Read a result JSON file and its ``discretiser`` record; errors name the file."""
+    result = Result.read(path)
+    discretiser = result.discretiser
+    if discretiser is None:
         raise SpecError(
             f"RESULT {path!r} has no Theorem 1 certificate: expected a 'discretiser' object "
             f"(written by the cheap-trees discretiser), got {discretiser!r}"

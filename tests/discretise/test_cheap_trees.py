@@ -11,7 +11,7 @@ import pytest
 import romanesco
 from romanesco.cli import main
 from romanesco.discretise import CheapTrees, resolve_discretiser, synthesise
-from romanesco.errors import SpecError
+from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Progress, Result, SearchInterrupted, resolve_config
 from romanesco.search import synthesise as search_synthesise
 from romanesco.tree import Leaf, Node, TreeDocument
@@ -120,7 +120,9 @@ def test_the_record_round_trips_through_the_result_json(result: Result) -> None:
     plain = search_synthesise("broccoli/mcc", actions="uniform:2", **SETTINGS)
     assert "discretiser" not in plain.to_json()
     assert Result.from_json(plain.to_json()).discretiser is None
-    with pytest.raises(SpecError, match=exactly("result discretiser must be an object, got [1]")):
+    with pytest.raises(
+        ResultFormatError, match=exactly("result: $.discretiser: must be an object, got [1]")
+    ):
         Result.from_json({**plain.to_json(), "discretiser": [1]})
 
 

@@ -211,7 +211,9 @@ def test_a_checkpoint_of_another_search_is_refused(tmp_path: Path) -> None:
     with pytest.raises(SpecError, match="resume: no checkpoint at"):
         Checkpoint.read(tmp_path / "nothing")
     (tmp_path / "checkpoint").write_text('{"format": "romanesco.result/1"}')
-    with pytest.raises(SpecError, match=r"checkpoint must have format 'romanesco\.checkpoint/1'"):
+    with pytest.raises(
+        SpecError, match=r"checkpoint '.*': \$\.format: must be 'romanesco\.checkpoint/1', got "
+    ):
         Checkpoint.read(tmp_path)
 
 

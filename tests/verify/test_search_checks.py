@@ -187,10 +187,12 @@ def test_command_refuses_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFix
     assert "argument --examples: must be an integer >= 1, got '0'" in capsys.readouterr().err
     missing = tmp_path / "missing.json"
     assert main(["verify", "search", "--config", str(missing)]) == 2
-    assert f"--config {str(missing)!r} cannot be read" in capsys.readouterr().err
+    assert f"--config: result {str(missing)!r} cannot be read" in capsys.readouterr().err
     (tmp_path / "tree.json").write_text('{"format": "romanesco.tree/1"}')
     assert main(["verify", "search", "--config", str(tmp_path / "tree.json")]) == 2
-    assert "is not a romanesco.result/1" in capsys.readouterr().err
+    assert "$.format: must be 'romanesco.result/1', got 'romanesco.tree/1'" in (
+        capsys.readouterr().err
+    )
 
 
 @pytest.mark.slow

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from romanesco.cli import main
-from romanesco.errors import SpecError
+from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Result, synthesise
 from romanesco.tree import Leaf
 from romanesco.verify import check_theorem1, read_theorem1
@@ -266,7 +266,9 @@ def test_command_exit_codes(
 def test_read_theorem1_names_a_file_that_is_not_json(tmp_path: Path) -> None:
     path = tmp_path / "result.json"
     path.write_text("{")
-    with pytest.raises(SpecError, match=f"^RESULT {str(path)!r} is not JSON: "):
+    with pytest.raises(
+        ResultFormatError, match=f"^result {str(path)!r}: \\$: must be JSON text, got a syntax "
+    ):
         read_theorem1(str(path))
 
 

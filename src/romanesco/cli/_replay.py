@@ -92,10 +92,7 @@ def _trace(args: argparse.Namespace) -> Trace:
                     f"{flag} applies only to a bare tree: the result {path!r} supplies it, "
                     f"got {flag} {value}"
                 )
-        try:
-            result = Result.from_json(document)
-        except (KeyError, TypeError, ValueError) as error:
-            raise SpecError(f"TREE_OR_RESULT {path!r} is not a valid result: {error}") from None
+        result = Result.from_json(document, name=f"result {path!r}")
         return _flagged(lambda: trace_of_result(result))
     tree = load_tree(path)  # names the file and the node when it is not a tree either
     if args.env is None:

@@ -1,7 +1,8 @@
-"""``romanesco verify``: checks of what romanesco claims; ``verify exports`` for now.
+"""``romanesco verify``: checks of what romanesco claims.
 
 Each check is a subcommand of ``verify`` (``register`` adds them in
-``SUBCOMMANDS``), so later checks join the same group.
+``SUBCOMMANDS``): ``exports``, ``replay``, ``result``, ``search``,
+``theorem1``, ``property`` and ``reach``.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from romanesco.cli._export import c_type_argument, load_tree
 from romanesco.cli._verify_checks import register_property, register_search, register_theorem1
 from romanesco.cli._verify_reach import register_reach
 from romanesco.cli._verify_replay import register_replay
+from romanesco.cli._verify_result import register_result
 from romanesco.errors import SpecError
 from romanesco.verify import VERIFIABLE_TARGETS, ExportCheck, check_export, check_exports
 
@@ -69,6 +71,7 @@ def _register_exports(checks: Any) -> None:
 SUBCOMMANDS = (
     _register_exports,
     register_replay,
+    register_result,
     register_search,
     register_theorem1,
     register_property,

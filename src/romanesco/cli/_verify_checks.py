@@ -8,7 +8,7 @@ from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import load_tree
-from romanesco.errors import SpecError
+from romanesco.errors import ResultFormatError
 from romanesco.search import Result
 from romanesco.verify import check_property, check_search, check_theorem1, read_theorem1
 
@@ -65,12 +65,8 @@ def run_search(args: argparse.Namespace) -> int:
     if args.config is not None:
         try:
             config = Result.read(args.config).config
-        except OSError as error:
-            raise SpecError(f"--config {args.config!r} cannot be read: {error.strerror}") from error
-        except (KeyError, TypeError, ValueError) as error:
-            raise SpecError(
-                f"--config {args.config!r} is not a romanesco.result/1: {error}"
-            ) from error
+        except ResultFormatError as error:
+            raise ResultFormatError(f"--config: {error}") from None
     report = check_search(examples=args.examples, seed=args.seed, config=config)
     source = (
         "drawn over every environment"

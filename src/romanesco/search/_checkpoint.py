@@ -28,7 +28,8 @@ from typing import Any
 
 from romanesco import __version__
 from romanesco._atomic import write_text_atomic
-from romanesco.errors import SpecError
+from romanesco._documents import Reader, check_format, load
+from romanesco.errors import CheckpointFormatError, SpecError
 from romanesco.search._problem import Found, Position
 from romanesco.search._result import SearchConfig
 
@@ -43,6 +44,7 @@ __all__ = [
 CHECKPOINT_FORMAT = "romanesco.checkpoint/1"
 #: The checkpoint's file name in the output directory.
 CHECKPOINT_NAME = "checkpoint"
+_KEYS = ("format", "version", "config_digest", "config", "next", "best", "stats")
 
 
 def config_digest(config: SearchConfig) -> str:
@@ -104,52 +106,84 @@ class Checkpoint:
         }
 
     @classmethod
-    def from_json(cls, data: Any) -> Checkpoint:
-        if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
-            found = data.get("format") if isinstance(data, dict) else type(data).__name__
-            raise SpecError(f"checkpoint must have format {CHECKPOINT_FORMAT!r}, got {found!r}")
-        try:
-            config = SearchConfig.from_json(data["config"])
-            if config_digest(config) != data["config_digest"]:
-                raise SpecError("checkpoint config_digest does not match its config")
-            best = data["best"]
-            key = data["next"]["block_key"]
-            stats = data["stats"]
-            return cls(
-                config=config,
-                position=Position(int(data["next"]["block"]), int(data["next"]["code"])),
-                block_key=None if key is None else tuple(tuple(int(v) for v in k) for k in key),  # type: ignore[arg-type]
-                found=None
-                if best is None
-                else Found(
-                    bool(best["goal"]),
-                    float.fromhex(best["score"]),
-                    int(best["block"]),
-                    tuple(int(c) for c in best["codes"]),
-                ),
-                trees=int(stats["trees_considered"]),
-                rollouts=int(stats["rollouts"]),
-                steps=int(stats["env_steps"]),
-                seconds=float(stats["seconds"]),
+    def from_json(cls, data: Any, *, name: str = "checkpoint") -> Checkpoint:
+        """Read :meth:`to_json`'s output strictly; ``name`` starts every message.
+
+        Raises
+        ------
+        CheckpointFormatError
+            Naming the JSON path of the first bad value, or the config digest
+            that does not match.
+        """
+        reader = Reader(CheckpointFormatError, name)
+        check_format(reader, data, CHECKPOINT_FORMAT)
+        document = reader.fields(data, "$", required=_KEYS)
+        config = SearchConfig.from_json(document["config"], reader, "$.config")
+        digest = reader.string(document["config_digest"], "$.config_digest")
+        if config_digest(config) != digest:
+            raise reader.fail("$.config_digest", "does not match its config (the file was edited)")
+        following = reader.fields(
+            document["next"], "$.next", required=("block", "code", "block_key")
+        )
+        key = following["block_key"]
+        if key is not None:
+            parts = reader.array(key, "$.next.block_key")
+            if len(parts) != 3:
+                raise reader.fail("$.next.block_key", f"must hold 3 lists, got {len(parts)}")
+            key = tuple(
+                tuple(
+                    reader.integer(v, f"$.next.block_key[{i}][{j}]")
+                    for j, v in enumerate(reader.array(part, f"$.next.block_key[{i}]"))
+                )
+                for i, part in enumerate(parts)
             )
-        except (KeyError, TypeError, ValueError) as error:
-            if isinstance(error, SpecError):
-                raise
-            raise SpecError(f"checkpoint is malformed: {error!r}") from None
+        best = document["best"]
+        found = None
+        if best is not None:
+            best = reader.fields(best, "$.best", required=("goal", "score", "block", "codes"))
+            text = reader.string(best["score"], "$.best.score")
+            try:
+                score = float.fromhex(text)
+            except (ValueError, OverflowError):
+                raise reader.fail(
+                    "$.best.score", f"must be a float.hex() string, got {text!r}"
+                ) from None
+            found = Found(
+                reader.boolean(best["goal"], "$.best.goal"),
+                score,
+                reader.integer(best["block"], "$.best.block", minimum=0),
+                tuple(
+                    reader.integer(c, f"$.best.codes[{i}]", minimum=0)
+                    for i, c in enumerate(reader.array(best["codes"], "$.best.codes"))
+                ),
+            )
+        stats = reader.fields(
+            document["stats"],
+            "$.stats",
+            required=("trees_considered", "rollouts", "env_steps", "seconds"),
+        )
+        return cls(
+            config=config,
+            position=Position(
+                reader.integer(following["block"], "$.next.block", minimum=0),
+                reader.integer(following["code"], "$.next.code", minimum=0),
+            ),
+            block_key=key,  # type: ignore[arg-type]
+            found=found,
+            trees=reader.integer(stats["trees_considered"], "$.stats.trees_considered", minimum=0),
+            rollouts=reader.integer(stats["rollouts"], "$.stats.rollouts", minimum=0),
+            steps=reader.integer(stats["env_steps"], "$.stats.env_steps", minimum=0),
+            seconds=reader.number(stats["seconds"], "$.stats.seconds"),
+        )
 
     @classmethod
     def read(cls, out_dir: str | os.PathLike[str]) -> Checkpoint:
         """The checkpoint in ``out_dir``; SpecError naming the path if there is none."""
         path = Path(out_dir) / CHECKPOINT_NAME
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise SpecError(f"resume: no checkpoint at {str(path)!r}") from None
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as error:
-            raise SpecError(f"resume: {str(path)!r} is not JSON: {error}") from None
-        return cls.from_json(data)
+        if not path.exists():
+            raise SpecError(f"resume: no checkpoint at {str(path)!r}")
+        reader, data = load(path, CHECKPOINT_FORMAT, CheckpointFormatError, "resume: checkpoint")
+        return cls.from_json(data, name=reader.name)
 
     def require_config(self, config: SearchConfig) -> None:
         """SpecError unless ``config`` is the search this checkpoint belongs to."""
