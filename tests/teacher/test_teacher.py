@@ -163,7 +163,7 @@ def test_the_train_command_writes_a_loadable_teacher(
     [
         (["--env", "Nope", "--out", "x.pt"], "--env must be one of"),
         (["--env", "Pendulum-v1", "--out", "x.zip"], "--out must be a .pt file"),
-        (["--env", "Pendulum-v1", "--out", "no/such/dir/x.pt"], "--out must be a .pt file"),
+        (["--env", "Pendulum-v1", "--out", "no/such/dir/x.pt"], "cannot be written: no such"),
         (["--env", "Pendulum-v1", "--out", "x.pt", "--timesteps", "0"], "--timesteps must be >= 1"),
         (["--env", "Pendulum-v1", "--out", "x.pt", "--timesteps", "ten"], "--timesteps must be a"),
     ],

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco.cli._out import lock_directory, prepare_directory
 from romanesco.cli._synth import ProgressBar
 from romanesco.errors import SpecError
 from romanesco.experiments import EXPERIMENTS, Hooks, run_experiment
@@ -69,8 +70,16 @@ def _seconds(text: str) -> float:
 
 def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else Path(DEFAULT_OUT) / args.name
-    if out.exists() and not out.is_dir():
-        return _usage(f"--out must be a directory, got {str(out)!r}")
+    try:
+        prepare_directory(out, "--out")
+        with lock_directory(out, "--out", f"experiment {args.name}"):
+            return _run(args, out)
+    except SpecError as error:
+        return _usage(str(error))
+
+
+def _run(args: argparse.Namespace, out: Path) -> int:
+    """Run the experiment and write its files (with ``out`` locked)."""
     bar = None if args.quiet else ProgressBar(sys.stderr)
     hooks = Hooks() if bar is None else Hooks(progress=bar, stage=_stage(bar))
     try:

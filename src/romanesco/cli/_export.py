@@ -9,6 +9,7 @@ from typing import Any
 
 from romanesco._atomic import write_bytes_atomic
 from romanesco.cli._common import EXIT_OK
+from romanesco.cli._out import check_output_file
 from romanesco.errors import SpecError
 from romanesco.exporters import EXPORTERS, check_name, export, parse_c_type
 from romanesco.tree import TreeDocument, read_tree
@@ -72,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
     target = EXPORTERS[args.to]
     if target.binary and args.output is None:
         raise SpecError(f"--to {args.to} writes binary data: give -o FILE")
-    if args.output is not None and not Path(args.output).parent.is_dir():
-        raise SpecError(f"-o {args.output!r}: no such directory")
+    if args.output is not None:
+        check_output_file(Path(args.output), "-o")
     document = load_tree(args.tree)
     artifact = export(document, args.to, name=args.name, c_type=args.c_type)
     data = artifact if isinstance(artifact, bytes) else artifact.encode("utf-8")

@@ -17,6 +17,7 @@ from typing import Any
 
 from romanesco.cli._common import EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
+from romanesco.cli._out import check_output_file
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import RESULT_FORMAT, Result
 from romanesco.verify import Trace, record_trace, trace_of_result
@@ -55,8 +56,7 @@ def register(commands: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     output = Path(args.output)
-    if not output.parent.is_dir():
-        raise SpecError(f"-o {args.output!r}: no such directory")
+    check_output_file(output, "-o")
     trace = _trace(args)
     try:
         trace.write(output)

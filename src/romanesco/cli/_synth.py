@@ -26,8 +26,9 @@ from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
-from romanesco.discretise import DISCRETISERS, StaticDiscretiser, resolve_discretiser
-from romanesco.envs import make
+from romanesco.cli._out import check_checkpoint, lock_directory, prepare_directory, remove_stale
+from romanesco.discretise import DISCRETISERS, Discretiser, StaticDiscretiser, resolve_discretiser
+from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
 from romanesco.search import (
     EXECUTORS,
@@ -36,6 +37,7 @@ from romanesco.search import (
     CheckpointWriter,
     Progress,
     Result,
+    SearchConfig,
     SearchInterrupted,
     resolve_config,
     search_naive,
@@ -120,6 +122,10 @@ def register(commands: Any) -> None:
         "--resume", default=None, metavar="OUT",
         help="continue the search checkpointed in OUT (same settings), writing to OUT",
     )  # fmt: skip
+    parser.add_argument(
+        "--force", action="store_true",
+        help="replace the checkpoint of another search in OUT (default: refuse)",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print the result JSON to stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -167,6 +173,27 @@ def run(args: argparse.Namespace) -> int:
             resume.require_config(config)
         except SpecError as error:
             return _usage(str(error).replace("resume:", "--resume:", 1))
+    try:
+        prepare_directory(out, "--out")
+        lock = lock_directory(out, "--out", "synth")
+        with lock:
+            if args.checkpoint_every > 0 and not staged and resume is None:
+                check_checkpoint(out, CHECKPOINT_NAME, config, force=args.force)
+            return _search(args, env, config, discretiser, out, staged, resume)
+    except SpecError as error:
+        return _usage(str(error))
+
+
+def _search(
+    args: argparse.Namespace,
+    env: Environment,
+    config: SearchConfig,
+    discretiser: Discretiser,
+    out: Path,
+    staged: bool,
+    resume: Checkpoint | None,
+) -> int:
+    """Search, write the result, check it (``run``'s second half, with ``out`` locked)."""
     writer = None
     if args.checkpoint_every > 0 and not staged:
         writer = CheckpointWriter(out, args.checkpoint_every)
@@ -239,6 +266,8 @@ def seconds(flag: str) -> Callable[[str], float]:
 
 
 def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
+    # An earlier run's trace and report describe another tree: never leave them beside this one.
+    remove_stale(out, ("trace.json", "verify-report.json"))
     result_path, tree_path = result.write(out)
     if args.json:
         print(json.dumps(result.to_json(), indent=2))

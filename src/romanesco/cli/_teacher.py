@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.cli._out import check_output_file
 from romanesco.envs import make
 from romanesco.errors import SpecError
 
@@ -49,12 +50,16 @@ def run_train(args: argparse.Namespace) -> int:
         print(f"romanesco teacher: error: --env {str(error)[len('env ') :]}", file=sys.stderr)
         return EXIT_USAGE
     out = Path(args.out)
-    if out.suffix != ".pt" or not out.parent.is_dir():
+    if out.suffix != ".pt":
         print(
-            f"romanesco teacher: error: --out must be a .pt file in an existing directory, "
-            f"got {args.out!r}",
-            file=sys.stderr,
+            f"romanesco teacher: error: --out must be a .pt file, got {args.out!r}", file=sys.stderr
         )
+        return EXIT_USAGE
+    try:
+        for path in (out, out.with_suffix(".json")):
+            check_output_file(path, "--out")
+    except SpecError as error:
+        print(f"romanesco teacher: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     if args.timesteps == 0:
         print("romanesco teacher: error: --timesteps must be >= 1, got '0'", file=sys.stderr)

@@ -168,7 +168,7 @@ class Checkpoint:
                 reader.integer(following["block"], "$.next.block", minimum=0),
                 reader.integer(following["code"], "$.next.code", minimum=0),
             ),
-            block_key=key,  # type: ignore[arg-type]
+            block_key=key,
             found=found,
             trees=reader.integer(stats["trees_considered"], "$.stats.trees_considered", minimum=0),
             rollouts=reader.integer(stats["rollouts"], "$.stats.rollouts", minimum=0),
