@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
+from romanesco.cli._budget import check_size
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.cli._out import check_checkpoint, lock_directory, prepare_directory, remove_stale
 from romanesco.discretise import DISCRETISERS, Discretiser, StaticDiscretiser, resolve_discretiser
@@ -139,6 +140,12 @@ def run(args: argparse.Namespace) -> int:
     try:
         environment = make(args.env)
         discretiser = resolve_discretiser(args.actions)
+        budget = check_size(
+            environment.spec, grid=args.grid, actions=args.actions, depth=args.depth,
+            static=isinstance(discretiser, StaticDiscretiser), max_nodes=args.max_nodes,
+        )  # fmt: skip
+        if budget is not None and not args.quiet:
+            print(budget.describe(), file=sys.stderr)
         if not isinstance(discretiser, StaticDiscretiser):
             # A searching discretiser (cheap-trees, td3, critic) replaces this stand-in.
             actions = ActionSet.of([environment.spec.action_high], environment.spec)
