@@ -1,8 +1,9 @@
 """The ``romanesco`` command line.
 
 Exit codes: 0 success, 1 a check failed, 2 bad usage or bad input, 130
-interrupted. Library code never prints; the commands do. Each command is a
-module with a ``register(subparsers)`` function that sets ``run``.
+interrupted (Ctrl-C), 143 terminated (SIGTERM). Library code never prints;
+the commands do. Each command is a module with a ``register(subparsers)``
+function that sets ``run``.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from collections.abc import Sequence
 
 from romanesco import __version__
 from romanesco.cli import _envs, _experiment, _export, _replay, _synth, _teacher, _verify
-from romanesco.cli._common import EXIT_OK, EXIT_USAGE
+from romanesco.cli._common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco.cli._signals import handling_sigterm, interrupted_code
 from romanesco.errors import RomanescoError
 
 __all__ = ["main"]
@@ -42,7 +44,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     try:
-        code: int = args.run(args)
+        with handling_sigterm():
+            code: int = args.run(args)
+    except KeyboardInterrupt:
+        # Commands that can keep something catch it themselves; here nothing is left to keep.
+        print(f"romanesco {args.command}: interrupted", file=sys.stderr)
+        return interrupted_code()
     except RomanescoError as error:
         print(f"romanesco {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -50,4 +57,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The reader went away (romanesco ... | head): stop quietly, as other tools do.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
-    return code
+    return interrupted_code() if code == EXIT_INTERRUPTED else code

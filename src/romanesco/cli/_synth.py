@@ -241,7 +241,15 @@ def _search(
         (out / CHECKPOINT_NAME).unlink(missing_ok=True)
     if args.no_verify:
         return EXIT_OK
-    return _self_check(result, out, sys.stderr if args.json else sys.stdout)
+    try:
+        return _self_check(result, out, sys.stderr if args.json else sys.stdout)
+    except KeyboardInterrupt:
+        print(
+            f"romanesco synth: interrupted during the self-check; {out / 'result.json'} is "
+            "written, its check is not (romanesco verify result checks it)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
 
 
 def _usage(message: str) -> int:

@@ -1,0 +1,135 @@
+"""Ctrl-C and SIGTERM end every command cleanly: exit 130 or 143, what can be kept kept."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from romanesco.cli import _synth, _verify_checks, main
+
+SMALL = [
+    "synth", "--env", "broccoli/mcc", "--depth", "1", "--actions", "uniform:2",
+    "--grid", "count:3", "--initial-states", "list:-0.5,0", "--quiet",
+]  # fmt: skip
+ENV = {**os.environ, "PYTHONUNBUFFERED": "1"}
+
+
+def _interrupt(*args: Any, **kwargs: Any) -> None:
+    raise KeyboardInterrupt
+
+
+def _terminate(*args: Any, **kwargs: Any) -> None:
+    os.kill(os.getpid(), signal.SIGTERM)
+    raise AssertionError("SIGTERM raised nothing")
+
+
+def test_ctrl_c_during_start_up_exits_130_without_a_traceback(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(_synth, "make", _interrupt)
+    assert main(SMALL) == 130
+    assert capsys.readouterr().err == "romanesco synth: interrupted\n"
+
+
+def test_sigterm_during_start_up_exits_143(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(_synth, "make", _terminate)
+    assert main(SMALL) == 143
+    assert capsys.readouterr().err == "romanesco synth: interrupted\n"
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_ctrl_c_in_the_self_check_keeps_the_result(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(_synth, "self_check", _interrupt)
+    out = tmp_path / "out"
+    assert main([*SMALL, "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert f"interrupted during the self-check; {out / 'result.json'} is written, its check" in err
+    assert (out / "result.json").exists() and not (out / "verify-report.json").exists()
+    assert main(["verify", "result", str(out / "result.json")]) == 0
+
+
+def test_ctrl_c_in_verify_search_exits_130_not_1(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(_verify_checks, "check_search", _interrupt)
+    assert main(["verify", "search", "--examples", "3"]) == 130
+    assert capsys.readouterr().err == "romanesco verify: interrupted\n"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("sent", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_verify_search_interrupted_for_real_ends_cleanly(sent: signal.Signals, code: int) -> None:
+    command = [sys.executable, "-m", "romanesco", "verify", "search", "--examples", "100000"]
+    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=ENV) as process:
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.send_signal(sent)
+        assert process.stderr is not None
+        err = process.stderr.read()
+        assert process.wait(timeout=60) == code, err
+    assert "Traceback" not in err and err.endswith("romanesco verify: interrupted\n")
+
+
+def _trees_counted(line: str) -> int:
+    """The trees a progress line counts, or -1 for another line."""
+    before, trees, _ = line.partition(" trees (of at most")
+    if not trees:
+        return -1
+    return int(before.rsplit(" ", 1)[-1].replace(",", ""))
+
+
+@pytest.mark.slow
+def test_sigterm_in_a_sharded_search_writes_the_best_tree_and_a_checkpoint(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    command = [
+        sys.executable, "-m", "romanesco", "synth", "--env", "broccoli/mcc",
+        "--actions", "uniform:9", "--grid", "increment:0.1,0.014", "--workers", "2",
+        "--initial-states", "list:-0.5,0", "--checkpoint-every", "1", "--out", str(out),
+    ]  # fmt: skip
+    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=ENV) as process:
+        assert process.stderr is not None
+        lines: list[str] = []
+        while not (lines and _trees_counted(lines[-1]) > 0):
+            lines.append(process.stderr.readline())
+            assert lines[-1], f"synth ended before reporting progress: {lines}"
+        process.send_signal(signal.SIGTERM)
+        rest = process.stderr.read()
+        code = process.wait(timeout=60)
+    assert code == 143, rest
+    assert "Traceback" not in rest and "leaked" not in rest
+    assert "interrupted; wrote the best tree so far" in rest
+    assert json.loads((out / "result.json").read_text())["proven_optimal"] is False
+    assert (out / "checkpoint").exists()
+
+
+@pytest.mark.slow
+def test_sigterm_in_a_td3_search_ends_cleanly(tmp_path: Path) -> None:
+    command = [
+        sys.executable, "-m", "romanesco", "synth", "--env", "CartPoleContinuous-v1",
+        "--actions", "td3:sets=2,mean_tol=0.1", "--depth", "1", "--grid", "count:3",
+        "--initial-states", "gym-seeds:0-1", "--horizon", "100", "--out", str(tmp_path / "out"),
+    ]  # fmt: skip
+    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=ENV) as process:
+        assert process.stderr is not None
+        lines: list[str] = []
+        while not (lines and lines[-1].startswith("set 1/2")):
+            lines.append(process.stderr.readline())
+            assert lines[-1], f"synth ended before its first set: {lines}"
+        process.send_signal(signal.SIGTERM)
+        rest = process.stderr.read()
+        code = process.wait(timeout=60)
+    assert code == 143, rest
+    assert "Traceback" not in rest and "leaked" not in rest
+    assert "romanesco synth: " in rest and "interrupted" in rest
