@@ -9,6 +9,11 @@ The language, lowest precedence first::
     comparison := operand ("<" | "<=" | ">" | ">=" | "==" | "!=") operand
     operand    := feature name | "action" | decimal literal
 
+Parentheses, ``not`` and ``->`` nest at most :data:`MAX_NESTING` levels
+deep (each counts one); a longer ``and`` or ``or`` chain is fine, at any
+length. Deeper expressions are refused with the column where the limit
+is passed, never a :class:`RecursionError`.
+
 A decimal literal (``-0.07``, ``1e-3``) is the exact decimal it spells (a
 :class:`fractions.Fraction` of the text, never a rounded float), and every
 comparison is exact: a float64 feature ``x`` and a decimal ``c`` compare as
@@ -63,6 +68,8 @@ __all__ = [
 ]
 
 COMPARISONS = ("<", "<=", ">", ">=", "==", "!=")
+#: How deep parentheses, ``not`` and ``->`` may nest in one expression.
+MAX_NESTING = 100
 _KEYWORDS = ("and", "or", "not", "action")
 _TOKEN = re.compile(
     r"(?P<space>\s+)"
@@ -138,7 +145,7 @@ class _Token:
 
 def _error(expression: str, column: int, message: str) -> SpecError:
     return SpecError(
-        f"--assert: {message} at column {column + 1}\n  {expression}\n  {' ' * column}^"
+        f"expression: {message} at column {column + 1}\n  {expression}\n  {' ' * column}^"
     )
 
 
@@ -164,6 +171,7 @@ class _Parser:
         self.features = {name: index for index, name in enumerate(features)}
         self.tokens = _tokens(expression)
         self.position = 0
+        self.nesting = 0
 
     def peek(self) -> _Token:
         return self.tokens[self.position]
@@ -183,38 +191,57 @@ class _Parser:
             raise self.fail(self.peek(), "'and', 'or', '->' or the end")
         return formula
 
+    def nest(self, token: _Token) -> None:
+        """One level deeper (a parenthesis, 'not' or '->'); refused past MAX_NESTING."""
+        self.nesting += 1
+        if self.nesting > MAX_NESTING:
+            raise _error(
+                self.expression,
+                token.column,
+                f"nesting deeper than {MAX_NESTING} levels (each parenthesis, 'not' and '->' "
+                "counts one)",
+            )
+
     def formula(self) -> Formula:
-        premise = self.disjunct()
-        if self.peek().text == "->":
-            self.take()
-            return Implies(premise, self.formula())
-        return premise
+        # a -> b -> c is a -> (b -> c): a loop, then a fold from the right.
+        parts = [self.disjunct()]
+        while self.peek().text == "->":
+            self.nest(self.take())
+            parts.append(self.disjunct())
+        self.nesting -= len(parts) - 1
+        result = parts[-1]
+        for premise in reversed(parts[:-1]):
+            result = Implies(premise, result)
+        return result
 
     def disjunct(self) -> Formula:
-        left = self.conjunct()
+        terms = [self.conjunct()]
         while self.peek().text == "or":
             self.take()
-            left = Or(left, self.conjunct())
-        return left
+            terms.append(self.conjunct())
+        return _balanced(Or, terms)
 
     def conjunct(self) -> Formula:
-        left = self.negation()
+        terms = [self.negation()]
         while self.peek().text == "and":
             self.take()
-            left = And(left, self.negation())
-        return left
+            terms.append(self.negation())
+        return _balanced(And, terms)
 
     def negation(self) -> Formula:
         token = self.peek()
         if token.text == "not":
-            self.take()
-            return Not(self.negation())
+            self.nest(self.take())
+            negated = Not(self.negation())
+            self.nesting -= 1
+            return negated
         if token.text == "(":
-            self.take()
+            self.nest(self.take())
             inner = self.formula()
             if self.peek().text != ")":
                 raise self.fail(self.peek(), "')'")
             self.take()
+            self.nesting -= 1
             return inner
         left = self.operand()
         op = self.peek()
@@ -241,6 +268,14 @@ class _Parser:
         raise self.fail(token, "a feature name, 'action' or a number")
 
 
+def _balanced(join: type[And] | type[Or], terms: list[Formula]) -> Formula:
+    """``t1 op t2 op ...`` as a balanced tree (and, or are associative): log-deep, not linear."""
+    if len(terms) == 1:
+        return terms[0]
+    middle = len(terms) // 2
+    return join(_balanced(join, terms[:middle]), _balanced(join, terms[middle:]))
+
+
 def parse_property(expression: str, features: tuple[str, ...]) -> Formula:
     """Parse ``expression`` over the feature names ``features``.
 
@@ -251,7 +286,7 @@ def parse_property(expression: str, features: tuple[str, ...]) -> Formula:
     Not(operand=Comparison(op='<', left=Feature(index=0, name='x'), right=Number(value=Fraction(1, 1000), text='1e-3')))
     """  # noqa: E501
     if not isinstance(expression, str):
-        raise SpecError(f"--assert must be a string, got {expression!r}")
+        raise SpecError(f"expression must be a string, got {expression!r}")
     return _Parser(expression, features).parse()
 
 

@@ -17,6 +17,7 @@ from romanesco.tree import Leaf, Node, Split, TreeDocument, write_tree
 from romanesco.verify import check_property, parse_property
 from romanesco.verify.property import (
     COMPARISONS,
+    MAX_NESTING,
     Action,
     And,
     Comparison,
@@ -91,7 +92,7 @@ def test_decimal_literals_are_exact(text: str, value: Fraction) -> None:
 )  # fmt: skip
 def test_bad_expression_points_at_the_column(expression: str, message: str) -> None:
     column = int(message.rsplit(" ", 1)[1]) - 1
-    expected = f"--assert: {message}\n  {expression}\n  {' ' * column}^"
+    expected = f"expression: {message}\n  {expression}\n  {' ' * column}^"
     with pytest.raises(SpecError, match=exactly(expected)):
         parse_property(expression, FEATURES)
 
@@ -212,6 +213,7 @@ def test_command_exit_codes(tree_file: Path, capsys: pytest.CaptureFixture[str])
     )
     assert main(["verify", "property", str(tree_file), "--assert", "velocity >> 0"]) == 2
     err = capsys.readouterr().err
+    assert "error: --assert: expected a feature name, 'action' or a number, got '>' at col" in err
     assert "at column 11\n  velocity >> 0\n            ^" in err
 
 
@@ -219,3 +221,46 @@ def test_command_names_a_missing_tree(tmp_path: Path, capsys: pytest.CaptureFixt
     missing = tmp_path / "missing.json"
     assert main(["verify", "property", str(missing), "--assert", "action > 0"]) == 2
     assert f"TREE {str(missing)!r} cannot be read" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("expression", "column"),
+    [
+        ("(" * 500 + "velocity > 0" + ")" * 500, 101),
+        ("not " * 1000 + "velocity > 0", 401),
+        (" -> ".join(["velocity > 0"] * 200), 1614),
+        ("(" * 60 + "not " * 41 + "velocity > 0" + ")" * 60, 221),
+    ],
+)
+def test_nesting_past_the_limit_is_refused_at_its_column(expression: str, column: int) -> None:
+    assert MAX_NESTING == 100
+    with pytest.raises(SpecError) as raised:
+        parse_property(expression, FEATURES)
+    message = str(raised.value)
+    assert message.startswith(
+        "expression: nesting deeper than 100 levels (each parenthesis, 'not' and '->' counts "
+        f"one) at column {column}\n"
+    )
+
+
+def test_nesting_up_to_the_limit_and_long_chains_are_proved() -> None:
+    deep = "(" * 50 + "not " * 50 + "velocity > 0" + ")" * 50
+    assert check_property(BANG_BANG, deep + " or velocity <= 0").proved
+    chain = " or ".join(f"velocity > {k}" for k in range(3000)) + " or velocity <= 0"
+    assert check_property(BANG_BANG, chain).proved
+    conjunction = " and ".join(["action >= -1"] * 3000)
+    assert check_property(BANG_BANG, conjunction).proved
+    assert not check_property(BANG_BANG, conjunction + " and action > -1").proved
+
+
+def test_a_long_chain_is_balanced_and_evaluates_as_the_chain() -> None:
+    chain = " or ".join(f"velocity > {k}" for k in range(3000))
+    formula = parse_property(chain, FEATURES)
+
+    def depth(node: object) -> int:
+        children = [getattr(node, name) for name in ("left", "right") if hasattr(node, name)]
+        formulas = [c for c in children if isinstance(c, And | Or | Comparison)]
+        return 1 + max((depth(c) for c in formulas), default=0)
+
+    assert depth(formula) <= 14
+    assert holds(formula, (0.0, 2999.5), 0.0) and not holds(formula, (0.0, 0.0), 0.0)

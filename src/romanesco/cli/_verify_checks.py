@@ -8,7 +8,7 @@ from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import load_tree
-from romanesco.errors import ResultFormatError
+from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Result
 from romanesco.verify import check_property, check_search, check_theorem1, read_theorem1
 
@@ -158,7 +158,13 @@ def register_property(checks: Any) -> None:
 
 def run_property(args: argparse.Namespace) -> int:
     document = load_tree(args.tree)
-    check = check_property(document, args.expression, include_nonfinite=args.include_nonfinite)
+    try:
+        check = check_property(document, args.expression, include_nonfinite=args.include_nonfinite)
+    except SpecError as error:
+        message = str(error)
+        if message.startswith("expression"):
+            raise SpecError("--assert" + message[len("expression") :]) from None
+        raise
     if check.proved:
         print(f"proved: {check.expression}\n  for {check.domain}")
         return EXIT_OK
