@@ -70,16 +70,20 @@ def test_ctrl_c_in_verify_search_exits_130_not_1(
 @pytest.mark.slow
 @pytest.mark.parametrize(("sent", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_verify_search_interrupted_for_real_ends_cleanly(sent: signal.Signals, code: int) -> None:
-    command = [sys.executable, "-m", "romanesco", "verify", "search", "--examples", "100000"]
-    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=ENV) as process:
-        try:
-            process.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            process.send_signal(sent)
-        assert process.stderr is not None
-        err = process.stderr.read()
-        assert process.wait(timeout=60) == code, err
-    assert "Traceback" not in err and err.endswith("romanesco verify: interrupted\n")
+    # The signal comes from a timer started once the imports are done (a signal during the
+    # imports, before main runs, is the start-up's business), a few seconds into the checks.
+    script = (
+        "import os, sys, threading\n"
+        "from romanesco.cli import main\n"
+        f"threading.Timer(5, os.kill, (os.getpid(), {int(sent)})).start()\n"
+        "sys.exit(main(['verify', 'search', '--examples', '100000']))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=ENV, timeout=300
+    )
+    assert done.returncode == code, done.stderr
+    assert "Traceback" not in done.stderr
+    assert done.stderr.endswith("romanesco verify: interrupted\n")
 
 
 def _trees_counted(line: str) -> int:

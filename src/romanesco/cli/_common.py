@@ -13,8 +13,12 @@ EXIT_USAGE = 2  # bad usage or bad input
 EXIT_INTERRUPTED = 130  # Ctrl-C, after writing what was found so far
 
 
-def whole_number(flag: str) -> Callable[[str], int]:
-    """An argparse ``type`` for a whole number >= 0, its errors naming ``flag``."""
+def whole_number(flag: str, minimum: int = 0) -> Callable[[str], int]:
+    """An argparse ``type`` for a whole number >= ``minimum``, its errors naming ``flag``.
+
+    Every value below the minimum gets the same message (``--workers must be
+    >= 1`` for 0 and for -1 alike).
+    """
 
     def parse(text: str) -> int:
         try:
@@ -23,8 +27,8 @@ def whole_number(flag: str) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(
                 f"{flag} must be a whole number, got {text!r}"
             ) from None
-        if value < 0:
-            raise argparse.ArgumentTypeError(f"{flag} must be >= 0, got {text!r}")
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{flag} must be >= {minimum}, got {text!r}")
         return value
 
     return parse

@@ -18,6 +18,7 @@ from typing import Any
 from romanesco.cli._common import EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
 from romanesco.cli._out import check_output_file
+from romanesco.cli._states import check_initial_states
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import RESULT_FORMAT, Result
 from romanesco.verify import Trace, record_trace, trace_of_result
@@ -103,6 +104,7 @@ def _trace(args: argparse.Namespace) -> Trace:
 
         env = make(args.env)
         states = env.initial_states(args.initial_states)
+        check_initial_states(env, states, "--initial-states", "replay")
         horizon = env.spec.horizon if args.horizon is None else args.horizon
         return record_trace(tree, env, states, horizon)
 

@@ -28,6 +28,7 @@ from romanesco._atomic import write_text_atomic
 from romanesco.cli._budget import check_size
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.cli._out import check_checkpoint, lock_directory, prepare_directory, remove_stale
+from romanesco.cli._states import check_initial_states
 from romanesco.discretise import DISCRETISERS, Discretiser, StaticDiscretiser, resolve_discretiser
 from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
@@ -162,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
             prune=not args.no_prune,
             aggregate=args.aggregate,
         )
+        check_initial_states(env, config.initial_state_array, "--initial-states", "synth")
     except SpecError as error:
         return _usage(_flagged(str(error)))
     if args.resume is not None and args.out is not None and Path(args.out) != Path(args.resume):
@@ -259,10 +261,7 @@ def _usage(message: str) -> int:
 
 def worker_count(text: str) -> int:
     """``--workers``: a whole number >= 1."""
-    value = whole_number("--workers")(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"--workers must be >= 1, got {text!r}")
-    return value
+    return whole_number("--workers", minimum=1)(text)
 
 
 def seconds(flag: str) -> Callable[[str], float]:

@@ -34,7 +34,7 @@ def register(commands: Any) -> None:
     train = actions.add_parser("train", help="train a TD3 teacher and save it")
     train.add_argument("--env", required=True, help="environment ID, e.g. Pendulum-v1")
     train.add_argument(
-        "--timesteps", type=whole_number("--timesteps"), default=None,
+        "--timesteps", type=whole_number("--timesteps", minimum=1), default=None,
         help="environment steps to train for (default: the recorded hyperparameters')",
     )  # fmt: skip
     train.add_argument("--seed", type=whole_number("--seed"), default=0, help="seed (0)")
@@ -60,9 +60,6 @@ def run_train(args: argparse.Namespace) -> int:
             check_output_file(path, "--out")
     except SpecError as error:
         print(f"romanesco teacher: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
-    if args.timesteps == 0:
-        print("romanesco teacher: error: --timesteps must be >= 1, got '0'", file=sys.stderr)
         return EXIT_USAGE
     from romanesco.teacher import train_teacher
 
