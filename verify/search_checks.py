@@ -16,7 +16,10 @@ horizon, a smaller tree), small enough for the naive search. On each,
   (goal first, then the score; a NaN score is the worst);
 - determinism: a second pruned run gives the identical result (wall seconds aside).
 
-Sharded search does not exist yet; once it does, sharded == unsharded joins these.
+Sharded == unsharded is not among them: it needs worker processes, which
+the test suite starts once for many instances
+(``tests/search/test_shard_equals_unsharded.py``, the same
+:func:`check_same_result`).
 """
 
 from __future__ import annotations

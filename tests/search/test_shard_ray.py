@@ -6,11 +6,13 @@ import dataclasses
 from collections.abc import Iterator
 
 import pytest
-import ray
 
 from romanesco.search import resolve_config, search_pruned
 from romanesco.search._problem import Problem
 from romanesco.verify.search_checks import check_same_result
+
+# The dist extra: without Ray installed this module is skipped, not an import error.
+ray = pytest.importorskip("ray")
 
 
 @pytest.fixture(scope="module")

@@ -165,7 +165,9 @@ def test_command(
     assert main(["verify", "search", "--examples", "5", "--seed", "2"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("5 examples, seed 2, drawn over every environment: ")
-    assert "not checked: sharded == unsharded (sharding does not exist yet)" in out
+    assert (
+        "not checked here: sharded == unsharded (needs worker processes; the test suite checks it)"
+    ) in out
     assert out.endswith("all passed\n")
     user_result.write(tmp_path)
     assert (

@@ -43,9 +43,9 @@ def register_search(checks: Any) -> None:
             "on each: the pruned search returns the naive search's tree, score, returns and "
             "goal flags and reaches every (goal, score) outcome the naive search sees; one "
             "action, split or level fewer never scores better (goal first, then score); two "
-            "pruned runs give the identical result. Sharded == unsharded is checked once "
-            "sharding exists (it does not yet). Exit 1 with the shrunk counterexample on a "
-            "failure."
+            "pruned runs give the identical result. Sharded == unsharded is not checked here "
+            "(it needs worker processes; the test suite checks it). Exit 1 with the shrunk "
+            "counterexample on a failure."
         ),
     )
     parser.add_argument(
@@ -77,7 +77,7 @@ def run_search(args: argparse.Namespace) -> int:
         f"{report.examples} examples, seed {args.seed}, {source}: {report.seconds:.1f} s\n"
         "checked: pruned == naive (tree, score, returns, goal flags, outcome set), "
         "monotonicity (actions, splits, depth), determinism\n"
-        "not checked: sharded == unsharded (sharding does not exist yet)"
+        "not checked here: sharded == unsharded (needs worker processes; the test suite checks it)"
     )
     if report.ok:
         print("all passed")
