@@ -89,7 +89,7 @@ def read_theorem1(path: str) -> tuple[Result, dict[str, Any]]:
     discretiser = result.discretiser
     if discretiser is None:
         raise SpecError(
-            f"RESULT {path!r} has no Theorem 1 certificate: expected a 'discretiser' object "
+            f"result {path!r} has no Theorem 1 certificate: expected a 'discretiser' object "
             f"(written by the cheap-trees discretiser), got {discretiser!r}"
         )
     return result, discretiser
