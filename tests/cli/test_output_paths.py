@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
 
 from romanesco.cli import _synth, main
-from romanesco.cli._out import LOCK_NAME, lock_directory
-from romanesco.search import Checkpoint, CheckpointWriter, resolve_config
+from romanesco.cli._out import lock_directory
+from romanesco.search import Checkpoint, CheckpointWriter, SearchInterrupted, resolve_config
 
 SMALL = [
     "synth", "--env", "broccoli/mcc", "--depth", "1", "--actions", "uniform:2",
@@ -90,20 +93,45 @@ def test_a_second_run_into_a_locked_out_is_refused_naming_the_first(
 ) -> None:
     out = tmp_path / "out"
     out.mkdir()
-    with lock_directory(out, "--out", "synth"):
+    with lock_directory(out, "--out"):
         assert main([*SMALL, "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert f"error: --out {str(out)!r} is in use by another run (romanesco synth, pid " in err
+    assert f"error: --out {str(out)!r} is in use by another run (pid {os.getpid()}: " in err
     assert "wait for it to end or choose another --out" in err
 
 
-def test_the_lock_is_released_when_a_run_ends(tmp_path: Path) -> None:
+def test_the_lock_is_released_when_a_run_ends_and_leaves_no_file(tmp_path: Path) -> None:
     out = tmp_path / "out"
     out.mkdir()
-    with lock_directory(out, "--out", "synth"):
+    with lock_directory(out, "--out"):
         pass
-    with lock_directory(out, "--out", "synth"):
-        assert (out / LOCK_NAME).read_text().startswith("romanesco synth, pid ")
+    with lock_directory(out, "--out"):
+        pass
+    assert list(out.iterdir()) == []
+
+
+def test_a_folder_created_for_a_run_that_writes_nothing_is_removed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "new"
+    monkeypatch.setattr(_synth, "search_pruned", _interrupted_at_once)
+    assert main([*SMALL, "--out", str(out), "--checkpoint-every", "0"]) == 130
+    assert not out.exists()
+
+
+def _interrupted_at_once(*args: Any, **kwargs: Any) -> None:
+    raise SearchInterrupted(None)
+
+
+def test_a_second_process_is_refused_naming_the_first(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    with lock_directory(out, "--out"):
+        done = subprocess.run(
+            [sys.executable, "-m", "romanesco", *SMALL, "--out", str(out)],
+            capture_output=True, text=True, timeout=300, check=False,
+        )  # fmt: skip
+    assert done.returncode == 2
+    assert f"is in use by another run (pid {os.getpid()}: " in done.stderr
 
 
 def test_a_no_verify_rerun_leaves_no_old_trace_or_report(
@@ -114,7 +142,7 @@ def test_a_no_verify_rerun_leaves_no_old_trace_or_report(
     (out / "trace.json").write_text("{}")
     (out / "verify-report.json").write_text('{"ok": true}')
     assert main([*SMALL, "--out", str(out), "--no-verify"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME, "result.json", "tree.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["result.json", "tree.json"]
 
 
 def _checkpoint_of_another_search(out: Path) -> None:

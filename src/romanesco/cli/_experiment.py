@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
-from romanesco.cli._out import lock_directory, prepare_directory
+from romanesco.cli._out import lock_directory
 from romanesco.cli._synth import ProgressBar
 from romanesco.errors import SpecError
 from romanesco.experiments import EXPERIMENTS, Hooks, run_experiment
@@ -71,8 +71,7 @@ def _seconds(text: str) -> float:
 def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else Path(DEFAULT_OUT) / args.name
     try:
-        prepare_directory(out, "--out")
-        with lock_directory(out, "--out", f"experiment {args.name}"):
+        with lock_directory(out, "--out"):
             return _run(args, out)
     except SpecError as error:
         return _usage(str(error))

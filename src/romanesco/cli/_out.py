@@ -14,7 +14,6 @@ import contextlib
 import fcntl
 import os
 import secrets
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -22,16 +21,12 @@ from romanesco.errors import SpecError
 from romanesco.search import Checkpoint, SearchConfig
 
 __all__ = [
-    "LOCK_NAME",
     "check_checkpoint",
     "check_output_file",
     "lock_directory",
     "prepare_directory",
     "remove_stale",
 ]
-
-#: The lock file in a locked output folder (left behind, empty of meaning once unlocked).
-LOCK_NAME = ".romanesco.lock"
 
 
 def prepare_directory(path: Path, flag: str) -> None:
@@ -73,28 +68,57 @@ def _probe(directory: Path, flag: str, shown: str) -> None:
 
 
 @contextlib.contextmanager
-def lock_directory(path: Path, flag: str, command: str) -> Iterator[None]:
-    """Hold the folder's lock while the block runs; SpecError naming the holder if taken."""
-    lock = path / LOCK_NAME
-    descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+def lock_directory(path: Path, flag: str) -> Iterator[None]:
+    """Hold an exclusive lock on the folder while the block runs; SpecError naming the holder.
+
+    The lock is on the directory itself (no lock file is left behind). A
+    folder this call finds missing is created, and removed again if the
+    block leaves it empty (a run refused or interrupted before writing).
+    """
+    created = not path.exists()
+    prepare_directory(path, flag)
+    descriptor = os.open(path, os.O_RDONLY)
     try:
         try:
             fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = os.pread(descriptor, 200, 0).decode("utf-8", "replace").strip()
             raise SpecError(
-                f"{flag} {str(path)!r} is in use by another run ({holder or 'unknown'}): "
+                f"{flag} {str(path)!r} is in use by another run ({_holder(descriptor)}): "
                 f"wait for it to end or choose another {flag}"
             ) from None
-        started = time.strftime("%Y-%m-%d %H:%M:%S")
-        os.ftruncate(descriptor, 0)
-        os.pwrite(
-            descriptor, f"romanesco {command}, pid {os.getpid()}, since {started}".encode(), 0
-        )
         yield
     finally:
         # Closing releases the lock.
         os.close(descriptor)
+        if created:
+            with contextlib.suppress(OSError):
+                path.rmdir()  # only if empty
+
+
+def _holder(descriptor: int) -> str:
+    """``pid 1234: romanesco synth --out x`` for the process holding the folder's lock."""
+    status = os.fstat(descriptor)
+    device = f"{os.major(status.st_dev):02x}:{os.minor(status.st_dev):02x}:{status.st_ino}"
+    try:
+        lines = Path("/proc/locks").read_text().splitlines()
+    except OSError:
+        return "another process"
+    for line in lines:
+        fields = line.split()
+        if len(fields) > 5 and fields[1] == "FLOCK" and fields[5] == device:
+            pid = fields[4]
+            try:
+                raw = Path(f"/proc/{pid}/cmdline").read_bytes()
+            except OSError:
+                return f"pid {pid}"
+            words = [w.decode("utf-8", "replace") for w in raw.split(b"\0") if w]
+            # python -m romanesco synth ... or .../bin/romanesco synth ...: show from romanesco.
+            for index, word in enumerate(words):
+                if word == "romanesco" or word.endswith("/romanesco"):
+                    words = ["romanesco", *words[index + 1 :]]
+                    break
+            return f"pid {pid}: {' '.join(words)}"
+    return "another process"
 
 
 def remove_stale(path: Path, names: tuple[str, ...]) -> None:

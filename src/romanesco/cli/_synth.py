@@ -27,7 +27,7 @@ from typing import Any, TextIO
 from romanesco._atomic import write_text_atomic
 from romanesco.cli._budget import check_size
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
-from romanesco.cli._out import check_checkpoint, lock_directory, prepare_directory, remove_stale
+from romanesco.cli._out import check_checkpoint, lock_directory, remove_stale
 from romanesco.cli._states import check_initial_states
 from romanesco.discretise import DISCRETISERS, Discretiser, StaticDiscretiser, resolve_discretiser
 from romanesco.envs import Environment, make
@@ -183,9 +183,7 @@ def run(args: argparse.Namespace) -> int:
         except SpecError as error:
             return _usage(str(error).replace("resume:", "--resume:", 1))
     try:
-        prepare_directory(out, "--out")
-        lock = lock_directory(out, "--out", "synth")
-        with lock:
+        with lock_directory(out, "--out"):
             if args.checkpoint_every > 0 and not staged and resume is None:
                 check_checkpoint(out, CHECKPOINT_NAME, config, force=args.force)
             return _search(args, env, config, discretiser, out, staged, resume)
