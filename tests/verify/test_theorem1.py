@@ -174,6 +174,8 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
     certificate = data["discretiser"]["certificate"]
     certificate["best_sample_score"] = 0.0
     data["score"] = certificate["final_score"] = 1000.0
+    # The returns edited too: a score that is not their aggregate is refused on reading.
+    data["returns"] = [1000.0] * len(data["returns"])
     problems = check(data).problems
     assert problems[0].startswith(
         "$.score: recorded 1000.0 (goal True), but the final tree scores "
@@ -185,6 +187,10 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
     assert problems[2].startswith(
         "$.discretiser.certificate.final_score: recorded 1000.0, computed "
     )
+    alone = copy.deepcopy(honest)
+    alone["score"] = 1000.0
+    with pytest.raises(ResultFormatError, match=r"^result: \$\.score: must be the min of the "):
+        check(alone)
 
 
 @pytest.mark.parametrize(

@@ -141,11 +141,13 @@ def run(args: argparse.Namespace) -> int:
     try:
         environment = make(args.env)
         discretiser = resolve_discretiser(args.actions)
+        static = isinstance(discretiser, StaticDiscretiser)
         budget = check_size(
             environment.spec, grid=args.grid, actions=args.actions, depth=args.depth,
-            static=isinstance(discretiser, StaticDiscretiser), max_nodes=args.max_nodes,
+            static=static, max_nodes=args.max_nodes,
         )  # fmt: skip
-        if budget is not None and not args.quiet:
+        # A searching discretiser's own searches have spaces of their own (shown as they run).
+        if budget is not None and static and not args.quiet:
             print(budget.describe(), file=sys.stderr)
         if not isinstance(discretiser, StaticDiscretiser):
             # A searching discretiser (cheap-trees, td3, critic) replaces this stand-in.
