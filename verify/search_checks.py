@@ -16,7 +16,10 @@ horizon, a smaller tree), small enough for the naive search. On each,
   (goal first, then the score; a NaN score is the worst);
 - determinism: a second pruned run gives the identical result (wall seconds aside).
 
-Sharded search does not exist yet; once it does, sharded == unsharded joins these.
+Sharded == unsharded is not among them: it needs worker processes, which
+the test suite starts once for many instances
+(``tests/search/test_shard_equals_unsharded.py``, the same
+:func:`check_same_result`).
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from romanesco.envs import ENVIRONMENTS, Environment, make
-from romanesco.errors import SpecError
+from romanesco.errors import SearchCheckFailure, SpecError
 from romanesco.search import (
     ActionSet,
     PredicateGrid,
@@ -64,10 +67,6 @@ __all__ = [
 
 #: The naive search rolls out every tree: the largest space an instance may have.
 MAX_TREES = 6000
-
-
-class SearchCheckFailure(AssertionError):
-    """A search property failed on an instance; the message says which and how."""
 
 
 @dataclass(frozen=True)

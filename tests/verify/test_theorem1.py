@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from romanesco.cli import main
-from romanesco.errors import SpecError
+from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Result, synthesise
 from romanesco.tree import Leaf
 from romanesco.verify import check_theorem1, read_theorem1
@@ -174,6 +174,8 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
     certificate = data["discretiser"]["certificate"]
     certificate["best_sample_score"] = 0.0
     data["score"] = certificate["final_score"] = 1000.0
+    # The returns edited too: a score that is not their aggregate is refused on reading.
+    data["returns"] = [1000.0] * len(data["returns"])
     problems = check(data).problems
     assert problems[0].startswith(
         "$.score: recorded 1000.0 (goal True), but the final tree scores "
@@ -185,6 +187,10 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
     assert problems[2].startswith(
         "$.discretiser.certificate.final_score: recorded 1000.0, computed "
     )
+    alone = copy.deepcopy(honest)
+    alone["score"] = 1000.0
+    with pytest.raises(ResultFormatError, match=r"^result: \$\.score: must be the min of the "):
+        check(alone)
 
 
 @pytest.mark.parametrize(
@@ -266,7 +272,9 @@ def test_command_exit_codes(
 def test_read_theorem1_names_a_file_that_is_not_json(tmp_path: Path) -> None:
     path = tmp_path / "result.json"
     path.write_text("{")
-    with pytest.raises(SpecError, match=f"^RESULT {str(path)!r} is not JSON: "):
+    with pytest.raises(
+        ResultFormatError, match=f"^result {str(path)!r}: \\$: must be JSON text, got a syntax "
+    ):
         read_theorem1(str(path))
 
 

@@ -17,6 +17,8 @@ from typing import Any
 
 from romanesco.cli._common import EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
+from romanesco.cli._out import check_output_file
+from romanesco.cli._states import check_initial_states
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import RESULT_FORMAT, Result
 from romanesco.verify import Trace, record_trace, trace_of_result
@@ -55,8 +57,7 @@ def register(commands: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     output = Path(args.output)
-    if not output.parent.is_dir():
-        raise SpecError(f"-o {args.output!r}: no such directory")
+    check_output_file(output, "-o")
     trace = _trace(args)
     try:
         trace.write(output)
@@ -92,10 +93,7 @@ def _trace(args: argparse.Namespace) -> Trace:
                     f"{flag} applies only to a bare tree: the result {path!r} supplies it, "
                     f"got {flag} {value}"
                 )
-        try:
-            result = Result.from_json(document)
-        except (KeyError, TypeError, ValueError) as error:
-            raise SpecError(f"TREE_OR_RESULT {path!r} is not a valid result: {error}") from None
+        result = Result.from_json(document, name=f"result {path!r}")
         return _flagged(lambda: trace_of_result(result))
     tree = load_tree(path)  # names the file and the node when it is not a tree either
     if args.env is None:
@@ -106,6 +104,7 @@ def _trace(args: argparse.Namespace) -> Trace:
 
         env = make(args.env)
         states = env.initial_states(args.initial_states)
+        check_initial_states(env, states, "--initial-states", "replay")
         horizon = env.spec.horizon if args.horizon is None else args.horizon
         return record_trace(tree, env, states, horizon)
 

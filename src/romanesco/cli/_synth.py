@@ -25,9 +25,12 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
+from romanesco.cli._budget import check_size
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
-from romanesco.discretise import DISCRETISERS, StaticDiscretiser, resolve_discretiser
-from romanesco.envs import make
+from romanesco.cli._out import check_checkpoint, lock_directory, remove_stale
+from romanesco.cli._states import check_initial_states
+from romanesco.discretise import DISCRETISERS, Discretiser, StaticDiscretiser, resolve_discretiser
+from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import (
     EXECUTORS,
@@ -36,6 +39,7 @@ from romanesco.search import (
     CheckpointWriter,
     Progress,
     Result,
+    SearchConfig,
     SearchInterrupted,
     resolve_config,
     search_naive,
@@ -125,6 +129,10 @@ def register(commands: Any) -> None:
         help="a romanesco.tree/1 file of a tree in the search space (a distilled tree, a "
         "smaller optimum): it seeds the search's bound; same answer, fewer trees rolled out",
     )  # fmt: skip
+    parser.add_argument(
+        "--force", action="store_true",
+        help="replace the checkpoint of another search in OUT (default: refuse)",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print the result JSON to stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -138,6 +146,14 @@ def run(args: argparse.Namespace) -> int:
     try:
         environment = make(args.env)
         discretiser = resolve_discretiser(args.actions)
+        static = isinstance(discretiser, StaticDiscretiser)
+        budget = check_size(
+            environment.spec, grid=args.grid, actions=args.actions, depth=args.depth,
+            static=static, max_nodes=args.max_nodes,
+        )  # fmt: skip
+        # A searching discretiser's own searches have spaces of their own (shown as they run).
+        if budget is not None and static and not args.quiet:
+            print(budget.describe(), file=sys.stderr)
         if not isinstance(discretiser, StaticDiscretiser):
             # A searching discretiser (cheap-trees, td3, critic) replaces this stand-in.
             actions = ActionSet.of([environment.spec.action_high], environment.spec)
@@ -154,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
             prune=not args.no_prune,
             aggregate=args.aggregate,
         )
+        check_initial_states(env, config.initial_state_array, "--initial-states", "synth")
     except SpecError as error:
         return _usage(_flagged(str(error)))
     if args.resume is not None and args.out is not None and Path(args.out) != Path(args.resume):
@@ -172,6 +189,25 @@ def run(args: argparse.Namespace) -> int:
             resume.require_config(config)
         except SpecError as error:
             return _usage(str(error).replace("resume:", "--resume:", 1))
+    try:
+        with lock_directory(out, "--out"):
+            if args.checkpoint_every > 0 and not staged and resume is None:
+                check_checkpoint(out, CHECKPOINT_NAME, config, force=args.force)
+            return _search(args, env, config, discretiser, out, staged, resume)
+    except SpecError as error:
+        return _usage(str(error))
+
+
+def _search(
+    args: argparse.Namespace,
+    env: Environment,
+    config: SearchConfig,
+    discretiser: Discretiser,
+    out: Path,
+    staged: bool,
+    resume: Checkpoint | None,
+) -> int:
+    """Search, write the result, check it (``run``'s second half, with ``out`` locked)."""
     writer = None
     if args.checkpoint_every > 0 and not staged:
         writer = CheckpointWriter(out, args.checkpoint_every)
@@ -217,7 +253,15 @@ def run(args: argparse.Namespace) -> int:
         (out / CHECKPOINT_NAME).unlink(missing_ok=True)
     if args.no_verify:
         return EXIT_OK
-    return _self_check(result, out, sys.stderr if args.json else sys.stdout)
+    try:
+        return _self_check(result, out, sys.stderr if args.json else sys.stdout)
+    except KeyboardInterrupt:
+        print(
+            f"romanesco synth: interrupted during the self-check; {out / 'result.json'} is "
+            "written, its check is not (romanesco verify result checks it)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
 
 
 def _incumbent(args: argparse.Namespace, features: tuple[str, ...], staged: bool) -> Node | None:
@@ -246,10 +290,7 @@ def _usage(message: str) -> int:
 
 def worker_count(text: str) -> int:
     """``--workers``: a whole number >= 1."""
-    value = whole_number("--workers")(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"--workers must be >= 1, got {text!r}")
-    return value
+    return whole_number("--workers", minimum=1)(text)
 
 
 def seconds(flag: str) -> Callable[[str], float]:
@@ -268,6 +309,8 @@ def seconds(flag: str) -> Callable[[str], float]:
 
 
 def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
+    # An earlier run's trace and report describe another tree: never leave them beside this one.
+    remove_stale(out, ("trace.json", "verify-report.json"))
     result_path, tree_path = result.write(out)
     if args.json:
         print(json.dumps(result.to_json(), indent=2))

@@ -8,7 +8,7 @@ from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import load_tree
-from romanesco.errors import SpecError
+from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Result
 from romanesco.verify import check_property, check_search, check_theorem1, read_theorem1
 
@@ -43,9 +43,9 @@ def register_search(checks: Any) -> None:
             "on each: the pruned search returns the naive search's tree, score, returns and "
             "goal flags and reaches every (goal, score) outcome the naive search sees; one "
             "action, split or level fewer never scores better (goal first, then score); two "
-            "pruned runs give the identical result. Sharded == unsharded is checked once "
-            "sharding exists (it does not yet). Exit 1 with the shrunk counterexample on a "
-            "failure."
+            "pruned runs give the identical result. Sharded == unsharded is not checked here "
+            "(it needs worker processes; the test suite checks it). Exit 1 with the shrunk "
+            "counterexample on a failure."
         ),
     )
     parser.add_argument(
@@ -65,12 +65,8 @@ def run_search(args: argparse.Namespace) -> int:
     if args.config is not None:
         try:
             config = Result.read(args.config).config
-        except OSError as error:
-            raise SpecError(f"--config {args.config!r} cannot be read: {error.strerror}") from error
-        except (KeyError, TypeError, ValueError) as error:
-            raise SpecError(
-                f"--config {args.config!r} is not a romanesco.result/1: {error}"
-            ) from error
+        except ResultFormatError as error:
+            raise ResultFormatError(f"--config: {error}") from None
     report = check_search(examples=args.examples, seed=args.seed, config=config)
     source = (
         "drawn over every environment"
@@ -81,7 +77,7 @@ def run_search(args: argparse.Namespace) -> int:
         f"{report.examples} examples, seed {args.seed}, {source}: {report.seconds:.1f} s\n"
         "checked: pruned == naive (tree, score, returns, goal flags, outcome set), "
         "monotonicity (actions, splits, depth), determinism\n"
-        "not checked: sharded == unsharded (sharding does not exist yet)"
+        "not checked here: sharded == unsharded (needs worker processes; the test suite checks it)"
     )
     if report.ok:
         print("all passed")
@@ -162,7 +158,13 @@ def register_property(checks: Any) -> None:
 
 def run_property(args: argparse.Namespace) -> int:
     document = load_tree(args.tree)
-    check = check_property(document, args.expression, include_nonfinite=args.include_nonfinite)
+    try:
+        check = check_property(document, args.expression, include_nonfinite=args.include_nonfinite)
+    except SpecError as error:
+        message = str(error)
+        if message.startswith("expression"):
+            raise SpecError("--assert" + message[len("expression") :]) from None
+        raise
     if check.proved:
         print(f"proved: {check.expression}\n  for {check.domain}")
         return EXIT_OK

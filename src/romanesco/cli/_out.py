@@ -1,0 +1,151 @@
+"""Output paths checked before the work starts, and output folders one run owns at a time.
+
+A command that writes finds out whether it can before it searches, trains
+or experiments: :func:`prepare_directory` creates ``--out`` and writes a
+probe file in it, :func:`check_output_file` does the same beside ``-o``.
+:func:`lock_directory` holds an advisory lock on the folder for the run,
+so a second run into the same folder is refused, naming the first; the
+operating system releases the lock when the process ends, however it ends.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import secrets
+from collections.abc import Iterator
+from pathlib import Path
+
+from romanesco.errors import SpecError
+from romanesco.search import Checkpoint, SearchConfig
+
+__all__ = [
+    "check_checkpoint",
+    "check_output_file",
+    "lock_directory",
+    "prepare_directory",
+    "remove_stale",
+]
+
+
+def prepare_directory(path: Path, flag: str) -> None:
+    """Create ``path`` (and its parents) and check that a file can be written in it.
+
+    Raises :class:`SpecError` naming ``flag`` and the path otherwise (a path
+    under a file, a read-only or virtual file system).
+    """
+    if path.exists() and not path.is_dir():
+        raise SpecError(f"{flag} must be a directory, got the file {str(path)!r}")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise SpecError(
+            f"{flag} {str(path)!r} cannot be created: a part of the path is a file"
+        ) from None
+    except OSError as error:
+        raise SpecError(f"{flag} {str(path)!r} cannot be created: {error.strerror}") from None
+    _probe(path, flag, str(path))
+
+
+def check_output_file(path: Path, flag: str) -> None:
+    """Check that ``path`` can be written (its folder exists and takes a new file)."""
+    if path.is_dir():
+        raise SpecError(f"{flag} must be a file, got the directory {str(path)!r}")
+    if not path.parent.is_dir():
+        problem = "no such directory" if not path.parent.exists() else "its parent is a file"
+        raise SpecError(f"{flag} {str(path)!r} cannot be written: {problem}")
+    _probe(path.parent, flag, str(path))
+
+
+def _probe(directory: Path, flag: str, shown: str) -> None:
+    probe = directory / f".romanesco-probe.{secrets.token_hex(8)}"
+    try:
+        probe.write_bytes(b"")
+    except OSError as error:
+        raise SpecError(f"{flag} {shown!r} cannot be written: {error.strerror}") from None
+    probe.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def lock_directory(path: Path, flag: str) -> Iterator[None]:
+    """Hold an exclusive lock on the folder while the block runs; SpecError naming the holder.
+
+    The lock is on the directory itself (no lock file is left behind). A
+    folder this call finds missing is created, and removed again if the
+    block leaves it empty (a run refused or interrupted before writing).
+    """
+    created = not path.exists()
+    prepare_directory(path, flag)
+    descriptor = os.open(path, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SpecError(
+                f"{flag} {str(path)!r} is in use by another run ({_holder(descriptor)}): "
+                f"wait for it to end or choose another {flag}"
+            ) from None
+        yield
+    finally:
+        # Closing releases the lock.
+        os.close(descriptor)
+        if created:
+            with contextlib.suppress(OSError):
+                path.rmdir()  # only if empty
+
+
+def _holder(descriptor: int) -> str:
+    """``pid 1234: romanesco synth --out x`` for the process holding the folder's lock."""
+    status = os.fstat(descriptor)
+    device = f"{os.major(status.st_dev):02x}:{os.minor(status.st_dev):02x}:{status.st_ino}"
+    try:
+        lines = Path("/proc/locks").read_text().splitlines()
+    except OSError:
+        return "another process"
+    for line in lines:
+        fields = line.split()
+        if len(fields) > 5 and fields[1] == "FLOCK" and fields[5] == device:
+            pid = fields[4]
+            try:
+                raw = Path(f"/proc/{pid}/cmdline").read_bytes()
+            except OSError:
+                return f"pid {pid}"
+            words = [w.decode("utf-8", "replace") for w in raw.split(b"\0") if w]
+            # python -m romanesco synth ... or .../bin/romanesco synth ...: show from romanesco.
+            for index, word in enumerate(words):
+                if word == "romanesco" or word.endswith("/romanesco"):
+                    words = ["romanesco", *words[index + 1 :]]
+                    break
+            return f"pid {pid}: {' '.join(words)}"
+    return "another process"
+
+
+def remove_stale(path: Path, names: tuple[str, ...]) -> None:
+    """Remove files a run writes that an earlier run left, so old and new never sit together."""
+    for name in names:
+        (path / name).unlink(missing_ok=True)
+
+
+def check_checkpoint(path: Path, name: str, config: SearchConfig, *, force: bool) -> None:
+    """Refuse to overwrite the checkpoint of another search in ``path`` unless ``force``.
+
+    A checkpoint of this very search is left for the run to replace; one
+    that cannot be read is treated as another search's.
+    """
+    if force or not (path / name).exists():
+        return
+    try:
+        theirs = Checkpoint.read(path).config.to_json()
+    except SpecError as error:
+        why = f"it cannot be read: {str(error).removeprefix('resume: ')}"
+    else:
+        mine = config.to_json()
+        differ = [key for key in mine if mine[key] != theirs.get(key)]
+        if not differ:
+            return
+        why = f"it differs in {', '.join(differ)}"
+    raise SpecError(
+        f"--out {str(path)!r} holds the checkpoint of another search ({why}): continue it "
+        f"with --resume {path}, choose another --out, or pass --force to discard it"
+    )
