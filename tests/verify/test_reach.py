@@ -219,7 +219,16 @@ def test_a_tree_that_never_reaches_the_goal_is_refuted_everywhere_it_is_looked_a
         document(MC, Leaf(0.0)), MC, (-0.6, 0.0), (-0.4, 0.0), goal=True, max_boxes=8, budget=600
     )
     assert report.proved_fraction == 0.0
-    assert any(box.verdict == "refuted" for box in report.boxes)
+    # Every box examined within the 8-box budget is refuted; the rest stay unknown.
+    refuted = [box for box in report.boxes if box.verdict == "refuted"]
+    assert refuted
+    assert {box.verdict for box in report.boxes} <= {"refuted", "unknown"}
+    for box in refuted:
+        assert box.counterexample is not None
+        assert all(
+            lo <= value <= hi
+            for lo, hi, value in zip(box.lo, box.hi, box.counterexample, strict=True)
+        )
 
 
 def test_a_degenerate_box_is_measured_by_its_length_and_a_point_by_itself() -> None:
