@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -13,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from romanesco.cli import main
+from romanesco.cli._out import lock_directory
 from romanesco.distil import DISTIL_FORMAT, distil
 from romanesco.errors import SpecError
 from romanesco.tree import Leaf, read_tree
@@ -114,14 +114,24 @@ def test_unwritable_out_exits_2_before_any_work(
     a_file = tmp_path / "file"
     a_file.write_text("")
     assert main([*CLI, "--out", str(a_file)]) == 2
-    assert "--out must be a directory" in capsys.readouterr().err
+    assert "--out must be a directory, got the file" in capsys.readouterr().err
     assert main([*CLI, "--out", str(a_file / "below")]) == 2
-    assert "--out must be under a directory" in capsys.readouterr().err
-    if os.geteuid() != 0:  # root writes anywhere
-        locked = tmp_path / "locked"
-        locked.mkdir(mode=0o500)
-        assert main([*CLI, "--out", str(locked / "out")]) == 2
-        assert "--out must be writable" in capsys.readouterr().err
+    assert "a part of the path is a file" in capsys.readouterr().err
+    # Not writable even by root.
+    assert main([*CLI, "--out", "/proc/sys/romanesco-distil"]) == 2
+    err = capsys.readouterr().err
+    assert "--out '/proc/sys/romanesco-distil' cannot be" in err and "Traceback" not in err
+
+
+def test_a_second_run_into_the_same_out_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    with lock_directory(out, "--out"):
+        assert main([*CLI, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "is in use by another run" in err and "Traceback" not in err
+    assert not (out / "tree.json").exists()
 
 
 @pytest.mark.parametrize(("signum", "code", "word"), [

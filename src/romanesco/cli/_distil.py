@@ -14,23 +14,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import signal
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from romanesco._atomic import write_text_atomic
-from romanesco.cli._common import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.cli._out import lock_directory
+from romanesco.cli._signals import EXIT_TERMINATED, interrupted_code
 from romanesco.envs import make
 from romanesco.errors import SpecError
 from romanesco.tree import dumps_tree, format_tree
 
 DEFAULT_OUT = "romanesco-distil"
-EXIT_TERMINATED = 143  # SIGTERM, as a shell reports a process it ended
 
 
 def register(commands: Any) -> None:
@@ -84,9 +83,6 @@ def run(args: argparse.Namespace) -> int:
         if value < 1:
             return _usage(f"{flag} must be >= 1, got {value}")
     out = Path(args.out)
-    problem = _unwritable(out)
-    if problem is not None:
-        return _usage(f"--out {problem}, got {args.out!r}")
     from romanesco.distil import distil
 
     def report(record: dict[str, Any]) -> None:
@@ -100,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
 
     written = False
     try:
-        with _sigterm_interrupts():
+        # The folder is checked (created, written to) and locked before any work.
+        with lock_directory(out, "--out"):
             result = distil(
                 environment,
                 teacher=args.teacher,
@@ -117,18 +114,17 @@ def run(args: argparse.Namespace) -> int:
             tree = dumps_tree(result.tree) + "\n"
             # Both files or neither: a signal now waits until they are written.
             with _signals_held():
-                out.mkdir(parents=True, exist_ok=True)
                 write_text_atomic(out / "distil.json", record)
                 write_text_atomic(out / "tree.json", tree)
                 written = True
     except SpecError as error:
         return _usage(_flagged(str(error)))
-    except _Terminated:
-        print(f"romanesco distil: terminated; {_what(written, out)}", file=sys.stderr)
-        return EXIT_TERMINATED
     except KeyboardInterrupt:
-        print(f"romanesco distil: interrupted; {_what(written, out)}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        # SIGTERM arrives as KeyboardInterrupt too (romanesco.cli._signals).
+        code = interrupted_code()
+        what = "terminated" if code == EXIT_TERMINATED else "interrupted"
+        print(f"romanesco distil: {what}; {_what(written, out)}", file=sys.stderr)
+        return code
     chosen = result.rounds[result.chosen_round]
     print(format_tree(result.tree.root, result.tree.features))
     print(
@@ -163,20 +159,6 @@ def _probability(text: str) -> float:
     return value
 
 
-def _unwritable(out: Path) -> str | None:
-    """Why ``out`` cannot take the two files, or None; checked before any work."""
-    if out.exists() and not out.is_dir():
-        return "must be a directory"
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        return "must be under a directory"
-    if not os.access(existing, os.W_OK | os.X_OK):
-        return f"must be writable ({str(existing)!r} is not)"
-    return None
-
-
 # Library messages name parameters; the user typed flags.
 _FLAGS = {"teacher": "--teacher", "depth": "--depth", "max_nodes": "--max-nodes"}
 
@@ -186,22 +168,6 @@ def _flagged(message: str) -> str:
         if message.startswith(name + " "):
             return flag + message[len(name) :]
     return message
-
-
-class _Terminated(Exception):
-    """SIGTERM arrived (raised from the handler, so that the work stops where it is)."""
-
-
-@contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
-    def handle(signum: int, frame: FrameType | None) -> None:
-        raise _Terminated
-
-    before = signal.signal(signal.SIGTERM, handle)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, before)
 
 
 @contextmanager
