@@ -224,7 +224,7 @@ class CriticActions:
         visited = episodes.pooled_observations()
         rows, weights = aggregate_states(visited, self.max_states, np.random.default_rng(self.seed))
         grid = self.candidates(env.spec.action_low, env.spec.action_high)
-        from romanesco.teacher._deps import one_torch_thread
+        from romanesco.teacher import one_torch_thread
 
         with one_torch_thread():
             q = np.stack(

@@ -21,10 +21,9 @@ scikit-learn gets ``random_state=seed``.
 
 from __future__ import annotations
 
-import contextlib
 import importlib.metadata
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,6 +34,7 @@ from romanesco.distil._sklearn import require_sklearn, tree_from_sklearn
 from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import evaluate
+from romanesco.teacher import one_torch_thread
 from romanesco.tree import Leaf, Node, TreeDocument
 
 __all__ = ["DISTIL_FORMAT", "Distillation", "distil"]
@@ -157,7 +157,7 @@ def distil(
     records: list[dict[str, Any]] = []
     trees: list[Node] = []
     tree: Node | None = None
-    with _one_torch_thread():
+    with one_torch_thread():
         for round_index in range(rounds + 1):
             mix = 1.0 if round_index == 0 else float(beta) ** round_index
             states = np.array([sample(train_rng) for _ in range(episodes)], dtype=np.float64)
@@ -254,19 +254,6 @@ def _load_teacher(env: Environment, teacher: str) -> Any:
             f"({teacher!r})"
         )
     return loaded
-
-
-@contextlib.contextmanager
-def _one_torch_thread() -> Iterator[None]:
-    """One torch thread: the teacher's batches are small, and the machine may be shared."""
-    import torch
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(threads)
 
 
 def _collect(
