@@ -41,7 +41,7 @@ from romanesco.search import (
     Result,
     SearchConfig,
     SearchSpace,
-    _kernel,
+    _rules,
     search_naive,
     search_pruned,
 )
@@ -264,18 +264,18 @@ def check_pruned_equals_naive(instance: Instance) -> Result:
     """The pruned search equals the naive one, and loses no outcome; returns the pruned result."""
     every: list[tuple[bool, float]] = []
     naive = search_naive(instance.env, instance.config, scores=every)
-    return _check_rules(instance, naive, every, _kernel.ALL_RULES)
+    return _check_rules(instance, naive, every, instance.config.rules)
 
 
 #: Each pruning rule alone, and all of them together (the kernel's rule bits).
 RULE_SETS: dict[str, int] = {
-    "trace jumps": _kernel.TRACE_JUMPS,
-    "redundant leaves": _kernel.REDUNDANT_LEAVES,
-    "return bounds": _kernel.RETURN_BOUNDS,
-    "unvisited leaves": _kernel.UNVISITED_LEAVES,
-    "unvisited leaves with trace jumps": _kernel.UNVISITED_LEAVES | _kernel.TRACE_JUMPS,
-    "shared prefixes": _kernel.SHARED_PREFIXES,
-    "all rules": _kernel.ALL_RULES,
+    "trace jumps": _rules.TRACE_JUMPS,
+    "redundant leaves": _rules.REDUNDANT_LEAVES,
+    "return bounds": _rules.RETURN_BOUNDS,
+    "unvisited leaves": _rules.UNVISITED_LEAVES,
+    "unvisited leaves with trace jumps": _rules.UNVISITED_LEAVES | _rules.TRACE_JUMPS,
+    "shared prefixes": _rules.SHARED_PREFIXES,
+    "all rules": _rules.ALL_RULES,
 }
 
 
@@ -301,8 +301,8 @@ def _check_rules(
     label: str = "pruned",
 ) -> Result:
     rolled_out: list[tuple[bool, float]] = []
-    with _kernel.rules_enabled(rules):
-        pruned = search_pruned(instance.env, instance.config, scores=rolled_out)
+    config = dataclasses.replace(instance.config, rules=rules)
+    pruned = search_pruned(instance.env, config, scores=rolled_out)
     check_same_result(pruned, naive, label)
     # Pruning only skips trees, each repeating the trace of a tree rolled out.
     _require(

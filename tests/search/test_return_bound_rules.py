@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from hypothesis import HealthCheck, event, given, settings
@@ -16,9 +17,12 @@ from romanesco.search import (
     SearchConfig,
     SearchSpace,
     _kernel,
+    _rules,
+    resolve_config,
     search_naive,
     search_pruned,
 )
+from romanesco.search._problem import Problem
 from romanesco.verify.search_checks import RULE_SETS, check_each_rule
 
 from .strategies import Instance, instances
@@ -116,8 +120,7 @@ def test_the_mountain_cars_bound_is_its_reward() -> None:
 def test_each_rule_alone_and_all_rules_equal_the_naive_search(instance: Instance) -> None:
     # Same tree, score bits, returns, goal flags; outcomes lost only below the answer.
     check_each_rule(instance)
-    with _kernel.rules_enabled(_kernel.RETURN_BOUNDS):
-        result = search_pruned(instance.env, instance.config)
+    result = search_pruned(instance.env, replace(instance.config, rules=_rules.RETURN_BOUNDS))
     naive_steps = search_naive(instance.env, instance.config).stats.env_steps
     event(
         "return bounds saved steps"
@@ -129,16 +132,18 @@ def test_each_rule_alone_and_all_rules_equal_the_naive_search(instance: Instance
 def _paper_run(
     env: str, actions: str, depth: int, rules: int, **settings: object
 ) -> romanesco.Result:
-    with _kernel.rules_enabled(rules):
-        return romanesco.synthesise(
-            env, depth=depth, max_nodes=2**depth - 1, actions=actions, **settings
+    return search_pruned(
+        *resolve_config(
+            env, depth=depth, max_nodes=2**depth - 1, actions=actions, rules=rules,
+            **settings,  # type: ignore[arg-type]
         )
+    )  # fmt: skip
 
 
 def test_return_bounds_fire_on_the_papers_mountain_car() -> None:
     without = _paper_run("broccoli/mcc", "uniform:4", 1, RULE_SETS["trace jumps"], **PAPER_MCC)
     with_rule = _paper_run(
-        "broccoli/mcc", "uniform:4", 1, _kernel.TRACE_JUMPS | _kernel.RETURN_BOUNDS, **PAPER_MCC
+        "broccoli/mcc", "uniform:4", 1, _rules.TRACE_JUMPS | _rules.RETURN_BOUNDS, **PAPER_MCC
     )
     assert with_rule.tree == without.tree
     assert with_rule.score.hex() == without.score.hex()
@@ -147,9 +152,9 @@ def test_return_bounds_fire_on_the_papers_mountain_car() -> None:
 
 def test_return_bounds_fire_on_the_papers_pendulum() -> None:
     # The pendulum's bound is positive for negative torques: the iterated bound runs.
-    without = _paper_run("broccoli/penc", "uniform:4", 1, _kernel.TRACE_JUMPS, **PAPER_PENC)
+    without = _paper_run("broccoli/penc", "uniform:4", 1, _rules.TRACE_JUMPS, **PAPER_PENC)
     with_rule = _paper_run(
-        "broccoli/penc", "uniform:4", 1, _kernel.TRACE_JUMPS | _kernel.RETURN_BOUNDS, **PAPER_PENC
+        "broccoli/penc", "uniform:4", 1, _rules.TRACE_JUMPS | _rules.RETURN_BOUNDS, **PAPER_PENC
     )
     assert with_rule.tree == without.tree
     assert with_rule.score.hex() == without.score.hex()
@@ -160,7 +165,7 @@ def test_return_bounds_alone_fire_across_initial_states() -> None:
     # Worst-case aggregation: one rollout below the bound ends the tree, so fewer
     # rollouts are started than trees times initial states.
     settings = dict(PAPER_PENC, initial_states="list:0.5,0;0.3,0;-0.2,0")
-    with_rule = _paper_run("broccoli/penc", "uniform:3", 1, _kernel.RETURN_BOUNDS, **settings)
+    with_rule = _paper_run("broccoli/penc", "uniform:3", 1, _rules.RETURN_BOUNDS, **settings)
     naive = _paper_run("broccoli/penc", "uniform:3", 1, 0, **settings)
     assert with_rule.tree == naive.tree
     assert with_rule.score.hex() == naive.score.hex()
@@ -169,40 +174,26 @@ def test_return_bounds_alone_fire_across_initial_states() -> None:
 
 
 def search_with_bound(
-    instance: Instance, bound: np.ndarray, rules: int = _kernel.ALL_RULES
+    instance: Instance, bound: np.ndarray, rules: int = _rules.ALL_RULES
 ) -> tuple[int, tuple[int, ...], int, int]:
     """Run the kernel over the whole space with an outside ``bound``, as a shard would.
 
-    Returns the first best tree's shape number, its features and codes, the trees
-    rolled out and the trees the unvisited-leaves memo skipped.
+    One kernel call per block, all with one incumbent. Returns the first best
+    tree's shape number, its features and codes, the trees rolled out and the
+    trees the unvisited-leaves memo skipped.
     """
-    config = instance.config
-    space = SearchSpace(config.grid, config.actions, config.depth, config.max_nodes)
-    grid_values, grid_sizes = config.grid.padded()
-    actions = np.array(config.actions.values, dtype=np.float64)
-    kernels = instance.env.kernels()
+    problem = Problem(instance.env, replace(instance.config, rules=rules))
     incumbent = np.zeros(3)
     stats = np.zeros(4, dtype=np.int64)
     best: tuple[int, tuple[int, ...]] = (-1, ())
-    for number, shape in enumerate(space.shapes):
-        best_codes = np.zeros(1 + shape.size, dtype=np.int64)
-        for features in space.feature_assignments(shape):
-            memo = _kernel.new_memo(
-                shape.size, np.array(features), grid_sizes,
-                np.ascontiguousarray(config.initial_state_array), config.horizon,
-            )  # fmt: skip
-            improved = _kernel.search_block_compiled(
-                kernels.step_one, kernels.observe_one, kernels.start_one, instance.env.params,
-                np.ascontiguousarray(config.initial_state_array), config.horizon,
-                instance.env.spec.goal, config.aggregate == "mean",
-                np.array(shape.le, dtype=np.int64), np.array(shape.gt, dtype=np.int64),
-                np.array(features, dtype=np.int64), grid_values, grid_sizes, actions,
-                0, len(actions) ** shape.n_leaves, True, incumbent, best_codes, stats,
-                np.zeros((0, 2)), bound, _kernel.reward_bounds(instance.env, actions),
-                rules, *memo,
-            )  # fmt: skip
-            if improved:
-                best = (number, tuple(features) + tuple(int(c) for c in best_codes))
+    for block in problem.blocks:
+        best_codes = np.zeros(1 + block.shape.size, dtype=np.int64)
+        improved = problem.run(
+            block, 0, block.n_codes, incumbent, best_codes, stats, np.zeros((0, 2)), bound,
+            problem.new_block_state(block),
+        )  # fmt: skip
+        if improved:
+            best = (block.shape_index, block.features + tuple(int(c) for c in best_codes))
     return best[0], best[1], int(stats[_kernel.TREES]), int(stats[_kernel.MEMO_HITS])
 
 

@@ -2,25 +2,26 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, given, settings
 
 import romanesco
-from romanesco.search import _kernel, _parallel
+from romanesco.search import _kernel, _parallel, _rules, resolve_config, search_pruned
 
 from .strategies import Instance, instances
 from .test_return_bound_rules import PAPER_PENC, goal_instances
 
 
 def _run(instance: Instance, rules: int) -> romanesco.Result:
-    with _kernel.rules_enabled(rules):
-        return romanesco.search.search_pruned(instance.env, instance.config)
+    return search_pruned(instance.env, replace(instance.config, rules=rules))
 
 
 def _same_walk_fewer_steps(instance: Instance) -> None:
-    without = _run(instance, _kernel.ALL_RULES & ~_kernel.SHARED_PREFIXES)
-    with_rule = _run(instance, _kernel.ALL_RULES)
+    without = _run(instance, _rules.ALL_RULES & ~_rules.SHARED_PREFIXES)
+    with_rule = _run(instance, _rules.ALL_RULES)
     assert with_rule.tree == without.tree
     assert with_rule.score.hex() == without.score.hex()
     assert with_rule.returns == without.returns
@@ -53,13 +54,15 @@ def test_the_cache_walks_the_same_trees_where_trees_reach_the_goal(instance: Ins
 
 def test_shared_prefixes_fire_on_the_papers_pendulum() -> None:
     runs = []
-    for rules in (_kernel.ALL_RULES & ~_kernel.SHARED_PREFIXES, _kernel.ALL_RULES):
-        with _kernel.rules_enabled(rules):
-            runs.append(
-                romanesco.synthesise(
-                    "broccoli/penc", depth=2, max_nodes=2, actions="uniform:4", **PAPER_PENC
+    for rules in (_rules.ALL_RULES & ~_rules.SHARED_PREFIXES, _rules.ALL_RULES):
+        runs.append(
+            search_pruned(
+                *resolve_config(
+                    "broccoli/penc", depth=2, max_nodes=2, actions="uniform:4", rules=rules,
+                    **PAPER_PENC,
                 )
             )
+        )  # fmt: skip
     without, with_rule = runs
     assert with_rule.tree == without.tree
     assert with_rule.stats.trees_considered == without.stats.trees_considered
@@ -68,10 +71,8 @@ def test_shared_prefixes_fire_on_the_papers_pendulum() -> None:
 
 def test_the_cache_is_off_beyond_its_limit() -> None:
     states = np.zeros((1, 4))
-    memo = _kernel.new_memo(1, np.array([0]), np.array([3, 3, 3, 3]), states, 10**7)
-    assert memo[3].shape[0] == 0
-    memo = _kernel.new_memo(1, np.array([0]), np.array([3, 3, 3, 3]), states, 999)
-    assert memo[3].shape == (1, 1000, 4)
+    assert _kernel.new_prefix_cache(states, 4, 10**7).state.shape[0] == 0
+    assert _kernel.new_prefix_cache(states, 4, 999).state.shape == (1, 1000, 4)
 
 
 def test_what_the_rules_skip_does_not_depend_on_how_codes_are_cut_into_calls(

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 
 import romanesco
-from romanesco.search import _kernel
+from romanesco.search import _rules, resolve_config, search_pruned
 from romanesco.verify.search_checks import check_pruned_equals_naive
 
 from .strategies import Instance, instances
@@ -27,23 +29,24 @@ PAPER_MCC = {
 @given(instances())
 def test_unvisited_leaves_with_return_bounds_equal_the_naive_search(instance: Instance) -> None:
     # The memo's stored traces of abandoned trees are reused under a rising bound.
-    with _kernel.rules_enabled(_kernel.UNVISITED_LEAVES | _kernel.RETURN_BOUNDS):
-        check_pruned_equals_naive(instance)
+    rules = _rules.UNVISITED_LEAVES | _rules.RETURN_BOUNDS
+    check_pruned_equals_naive(Instance(instance.env, replace(instance.config, rules=rules)))
 
 
 def _mcc(rules: int, actions: str) -> romanesco.Result:
-    with _kernel.rules_enabled(rules):
-        return romanesco.synthesise(
-            "broccoli/mcc", depth=2, max_nodes=3, actions=actions, **PAPER_MCC
+    return search_pruned(
+        *resolve_config(
+            "broccoli/mcc", depth=2, max_nodes=3, actions=actions, rules=rules, **PAPER_MCC
         )
+    )
 
 
 def test_unvisited_leaves_fire_on_the_papers_mountain_car() -> None:
     # Same trees walked, fewer rolled out: trees differing only at a leaf no rollout
     # of an earlier tree with the same thresholds visited are looked up instead.
-    others = _kernel.ALL_RULES & ~_kernel.UNVISITED_LEAVES
+    others = _rules.ALL_RULES & ~_rules.UNVISITED_LEAVES
     without = _mcc(others, "uniform:3")
-    with_rule = _mcc(_kernel.ALL_RULES, "uniform:3")
+    with_rule = _mcc(_rules.ALL_RULES, "uniform:3")
     assert with_rule.tree == without.tree
     assert with_rule.score.hex() == without.score.hex()
     assert with_rule.stats.trees_considered < 0.9 * without.stats.trees_considered
@@ -51,19 +54,18 @@ def test_unvisited_leaves_fire_on_the_papers_mountain_car() -> None:
 
 def test_unvisited_leaves_fire_on_a_single_leaf() -> None:
     # Horizon 0: no leaf is ever visited, so one tree stands for all of a shape's.
-    with _kernel.rules_enabled(_kernel.UNVISITED_LEAVES):
-        result = romanesco.synthesise(
+    result = search_pruned(
+        *resolve_config(
             "broccoli/mcc", depth=0, max_nodes=0, actions="uniform:5", horizon=0,
-            initial_states="list:-0.5,0",
-        )  # fmt: skip
+            initial_states="list:-0.5,0", rules=_rules.UNVISITED_LEAVES,
+        )
+    )  # fmt: skip
     assert result.stats.trees_considered == 1
     assert result.tree.root.action == -1.0
 
 
 def _walks_the_same_trees(instance: Instance) -> None:
-    without = search_with_bound(
-        instance, np.zeros(3), _kernel.ALL_RULES & ~_kernel.UNVISITED_LEAVES
-    )
+    without = search_with_bound(instance, np.zeros(3), _rules.ALL_RULES & ~_rules.UNVISITED_LEAVES)
     with_rule = search_with_bound(instance, np.zeros(3))
     assert with_rule[:2] == without[:2]
     # Each skipped tree stands in for a rollout: its stored observations drive the

@@ -11,6 +11,7 @@ from romanesco.errors import SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._result import Result, SearchConfig
+from romanesco.search._rules import ALL_RULES
 from romanesco.search._search import ProgressCallback, search_naive, search_pruned
 
 __all__ = ["resolve_config", "synthesise"]
@@ -27,8 +28,13 @@ def resolve_config(
     horizon: int | None = None,
     prune: bool = True,
     aggregate: str = "min",
+    rules: int = ALL_RULES,
 ) -> tuple[Environment, SearchConfig]:
-    """Turn spec strings or objects into an environment and a :class:`SearchConfig`."""
+    """Turn spec strings or objects into an environment and a :class:`SearchConfig`.
+
+    ``rules`` is the bit set of pruning rules a pruned search applies
+    (:mod:`romanesco.search._rules`; all of them by default).
+    """
     environment = make(env) if isinstance(env, str) else env
     if not isinstance(environment, Environment):
         raise SpecError(f"env must be an environment ID or an Environment, got {env!r}")
@@ -70,6 +76,7 @@ def resolve_config(
         max_nodes=max_nodes,
         prune=prune,
         aggregate=aggregate,
+        rules=rules,
     )
     return environment, config
 

@@ -7,6 +7,17 @@ as plain Python and marked ``register_jitable``: compiled by numba with the
 environment's compiled kernels for the built-in environments, run as written
 for any other environment.
 
+The loop (:func:`search_block`) only walks the enumeration; each job is a
+compiled helper of its own: decoding an action code (:func:`_decode`),
+walking the tree (:func:`_leaf`), replaying a stored prefix
+(:func:`_replay_prefix`), a live rollout (:func:`_rollout`), the bound
+tests (:func:`_hopeless_mid_rollout`, :func:`_hopeless_after_rollout`), the
+memo (:func:`_memo_repeats`, :func:`_memo_store`), the incumbent
+(:func:`_improve`) and the threshold odometer (:func:`_advance`). Which
+rules apply is the bit set ``rules`` (:mod:`romanesco.search._rules`), part
+of the search's config: a new exact rule is one flag there and one helper
+called under it here.
+
 Trace-based pruning (Broccoli's rule, in the canonical ``<=`` form). While a
 tree is rolled out, each split ``j`` records ``m[j]``, the smallest feature
 value seen on its ``gt`` side, accumulated over every rollout made since its
@@ -101,48 +112,127 @@ memo the cache lives as long as the block.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
+from romanesco.search._rules import (
+    ALL_RULES,
+    REDUNDANT_LEAVES,
+    RETURN_BOUNDS,
+    SHARED_PREFIXES,
+    TRACE_JUMPS,
+    UNVISITED_LEAVES,
+)
+
 __all__ = [
     "ALL_RULES",
+    "Inputs",
+    "Memo",
+    "Outputs",
+    "PrefixCache",
+    "Tree",
     "better",
     "new_memo",
+    "new_prefix_cache",
     "reward_bounds",
-    "rules_enabled",
     "search_block",
     "search_block_compiled",
 ]
 
-# incumbent[] slots
+# incumbent[] slots, and those of a bound
 HAVE_BEST, BEST_GOAL, BEST_SCORE = 0, 1, 2
 # stats[] slots
 TREES, ROLLOUTS, STEPS = 0, 1, 2
 # An optional fourth stats[] slot counts the trees the unvisited-leaves memo skipped.
 MEMO_HITS = 3
-# rules bits: which pruning rules a pruned search applies.
-TRACE_JUMPS, REDUNDANT_LEAVES, RETURN_BOUNDS, UNVISITED_LEAVES = 1, 2, 4, 8
-SHARED_PREFIXES = 16
-ALL_RULES = TRACE_JUMPS | REDUNDANT_LEAVES | RETURN_BOUNDS | UNVISITED_LEAVES | SHARED_PREFIXES
 # The shared-prefix cache holds every step of one rollout per initial state;
 # above this many floats a call goes without it.
 PREFIX_LIMIT = 1 << 22
-# cache_values[i, slot, s] and cache_meta[i, slot] slots.
+# PrefixCache.values[i, slot, s] and PrefixCache.meta[i, slot] slots.
 RET, ACT = 0, 1
 LENGTH, ENDED, DONE = 0, 1, 2
 # The unvisited-leaves memo holds one entry per threshold combination of a
 # block; blocks with more combinations than this go without it.
 MEMO_LIMIT = 1 << 20
-#: The rules :func:`romanesco.search.search_pruned` passes to the kernel
-#: (all of them; :func:`rules_enabled` changes it for checks of single rules).
-RULES = ALL_RULES
 # recorded[n, 0] of a tree abandoned by the return bound.
 ABANDONED = -1.0
+
+
+class Inputs(NamedTuple):
+    """What every block of one search reads: initial states, horizon, grid, actions.
+
+    ``reward_bounds`` is the declared ``(R, T)`` of the module docstring
+    (:func:`reward_bounds`; ``inf`` for none).
+    """
+
+    initial_states: np.ndarray
+    horizon: int
+    goal_env: bool
+    mean: bool
+    grid_values: np.ndarray
+    grid_sizes: np.ndarray
+    action_values: np.ndarray
+    reward_bounds: np.ndarray
+
+
+class Tree(NamedTuple):
+    """A block's shape and split features: ``le[j]``/``gt[j]`` children, ``features[j]``.
+
+    A child ``>= 0`` is a split, ``-1 - n`` leaf ``n``.
+    """
+
+    le: np.ndarray
+    gt: np.ndarray
+    features: np.ndarray
+
+
+class Outputs(NamedTuple):
+    """Where a kernel call writes: incumbent, its codes, stats, per-tree outcomes.
+
+    ``incumbent`` holds ``(have_best, best_goal, best_score)``; on
+    improvement ``best_codes`` gets ``(code, threshold index per split)``.
+    ``stats`` accumulates trees rolled out (abandoned ones included),
+    rollouts started and environment steps, and if it has a fourth slot the
+    trees the unvisited-leaves memo skipped. If ``recorded`` has rows, row
+    ``n`` receives ``(goal, score)`` of the ``n``-th tree rolled out, or
+    ``(ABANDONED, nan)`` for a tree the return bound abandoned.
+    """
+
+    incumbent: np.ndarray
+    best_codes: np.ndarray
+    stats: np.ndarray
+    recorded: np.ndarray
+
+
+class Memo(NamedTuple):
+    """The unvisited-leaves memo, one entry per threshold combination of a block.
+
+    ``code`` of the last tree rolled out there (-1: none), ``mask`` of the
+    leaves its rollouts visited, ``seen`` the smallest ``gt``-side
+    observation of each split. Empty arrays turn the rule off.
+    """
+
+    code: np.ndarray
+    mask: np.ndarray
+    seen: np.ndarray
+
+
+class PrefixCache(NamedTuple):
+    """The shared-prefix cache: per initial state every step of the last rollout.
+
+    ``state[i, s]`` and ``obs[i, s]`` before step ``s``; ``values[i, RET, s]``
+    the return before it and ``values[i, ACT, s]`` its action index;
+    ``meta[i]`` the rollout's length, whether it ended (not abandoned) and
+    whether it terminated (length -1: none yet). Empty arrays turn it off.
+    """
+
+    state: np.ndarray
+    obs: np.ndarray
+    values: np.ndarray
+    meta: np.ndarray
 
 
 @register_jitable
@@ -160,7 +250,7 @@ def better(goal: bool, score: float, best_goal: bool, best_score: float) -> bool
 
 @register_jitable
 def _has_redundant_split(le: np.ndarray, gt: np.ndarray, leaf_actions: np.ndarray) -> bool:
-    """Whether some split has two leaf children with the same action."""
+    """Whether some split has two leaf children with the same action (redundant leaves)."""
     for j in range(le.shape[0]):
         if le[j] < 0 and gt[j] < 0 and leaf_actions[-le[j] - 1] == leaf_actions[-gt[j] - 1]:
             return True
@@ -214,6 +304,32 @@ def _beats_both(
 
 
 @register_jitable
+def _hopeless_mid_rollout(
+    b: np.ndarray, goal_possible: bool, ret: float, left: int, reward_bounds: np.ndarray
+) -> bool:
+    """Return bounds, mid-rollout: the bound ``b`` beats all this rollout can still reach."""
+    ub_nonterm, ub_term = _nonterm_term_bounds(ret, left, reward_bounds[0], reward_bounds[1])
+    return _beats_both(b[BEST_GOAL] != 0.0, b[BEST_SCORE], goal_possible, ub_term, ub_nonterm)
+
+
+@register_jitable
+def _hopeless_after_rollout(b: np.ndarray, goal: bool, mean: bool, ret: float) -> bool:
+    """Return bounds, after a rollout: it alone bounds the tree strictly below ``b``."""
+    return b[HAVE_BEST] != 0.0 and better(
+        b[BEST_GOAL] != 0.0, b[BEST_SCORE], goal, np.inf if mean else ret
+    )
+
+
+@register_jitable
+def _raise_bound(b: np.ndarray, have: bool, goal: bool, score: float) -> None:
+    """Raise the bound in force ``b`` to ``(goal, score)`` if that is better."""
+    if have and (b[HAVE_BEST] == 0.0 or better(goal, score, b[BEST_GOAL] != 0.0, b[BEST_SCORE])):
+        b[HAVE_BEST] = 1.0
+        b[BEST_GOAL] = 1.0 if goal else 0.0
+        b[BEST_SCORE] = score
+
+
+@register_jitable
 def _agrees(other: int, mask: int, digits: np.ndarray, n_actions: int) -> bool:
     """Whether action code ``other`` has the digits ``digits`` at every leaf in ``mask``."""
     rest = other
@@ -225,6 +341,49 @@ def _agrees(other: int, mask: int, digits: np.ndarray, n_actions: int) -> bool:
 
 
 @register_jitable
+def _memo_repeats(memo: Memo, flat: int, digits: np.ndarray, n_actions: int) -> bool:
+    """Unvisited leaves: the tree at ``flat`` repeats the trace stored there."""
+    return memo.code[flat] >= 0 and _agrees(memo.code[flat], memo.mask[flat], digits, n_actions)
+
+
+@register_jitable
+def _memo_store(memo: Memo, flat: int, code: int, visited: int, tree_seen: np.ndarray) -> None:
+    """Unvisited leaves: remember the tree just rolled out at ``flat``."""
+    memo.code[flat] = code
+    memo.mask[flat] = visited
+    for j in range(tree_seen.shape[0]):
+        memo.seen[flat, j] = tree_seen[j]
+
+
+@register_jitable
+def _decode(
+    code: int, action_values: np.ndarray, digits: np.ndarray, leaf_actions: np.ndarray
+) -> None:
+    """The leaf action digits and values of action code ``code`` (leaf 0 most significant)."""
+    n_actions = action_values.shape[0]
+    rest = code
+    for leaf in range(digits.shape[0] - 1, -1, -1):
+        digits[leaf] = rest % n_actions
+        leaf_actions[leaf] = action_values[digits[leaf]]
+        rest //= n_actions
+
+
+@register_jitable
+def _leaf(obs: np.ndarray, tree: Tree, thresholds: np.ndarray, tree_seen: np.ndarray) -> int:
+    """The leaf ``obs`` reaches; each split's smallest ``gt``-side value goes to ``tree_seen``."""
+    node = 0 if tree.le.shape[0] > 0 else -1
+    while node >= 0:
+        value = obs[tree.features[node]]
+        if value <= thresholds[node]:
+            node = tree.le[node]
+        else:
+            if value < tree_seen[node]:
+                tree_seen[node] = value
+            node = tree.gt[node]
+    return -node - 1
+
+
+@register_jitable
 def _advance(
     index: np.ndarray,
     seen: np.ndarray,
@@ -233,7 +392,11 @@ def _advance(
     grid_sizes: np.ndarray,
     jumps: bool,
 ) -> bool:
-    """Advance the threshold odometer, innermost split first; False once it wraps around."""
+    """Advance the threshold odometer, innermost split first; False once it wraps around.
+
+    With ``jumps`` (trace jumps) a split's threshold jumps to the first one
+    ``>=`` its smallest observed ``gt``-side value.
+    """
     j = index.shape[0] - 1
     while j >= 0:
         size = grid_sizes[features[j]]
@@ -255,319 +418,348 @@ def _advance(
     return False
 
 
-def search_block(
-    step_one: Callable[..., tuple[float, bool]],
-    observe_one: Callable[..., None],
-    start_one: Callable[..., tuple[float, bool]],
+@register_jitable
+def _replay_prefix(
+    start_one: Any,
     params: Any,
-    initial_states: np.ndarray,
-    horizon: int,
-    goal_env: bool,
-    mean: bool,
-    le: np.ndarray,
-    gt: np.ndarray,
-    features: np.ndarray,
-    grid_values: np.ndarray,
-    grid_sizes: np.ndarray,
-    action_values: np.ndarray,
+    initial_state: np.ndarray,
+    prefix: PrefixCache,
+    i: int,
+    tree: Tree,
+    thresholds: np.ndarray,
+    digits: np.ndarray,
+    tree_seen: np.ndarray,
+) -> tuple[int, int]:
+    """Shared prefixes: walk the stored rollout of state ``i`` while the tree acts as it did.
+
+    Returns the steps replayed and the leaves they visited (a bit mask);
+    the walk records the observations at each split as a live step does.
+    The first use of a slot fills it with the initial state.
+    """
+    if prefix.meta[i, LENGTH] < 0:
+        prefix.state[i, 0, :] = initial_state
+        start, over = start_one(prefix.state[i, 0], params)
+        prefix.values[i, RET, 0] = start
+        prefix.meta[i, LENGTH] = 0
+        prefix.meta[i, ENDED] = 1 if over else 0
+        prefix.meta[i, DONE] = 1 if over else 0
+    length = prefix.meta[i, LENGTH]
+    steps = 0
+    visited = 0
+    while steps < length:
+        leaf = _leaf(prefix.obs[i, steps], tree, thresholds, tree_seen)
+        if digits[leaf] != prefix.values[i, ACT, steps]:
+            break
+        visited |= 1 << leaf
+        steps += 1
+    return steps, visited
+
+
+@register_jitable
+def _rollout(
+    step_one: Any,
+    observe_one: Any,
+    start_one: Any,
+    params: Any,
+    inputs: Inputs,
+    i: int,
+    tree: Tree,
+    thresholds: np.ndarray,
+    digits: np.ndarray,
+    leaf_actions: np.ndarray,
+    tree_seen: np.ndarray,
+    prefix: PrefixCache,
+    prefix_on: bool,
+    b: np.ndarray,
+    checking: bool,
+    goal_possible: bool,
+    scratch: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[float, bool, int, int, bool]:
+    """Roll the tree out from initial state ``i``: replayed prefix, then live steps.
+
+    Returns the return, whether it terminated, the live steps taken, the
+    leaves visited (a bit mask) and whether the return bound abandoned it
+    (``checking``: mid-rollout checks against the bound ``b``). ``scratch``
+    is room for two states and an observation.
+    """
+    horizon = inputs.horizon
+    steps = 0
+    visited = 0
+    repeated = False  # the whole rollout repeats the stored one
+    state, following, obs = scratch
+    if prefix_on:
+        steps, visited = _replay_prefix(
+            start_one, params, inputs.initial_states[i], prefix, i, tree, thresholds, digits,
+            tree_seen,
+        )  # fmt: skip
+        length = prefix.meta[i, LENGTH]
+        ret = prefix.values[i, RET, steps]
+        done = steps == length and prefix.meta[i, DONE] != 0
+        if steps == length and prefix.meta[i, ENDED] != 0:
+            repeated = True
+        else:
+            state[:] = prefix.state[i, steps]
+    else:
+        state[:] = inputs.initial_states[i]
+        ret, done = start_one(state, params)
+    if repeated:
+        return ret, done, 0, visited, False
+    live = 0
+    abandoned = False
+    while not done and steps < horizon:
+        if checking and _hopeless_mid_rollout(
+            b, goal_possible, ret, horizon - steps, inputs.reward_bounds
+        ):
+            abandoned = True
+            break
+        observe_one(state, params, obs)
+        leaf = _leaf(obs, tree, thresholds, tree_seen)
+        visited |= 1 << leaf
+        reward, done = step_one(state, leaf_actions[leaf], params, following)
+        ret += reward
+        state, following = following, state
+        if prefix_on:
+            prefix.obs[i, steps] = obs
+            prefix.values[i, ACT, steps] = digits[leaf]
+            prefix.state[i, steps + 1] = state
+            prefix.values[i, RET, steps + 1] = ret
+        steps += 1
+        live += 1
+    if prefix_on:
+        prefix.meta[i, LENGTH] = steps
+        prefix.meta[i, ENDED] = 0 if abandoned else 1
+        prefix.meta[i, DONE] = 1 if done else 0
+    return ret, done, live, visited, abandoned
+
+
+@register_jitable
+def _roll_out_tree(
+    step_one: Any,
+    observe_one: Any,
+    start_one: Any,
+    params: Any,
+    inputs: Inputs,
+    tree: Tree,
+    thresholds: np.ndarray,
+    digits: np.ndarray,
+    leaf_actions: np.ndarray,
+    tree_seen: np.ndarray,
+    stats: np.ndarray,
+    prefix: PrefixCache,
+    prefix_on: bool,
+    b: np.ndarray,
+    bounded: bool,
+    mid_checks: bool,
+    scratch: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[bool, float, int, bool]:
+    """Roll one tree out from every initial state: (goal, score, leaves visited, abandoned)."""
+    n_initial = inputs.initial_states.shape[0]
+    goal_env = inputs.goal_env
+    mean = inputs.mean
+    visited = 0
+    total = 0.0
+    worst = np.inf
+    all_goal = True
+    # Only a bound that some outcome could fail to reach prunes mid-rollout.
+    checking = mid_checks and b[HAVE_BEST] != 0.0
+    for i in range(n_initial):
+        ret, done, steps, seen_leaves, abandoned = _rollout(
+            step_one, observe_one, start_one, params, inputs, i, tree, thresholds, digits,
+            leaf_actions, tree_seen, prefix, prefix_on, b, checking, all_goal and goal_env,
+            scratch,
+        )  # fmt: skip
+        visited |= seen_leaves
+        stats[STEPS] += steps
+        stats[ROLLOUTS] += 1
+        if abandoned:
+            return False, np.nan, visited, True
+        if not done:
+            all_goal = False
+        total += ret
+        if not math.isnan(worst) and (math.isnan(ret) or ret < worst):
+            worst = ret
+        if (
+            bounded
+            and i < n_initial - 1
+            and _hopeless_after_rollout(b, all_goal and goal_env, mean, ret)
+        ):
+            return False, np.nan, visited, True
+    return all_goal and goal_env, total / n_initial if mean else worst, visited, False
+
+
+@register_jitable
+def _record(outputs: Outputs, goal: bool, score: float, abandoned: bool) -> None:
+    """Count the tree rolled out and record its outcome if asked to."""
+    stats = outputs.stats
+    stats[TREES] += 1
+    if outputs.recorded.shape[0] > 0:
+        row = stats[TREES] - 1
+        outputs.recorded[row, 0] = ABANDONED if abandoned else (1.0 if goal else 0.0)
+        outputs.recorded[row, 1] = np.nan if abandoned else score
+
+
+@register_jitable
+def _improve(outputs: Outputs, goal: bool, score: float, code: int, index: np.ndarray) -> bool:
+    """Make the tree the incumbent if it is strictly better; whether it was."""
+    incumbent = outputs.incumbent
+    if incumbent[HAVE_BEST] != 0.0 and not better(
+        goal, score, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
+    ):
+        return False
+    incumbent[HAVE_BEST] = 1.0
+    incumbent[BEST_GOAL] = 1.0 if goal else 0.0
+    incumbent[BEST_SCORE] = score
+    outputs.best_codes[0] = code
+    for j in range(index.shape[0]):
+        outputs.best_codes[1 + j] = index[j]
+    return True
+
+
+@register_jitable
+def search_block(
+    step_one: Any,
+    observe_one: Any,
+    start_one: Any,
+    params: Any,
+    inputs: Inputs,
+    tree: Tree,
     code_start: int,
     code_stop: int,
-    prune: bool,
-    incumbent: np.ndarray,
-    best_codes: np.ndarray,
-    stats: np.ndarray,
-    recorded: np.ndarray,
-    bound: np.ndarray,
-    reward_bounds: np.ndarray,
     rules: int,
-    memo_code: np.ndarray,
-    memo_mask: np.ndarray,
-    memo_seen: np.ndarray,
-    cache_state: np.ndarray,
-    cache_obs: np.ndarray,
-    cache_values: np.ndarray,
-    cache_meta: np.ndarray,
+    outputs: Outputs,
+    bound: np.ndarray,
+    memo: Memo,
+    prefix: PrefixCache,
 ) -> bool:
     """Search the trees of one block; update the incumbent in place.
 
     Leaf action assignments are the integers ``code_start .. code_stop - 1``
-    in base ``len(action_values)``, leaf 0 the most significant digit.
-    ``incumbent`` holds ``(have_best, best_goal, best_score)``; on
-    improvement ``best_codes`` gets ``(code, threshold index per split)``.
-    ``stats`` accumulates trees rolled out (abandoned ones included),
-    rollouts started and environment steps, and if it has a fourth slot the
-    trees the unvisited-leaves memo skipped. If ``recorded`` has rows, row
-    ``n`` receives ``(goal, score)`` of the ``n``-th tree rolled out, or
-    ``(ABANDONED, nan)`` for a tree the return bound abandoned (the tests of
-    the pruning rules read them). ``bound`` is ``(have, goal, score)`` of a
-    result some tree achieves (it may be ``incumbent`` itself);
-    ``reward_bounds`` the declared ``(R, T)`` of the module docstring
-    (``inf`` for none). With ``prune``, ``rules`` selects the rules applied
-    (bits ``TRACE_JUMPS``, ``REDUNDANT_LEAVES``, ``RETURN_BOUNDS``,
-    ``UNVISITED_LEAVES``). ``memo_code``, ``memo_mask``, ``memo_seen`` are
-    the unvisited-leaves memo of the block's shape and features, from
-    :func:`new_memo`, carried over from call to call over the block's codes
-    (in ascending order) so that the trees skipped do not depend on how
-    the codes are cut into calls; empty arrays turn the rule off. The
-    ``cache_*`` arrays, also from :func:`new_memo`, are the shared-prefix
-    cache, kept the same way.
+    in base ``len(inputs.action_values)``, leaf 0 the most significant
+    digit, each with every threshold combination of ``tree``'s splits.
+    ``outputs`` receives the incumbent, stats and outcomes (:class:`Outputs`).
+    ``bound`` is ``(have, goal, score)`` of a result some tree achieves (it
+    may be the incumbent itself). ``rules`` is the bit set of pruning rules
+    applied (:mod:`romanesco.search._rules`; 0: the naive search).
+    ``memo`` and ``prefix``, from :func:`new_memo` and
+    :func:`new_prefix_cache`, are carried over from call to call over the
+    block's codes (in ascending order) so that the trees skipped do not
+    depend on how the codes are cut into calls.
     Returns whether the incumbent improved.
     """
-    k = le.shape[0]
+    k = tree.le.shape[0]
     n_leaves = k + 1
-    n_actions = action_values.shape[0]
-    n_initial = initial_states.shape[0]
-    jumps = prune and (rules & TRACE_JUMPS) != 0
-    redundant = prune and (rules & REDUNDANT_LEAVES) != 0
-    bounded = prune and (rules & RETURN_BOUNDS) != 0
+    n_actions = inputs.action_values.shape[0]
+    n_initial = inputs.initial_states.shape[0]
+    grid_values = inputs.grid_values
+    grid_sizes = inputs.grid_sizes
+    features = tree.features
+    jumps = (rules & TRACE_JUMPS) != 0
+    redundant = (rules & REDUNDANT_LEAVES) != 0
+    bounded = (rules & RETURN_BOUNDS) != 0
     combos = 1
     for j in range(k):
         combos *= grid_sizes[features[j]]
-    memo_on = (
-        prune and (rules & UNVISITED_LEAVES) != 0 and memo_code.shape[0] == combos and n_leaves < 63
+    memo_on = (rules & UNVISITED_LEAVES) != 0 and memo.code.shape[0] == combos and n_leaves < 63
+    prefix_on = (
+        (rules & SHARED_PREFIXES) != 0
+        and prefix.state.shape[0] == n_initial
+        and prefix.state.shape[1] == inputs.horizon + 1
     )
+    # Mid-rollout checks need a finite reward bound and the worst-case aggregation.
+    mid_checks = (
+        bounded
+        and not inputs.mean
+        and inputs.reward_bounds[0] < np.inf
+        and inputs.reward_bounds[1] < np.inf
+    )
+    # The bound in force: the better of ``bound`` and the incumbent.
+    b = np.zeros(3)
+    if bounded:
+        incumbent = outputs.incumbent
+        _raise_bound(b, bound[HAVE_BEST] != 0.0, bound[BEST_GOAL] != 0.0, bound[BEST_SCORE])
+        _raise_bound(
+            b, incumbent[HAVE_BEST] != 0.0, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
+        )
     stride = np.ones(k, dtype=np.int64)
     for j in range(k - 2, -1, -1):
         stride[j] = stride[j + 1] * grid_sizes[features[j + 1]]
     digits = np.zeros(n_leaves, dtype=np.int64)
-    r_step = reward_bounds[0]
-    r_term = reward_bounds[1]
-    # Mid-rollout checks need a finite reward bound and the worst-case aggregation.
-    mid_checks = bounded and not mean and r_step < np.inf and r_term < np.inf
-    # The bound in force: the better of ``bound`` and the incumbent.
-    b_have = False
-    b_goal = False
-    b_score = np.nan
-    if bounded and bound[HAVE_BEST] != 0.0:
-        b_have, b_goal, b_score = True, bound[BEST_GOAL] != 0.0, bound[BEST_SCORE]
-    if (
-        bounded
-        and incumbent[HAVE_BEST] != 0.0
-        and (
-            not b_have
-            or better(incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE], b_goal, b_score)
-        )
-    ):
-        b_have, b_goal, b_score = True, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
-    n_state = initial_states.shape[1]
-    n_obs = grid_values.shape[0]
-    prefix_on = (
-        prune
-        and (rules & SHARED_PREFIXES) != 0
-        and cache_state.shape[0] == n_initial
-        and cache_state.shape[1] == horizon + 1
-    )
-    state = np.empty(n_state)
-    following = np.empty(n_state)
-    obs = np.empty(n_obs)
     leaf_actions = np.empty(n_leaves)
     index = np.zeros(k, dtype=np.int64)
     seen = np.empty(k)
     tree_seen = np.empty(k)
     thresholds = np.empty(k)
+    n_state = inputs.initial_states.shape[1]
+    scratch = (np.empty(n_state), np.empty(n_state), np.empty(grid_values.shape[0]))
+    stats = outputs.stats
     improved = False
     for code in range(code_start, code_stop):
-        rest = code
-        for leaf in range(n_leaves - 1, -1, -1):
-            digits[leaf] = rest % n_actions
-            leaf_actions[leaf] = action_values[digits[leaf]]
-            rest //= n_actions
-        if redundant and _has_redundant_split(le, gt, leaf_actions):
+        _decode(code, inputs.action_values, digits, leaf_actions)
+        if redundant and _has_redundant_split(tree.le, tree.gt, leaf_actions):
             continue
-        for j in range(k):
-            index[j] = 0
-            seen[j] = np.inf
+        index[:] = 0
+        seen[:] = np.inf
         while True:
             flat = 0
             for j in range(k):
                 thresholds[j] = grid_values[features[j], index[j]]
                 tree_seen[j] = np.inf
                 flat += index[j] * stride[j]
-            if (
-                memo_on
-                and memo_code[flat] >= 0
-                and _agrees(memo_code[flat], memo_mask[flat], digits, n_actions)
-            ):
+            if memo_on and _memo_repeats(memo, flat, digits, n_actions):
                 # Same trace as the earlier tree stored here: take its observations.
                 if stats.shape[0] > MEMO_HITS:
                     stats[MEMO_HITS] += 1
                 for j in range(k):
-                    if memo_seen[flat, j] < seen[j]:
-                        seen[j] = memo_seen[flat, j]
+                    seen[j] = min(seen[j], memo.seen[flat, j])
                 if _advance(index, seen, features, grid_values, grid_sizes, jumps):
                     continue
                 break
-            visited = 0
-            total = 0.0
-            worst = np.inf
-            all_goal = True
-            abandoned = False
-            # Only a bound that some outcome could fail to reach prunes mid-rollout.
-            checking = mid_checks and b_have
-            for i in range(n_initial):
-                goal_possible = all_goal and goal_env
-                steps = 0
-                live = 0
-                if prefix_on:
-                    if cache_meta[i, LENGTH] < 0:
-                        cache_state[i, 0, :] = initial_states[i]
-                        start, over = start_one(cache_state[i, 0], params)
-                        cache_values[i, RET, 0] = start
-                        cache_meta[i, LENGTH] = 0
-                        cache_meta[i, ENDED] = 1 if over else 0
-                        cache_meta[i, DONE] = 1 if over else 0
-                    # Replay the stored rollout while this tree acts as it did.
-                    length = cache_meta[i, LENGTH]
-                    while steps < length:
-                        node = 0 if k > 0 else -1
-                        while node >= 0:
-                            value = cache_obs[i, steps, features[node]]
-                            if value <= thresholds[node]:
-                                node = le[node]
-                            else:
-                                if value < tree_seen[node]:
-                                    tree_seen[node] = value
-                                node = gt[node]
-                        if digits[-node - 1] != cache_values[i, ACT, steps]:
-                            break
-                        visited |= 1 << (-node - 1)
-                        steps += 1
-                    ret = cache_values[i, RET, steps]
-                    done = steps == length and cache_meta[i, DONE] != 0
-                    if steps == length and cache_meta[i, ENDED] != 0:
-                        live = -1  # the whole rollout repeats the stored one
-                    else:
-                        for c in range(n_state):
-                            state[c] = cache_state[i, steps, c]
-                else:
-                    state[:] = initial_states[i]
-                    ret, done = start_one(state, params)
-                while live >= 0 and not done and steps < horizon:
-                    if checking:
-                        left = horizon - steps
-                        ub_nonterm, ub_term = _nonterm_term_bounds(ret, left, r_step, r_term)
-                        if _beats_both(b_goal, b_score, goal_possible, ub_term, ub_nonterm):
-                            abandoned = True
-                            break
-                    observe_one(state, params, obs)
-                    node = 0 if k > 0 else -1
-                    while node >= 0:
-                        value = obs[features[node]]
-                        if value <= thresholds[node]:
-                            node = le[node]
-                        else:
-                            if value < tree_seen[node]:
-                                tree_seen[node] = value
-                            node = gt[node]
-                    visited |= 1 << (-node - 1)
-                    action = leaf_actions[-node - 1]
-                    reward, done = step_one(state, action, params, following)
-                    ret += reward
-                    state, following = following, state
-                    if prefix_on:
-                        for c in range(n_obs):
-                            cache_obs[i, steps, c] = obs[c]
-                        cache_values[i, ACT, steps] = digits[-node - 1]
-                        for c in range(n_state):
-                            cache_state[i, steps + 1, c] = state[c]
-                        cache_values[i, RET, steps + 1] = ret
-                    steps += 1
-                    live += 1
-                if prefix_on and live >= 0:
-                    cache_meta[i, LENGTH] = steps
-                    cache_meta[i, ENDED] = 0 if abandoned else 1
-                    cache_meta[i, DONE] = 1 if done else 0
-                steps = max(live, 0)
-                stats[STEPS] += steps
-                stats[ROLLOUTS] += 1
-                if abandoned:
-                    break
-                if not done:
-                    all_goal = False
-                total += ret
-                if not math.isnan(worst) and (math.isnan(ret) or ret < worst):
-                    worst = ret
-                if (
-                    bounded
-                    and b_have
-                    and i < n_initial - 1
-                    and better(b_goal, b_score, all_goal and goal_env, np.inf if mean else ret)
-                ):
-                    # This rollout alone bounds the tree below the bound.
-                    abandoned = True
-                    break
-            stats[TREES] += 1
-            if abandoned:
-                if recorded.shape[0] > 0:
-                    recorded[stats[TREES] - 1, 0] = ABANDONED
-                    recorded[stats[TREES] - 1, 1] = np.nan
-            else:
-                score = total / n_initial if mean else worst
-                goal = all_goal and goal_env
-                if recorded.shape[0] > 0:
-                    recorded[stats[TREES] - 1, 0] = 1.0 if goal else 0.0
-                    recorded[stats[TREES] - 1, 1] = score
-                if incumbent[HAVE_BEST] == 0.0 or better(
-                    goal, score, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
-                ):
-                    incumbent[HAVE_BEST] = 1.0
-                    incumbent[BEST_GOAL] = 1.0 if goal else 0.0
-                    incumbent[BEST_SCORE] = score
-                    best_codes[0] = code
-                    for j in range(k):
-                        best_codes[1 + j] = index[j]
-                    improved = True
-                    if bounded and (not b_have or better(goal, score, b_goal, b_score)):
-                        b_have, b_goal, b_score = True, goal, score
+            goal, score, visited, abandoned = _roll_out_tree(
+                step_one, observe_one, start_one, params, inputs, tree, thresholds, digits,
+                leaf_actions, tree_seen, stats, prefix, prefix_on, b, bounded, mid_checks,
+                scratch,
+            )  # fmt: skip
+            _record(outputs, goal, score, abandoned)
+            if not abandoned and _improve(outputs, goal, score, code, index):
+                improved = True
+                if bounded:
+                    _raise_bound(b, True, goal, score)
             for j in range(k):
-                if tree_seen[j] < seen[j]:
-                    seen[j] = tree_seen[j]
+                seen[j] = min(seen[j], tree_seen[j])
             if memo_on:
-                memo_code[flat] = code
-                memo_mask[flat] = visited
-                for j in range(k):
-                    memo_seen[flat, j] = tree_seen[j]
+                _memo_store(memo, flat, code, visited, tree_seen)
             if not _advance(index, seen, features, grid_values, grid_sizes, jumps):
                 break
     return improved
 
 
-def new_memo(
-    n_splits: int,
-    features: np.ndarray,
-    grid_sizes: np.ndarray,
-    initial_states: np.ndarray,
-    horizon: int,
-) -> tuple[np.ndarray, ...]:
-    """An empty memo and prefix cache for one block (empty arrays above the limits).
+def new_memo(n_splits: int, features: np.ndarray, grid_sizes: np.ndarray) -> Memo:
+    """An empty unvisited-leaves memo for one block (empty above :data:`MEMO_LIMIT`).
 
-    The memo (:data:`MEMO_LIMIT`) holds, per threshold combination (the
-    odometer read as a mixed-radix number): the action code of the last tree
-    rolled out there (-1: none), the bit mask of the leaves its rollouts
-    visited, and the smallest ``gt``-side observation of each split. The
-    prefix cache (:data:`PREFIX_LIMIT` floats) holds per initial state every
-    step of the last rollout: states, observations, return and action, and
-    length, ended and terminated flags.
+    One entry per threshold combination (the odometer read as a mixed-radix number).
     """
     combos = 1
     for j in range(n_splits):
         combos *= int(grid_sizes[features[j]])
     size = combos if combos <= MEMO_LIMIT else 0
-    n_initial, n_state = initial_states.shape
-    n_obs = grid_sizes.shape[0]
-    fits = n_initial * (horizon + 1) * (n_state + n_obs + 2) <= PREFIX_LIMIT
-    depth = horizon + 1 if fits else 0
-    meta = np.zeros((n_initial if fits else 0, 3), dtype=np.int64)
-    meta[:, LENGTH] = -1
-    return (
-        np.full(size, -1, dtype=np.int64),
-        np.zeros(size, dtype=np.int64),
+    return Memo(
+        np.full(size, -1, dtype=np.int64), np.zeros(size, dtype=np.int64),
         np.empty((size, n_splits)),
-        np.empty((n_initial if fits else 0, depth, n_state)),
-        np.empty((n_initial if fits else 0, depth, n_obs)),
-        np.empty((n_initial if fits else 0, 2, depth)),
-        meta,
-    )
+    )  # fmt: skip
+
+
+def new_prefix_cache(initial_states: np.ndarray, n_obs: int, horizon: int) -> PrefixCache:
+    """An empty shared-prefix cache for one block (empty above :data:`PREFIX_LIMIT` floats)."""
+    n_initial, n_state = initial_states.shape
+    fits = n_initial * (horizon + 1) * (n_state + n_obs + 2) <= PREFIX_LIMIT
+    rows = n_initial if fits else 0
+    depth = horizon + 1 if fits else 0
+    meta = np.zeros((rows, 3), dtype=np.int64)
+    meta[:, LENGTH] = -1
+    return PrefixCache(
+        np.empty((rows, depth, n_state)), np.empty((rows, depth, n_obs)),
+        np.empty((rows, 2, depth)), meta,
+    )  # fmt: skip
 
 
 def reward_bounds(env: Any, action_values: np.ndarray) -> np.ndarray:
@@ -585,22 +777,6 @@ def reward_bounds(env: Any, action_values: np.ndarray) -> np.ndarray:
     return out
 
 
-@contextmanager
-def rules_enabled(rules: int) -> Iterator[None]:
-    """Within the block, pruned searches apply only ``rules`` (for checks of single rules).
-
-    Not thread-safe: it sets the module-level :data:`RULES`.
-    """
-    global RULES
-    saved = RULES
-    RULES = rules
-    try:
-        yield
-    finally:
-        RULES = saved
-
-
-# Not cached on disk, like the batch drivers in romanesco.envs._kernel: the
-# cache index of a function taking compiled kernels as arguments breaks once
-# it holds the kernels of an environment not loaded in the process.
+# Compiled once per process: numba's disk cache cannot hold a function that
+# takes compiled kernels as arguments.
 search_block_compiled = njit(search_block)

@@ -134,19 +134,28 @@ class Problem:
         self.action_values = np.array(config.actions.values, dtype=np.float64)
         self.mean = config.aggregate == "mean"
         self.kernel, self.env_kernels = _kernels(env)
-        # The return-bound rule's (R, T): the most one step, or a terminating step, earns.
-        self.reward_bounds = _kernel.reward_bounds(env, self.action_values)
-        self.shape_arrays: list[tuple[np.ndarray, np.ndarray]] = []
+        self.inputs = _kernel.Inputs(
+            self.initial, config.horizon, env.spec.goal, self.mean, self.grid_values,
+            self.grid_sizes, self.action_values,
+            # The return-bound rule's (R, T): the most one step, or a terminating step, earns.
+            _kernel.reward_bounds(env, self.action_values),
+        )  # fmt: skip
+        # The kernel's rule bits: none for the naive search.
+        self.rules = config.rules if config.prune else 0
         blocks: list[Block] = []
+        self.trees: list[_kernel.Tree] = []
         n_actions = len(config.actions.values)
         for shape_index, shape in enumerate(self.space.shapes):
-            self.shape_arrays.append(
-                (np.array(shape.le, dtype=np.int64), np.array(shape.gt, dtype=np.int64))
-            )
             for features in self.space.feature_assignments(shape):
                 per_code = math.prod(len(config.grid.thresholds[f]) for f in features)
                 n_codes = n_actions**shape.n_leaves
                 blocks.append(Block(len(blocks), shape_index, shape, features, n_codes, per_code))
+                self.trees.append(
+                    _kernel.Tree(
+                        np.array(shape.le, dtype=np.int64), np.array(shape.gt, dtype=np.int64),
+                        np.array(features, dtype=np.int64),
+                    )
+                )  # fmt: skip
         self.blocks: tuple[Block, ...] = tuple(blocks)
 
     def size(self) -> int:
@@ -186,15 +195,10 @@ class Problem:
         ``state`` is :meth:`new_block_state`'s, carried over the calls of one
         run of consecutive codes of the block.
         """
-        le, gt = self.shape_arrays[block.shape_index]
         k = self.env_kernels
         improved = self.kernel(
-            k[0], k[1], k[2], k[3],
-            self.initial, self.config.horizon, self.env.spec.goal, self.mean,
-            le, gt, np.array(block.features, dtype=np.int64),
-            self.grid_values, self.grid_sizes, self.action_values,
-            start, stop, self.config.prune, incumbent, best_codes, stats, recorded,
-            bound, self.reward_bounds, _kernel.RULES, *state,
+            k[0], k[1], k[2], k[3], self.inputs, self.trees[block.index], start, stop,
+            self.rules, _kernel.Outputs(incumbent, best_codes, stats, recorded), bound, *state,
         )  # fmt: skip
         return bool(improved)
 
@@ -211,17 +215,15 @@ class Problem:
         """Kernel state kept over consecutive calls within one block.
 
         The unvisited-leaves memo and the shared-prefix cache
-        (:func:`_kernel.new_memo`). The sequential search makes one per
-        block, a unit one of its own: the rules carry what they learnt from
-        earlier codes, so the trees they skip depend on where a run of codes
-        starts, never the tree returned.
+        (:func:`_kernel.new_memo`, :func:`_kernel.new_prefix_cache`). The
+        sequential search makes one per block, a unit one of its own: the
+        rules carry what they learnt from earlier codes, so the trees they
+        skip depend on where a run of codes starts, never the tree returned.
         """
-        return _kernel.new_memo(
-            block.shape.size,
-            np.array(block.features, dtype=np.int64),
-            self.grid_sizes,
-            self.initial,
-            self.config.horizon,
+        tree = self.trees[block.index]
+        return (
+            _kernel.new_memo(block.shape.size, tree.features, self.grid_sizes),
+            _kernel.new_prefix_cache(self.initial, self.grid_sizes.shape[0], self.config.horizon),
         )
 
     def run_unit(self, unit: Unit, bound: np.ndarray) -> UnitResult:

@@ -15,6 +15,7 @@ from romanesco._atomic import write_text_atomic
 from romanesco.errors import SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
+from romanesco.search._rules import ALL_RULES, check_rules, rule_bits, rule_names
 from romanesco.tree import TreeDocument, dumps_tree
 
 __all__ = ["RESULT_FORMAT", "Result", "SearchConfig", "SearchStats"]
@@ -25,7 +26,12 @@ AGGREGATES = ("min", "mean")
 
 @dataclass(frozen=True, slots=True)
 class SearchConfig:
-    """Everything that defines a search, enough to run it again."""
+    """Everything that defines a search, enough to run it again.
+
+    ``rules`` is the bit set of pruning rules a pruned search applies
+    (:mod:`romanesco.search._rules`; all by default), so that it travels
+    with the config to every worker.
+    """
 
     env: str
     grid: PredicateGrid
@@ -37,8 +43,10 @@ class SearchConfig:
     max_nodes: int
     prune: bool
     aggregate: str = "min"
+    rules: int = ALL_RULES
 
     def __post_init__(self) -> None:
+        check_rules(self.rules)
         if self.aggregate not in AGGREGATES:
             raise SpecError(f"aggregate must be one of {AGGREGATES}, got {self.aggregate!r}")
         if not isinstance(self.horizon, int) or self.horizon < 0:
@@ -64,6 +72,7 @@ class SearchConfig:
             "max_nodes": self.max_nodes,
             "prune": self.prune,
             "aggregate": self.aggregate,
+            "rules": list(rule_names(self.rules)),
         }
 
     @classmethod
@@ -85,6 +94,8 @@ class SearchConfig:
             max_nodes=int(data["max_nodes"]),
             prune=bool(data["prune"]),
             aggregate=data["aggregate"],
+            # Results written before the rules were configurable applied all of them.
+            rules=rule_bits(data["rules"]) if "rules" in data else ALL_RULES,
         )
 
 
