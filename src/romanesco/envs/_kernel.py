@@ -8,6 +8,10 @@ back, so "computed in float32" is written out explicitly at every place the
 reference implementation rounds. Rounding the exact float64 result of one
 ``+ - * /`` to float32 equals the float32 operation itself, because float64
 carries more than 2 * 24 + 2 bits.
+
+The batch drivers take the scalar kernel as an argument. Compiled, each
+environment's are those of a module generated for it and cached on disk
+(:mod:`romanesco._compiled`), which passes its kernels in as globals.
 """
 
 from __future__ import annotations
@@ -16,7 +20,6 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numba.extending import register_jitable
 
 __all__ = [
@@ -89,6 +92,7 @@ def within(x: float, low: float, high: float) -> bool:
     return above and below
 
 
+@register_jitable
 def step_batch(
     step_one: Callable[..., tuple[float, bool]],
     states: np.ndarray,
@@ -105,6 +109,7 @@ def step_batch(
         terminated[i] = done
 
 
+@register_jitable
 def observe_batch(
     observe_one: Callable[..., None],
     states: np.ndarray,
@@ -116,6 +121,7 @@ def observe_batch(
         observe_one(states[i], params, out[i])
 
 
+@register_jitable
 def start_batch(
     start_one: Callable[..., tuple[float, bool]],
     states: np.ndarray,
@@ -128,11 +134,3 @@ def start_batch(
         initial_return, done = start_one(states[i], params)
         returns[i] = initial_return
         terminated[i] = done
-
-
-# Not cached on disk: numba's cache index pickles the kernel types of every
-# environment it has seen, and fails once one of them is not loaded in the
-# process ("underlying object has vanished"). They compile in about a second.
-step_batch_compiled = njit(step_batch)
-observe_batch_compiled = njit(observe_batch)
-start_batch_compiled = njit(start_batch)

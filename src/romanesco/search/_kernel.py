@@ -777,6 +777,6 @@ def reward_bounds(env: Any, action_values: np.ndarray) -> np.ndarray:
     return out
 
 
-# Compiled once per process: numba's disk cache cannot hold a function that
-# takes compiled kernels as arguments.
+# For an environment class whose kernels cannot be imported by name, so not
+# cached on disk (romanesco._compiled): compiled in each process.
 search_block_compiled = njit(search_block)

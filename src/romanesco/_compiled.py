@@ -1,0 +1,312 @@
+"""Compiled once per machine: the kernels of each environment, cached on disk.
+
+numba compiles the search kernel for one environment in 25-45 s (its step
+functions are compiled into it), the environment's batch kernels in a few
+seconds more. This module makes every process -- the CLI, each worker
+process, each Ray task, each test process -- pay that once per machine
+instead of once per process.
+
+How. numba's ``cache=True`` cannot cache a function that takes compiled
+functions as arguments (its index pickles the argument types, which name
+the kernels of every environment it has seen), and it caches a function
+next to its own source file, which for romanesco's kernels is the
+installed package. So for each environment class, and for each set of
+pruning rules, this module writes a small Python module into the user's
+cache folder whose functions call the environment's scalar kernels, and the
+search kernel, as globals, with the rule set a constant; numba caches those
+(``cache=True``) beside the generated file, never inside the package. The
+user's own ``cache=True`` functions are left to numba's usual places
+(``NUMBA_CACHE_DIR`` is not touched).
+
+Why not numba's ahead-of-time path (``numba.pycc``): it is deprecated, wants
+every signature spelled out (named tuples of arrays are not expressible),
+and builds a C extension, so a first run would need a C toolchain. A cold
+start with the generated modules costs the same compile as before; a warm
+one loads the machine code, about 0.1 s per kernel once numba is imported
+(the figures are in ``bench/results/thesis_suite.json``).
+
+Trust. numba checks only the time stamp of the file holding the cached
+function, not the sources of the functions it calls. Each generated module
+therefore lives in a folder named by a digest of everything the machine
+code depends on: the source of romanesco's environments and search kernel,
+the source file of the environment class, the generated text itself, and
+the versions of romanesco, numba, llvmlite, numpy and Python. After
+compiling, a manifest records the SHA-256 of every file numba wrote; a
+folder whose files do not match it (stale, truncated, corrupt) is emptied
+and compiled again. Compiling and checking happen under an exclusive lock
+on the folder, so two processes filling an empty cache at once do not
+break each other: the second waits, then loads what the first wrote. The
+generated module itself is written once, atomically.
+
+The folder is ``$ROMANESCO_CACHE_DIR`` if set, else
+``$XDG_CACHE_HOME/romanesco``, else ``~/.cache/romanesco``; deleting it is
+always safe.
+
+Examples
+--------
+>>> cache_dir().name in ("romanesco", os.environ.get("ROMANESCO_CACHE_DIR", "romanesco"))
+True
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import functools
+import hashlib
+import importlib.util
+import inspect
+import json
+import os
+import shutil
+import sys
+import tempfile
+import threading
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+from romanesco.errors import SpecError
+
+__all__ = ["CACHE_ENV", "cache_dir", "compile_counts", "kernel_imports", "load_module"]
+
+#: The environment variable that moves the cache folder.
+CACHE_ENV = "ROMANESCO_CACHE_DIR"
+# Bump to orphan every folder written by an earlier layout of this module.
+_LAYOUT = "1"
+_MANIFEST = "manifest.json"
+# The generated modules loaded in this process, by folder.
+_LOADED: dict[Path, ModuleType] = {}
+# Threads of one process load one module at a time (the file lock orders processes).
+_THREADS = threading.RLock()
+
+
+def cache_dir() -> Path:
+    """The per-user folder of compiled kernels (see the module docstring)."""
+    configured = os.environ.get(CACHE_ENV)
+    if configured:
+        return Path(configured).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "romanesco"
+
+
+def load_module(
+    name: str,
+    source: str,
+    depends_on: Sequence[ModuleType],
+    signatures: Mapping[str, Sequence[tuple[Any, ...]]],
+) -> ModuleType:
+    """The generated module ``source``, its functions compiled for ``signatures``.
+
+    ``depends_on`` are the modules whose source the compiled code depends
+    on beyond romanesco's environments and search kernel. ``signatures``
+    maps each ``cache=True`` function of the module to sample argument
+    tuples; the function is compiled (or loaded from the cache) for the
+    numba types of each, under the folder's lock.
+    """
+    folder = cache_dir() / f"{name}-{_digest(source, depends_on)}"
+    with _THREADS:
+        module = _LOADED.get(folder)
+        if module is not None:
+            return module
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            with _locked(folder / "lock"):
+                module = _prepare(folder, name, source, signatures)
+        except OSError as error:
+            raise SpecError(
+                f"the kernel cache folder must be writable (set {CACHE_ENV} to move it), "
+                f"got {str(folder.parent)!r}: {error.strerror or error}"
+            ) from None
+        _LOADED[folder] = module
+        return module
+
+
+def compile_counts() -> dict[str, int]:
+    """Per generated module loaded here: how many signatures this process compiled.
+
+    Zero for a module entirely loaded from the disk cache.
+    """
+    counts = {}
+    for folder, module in _LOADED.items():
+        counts[folder.name] = sum(
+            sum(function.stats.cache_misses.values()) for function in _dispatchers(module)
+        )
+    return counts
+
+
+def _prepare(
+    folder: Path, name: str, source: str, signatures: Mapping[str, Sequence[tuple[Any, ...]]]
+) -> ModuleType:
+    path = folder / f"{name.replace('-', '_')}.py"
+    intact = _read(path) == source and _intact(folder)
+    if not intact:
+        _clear(folder)
+        _write_atomic(path, source)
+    module = _import(path, f"romanesco._generated.{folder.name.replace('-', '_')}")
+    compiled = False
+    for function_name, samples in signatures.items():
+        function = getattr(module, function_name)
+        for sample in samples:
+            function.compile(_signature(sample))
+        compiled |= sum(function.stats.cache_misses.values()) > 0
+    if compiled or not intact:
+        _write_manifest(folder)
+    return module
+
+
+def _signature(sample: tuple[Any, ...]) -> tuple[Any, ...]:
+    from numba import typeof
+
+    return tuple(typeof(value) for value in sample)
+
+
+def _dispatchers(module: ModuleType) -> list[Any]:
+    return [value for value in vars(module).values() if hasattr(value, "stats")]
+
+
+def _numba_files(folder: Path) -> Iterator[Path]:
+    """The files numba wrote for the module in ``folder`` (its in-tree cache)."""
+    cache = folder / "__pycache__"
+    if cache.is_dir():
+        for path in sorted(cache.iterdir()):
+            if path.suffix in (".nbi", ".nbc"):
+                yield path
+
+
+def _intact(folder: Path) -> bool:
+    """Whether numba's files in ``folder`` are exactly those the manifest records."""
+    try:
+        recorded = json.loads((folder / _MANIFEST).read_text())
+    except (OSError, ValueError):
+        return False
+    if not isinstance(recorded, dict):
+        return False
+    present = {path.name: _file_digest(path) for path in _numba_files(folder)}
+    return present == recorded
+
+
+def _write_manifest(folder: Path) -> None:
+    present = {path.name: _file_digest(path) for path in _numba_files(folder)}
+    _write_atomic(folder / _MANIFEST, json.dumps(present, indent=1, sort_keys=True) + "\n")
+
+
+def _clear(folder: Path) -> None:
+    """Remove everything but the lock: the next compile starts from nothing."""
+    for path in folder.iterdir():
+        if path.name == "lock":
+            continue
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+
+
+def _import(path: Path, module_name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def _read(path: Path) -> str | None:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    # Not romanesco._atomic: this one must not fsync the folder on every kernel.
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as file:
+            file.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise
+
+
+def _file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """An exclusive lock on ``path`` (created if need be) while the block runs."""
+    with open(path, "a+b") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
+def _digest(source: str, depends_on: Sequence[ModuleType]) -> str:
+    """A digest of what the compiled ``source`` depends on (see the module docstring)."""
+    digest = hashlib.sha256(_base_digest().encode())
+    digest.update(source.encode("utf-8"))
+    for module in depends_on:
+        digest.update((_source_of(module) or "").encode("utf-8"))
+    return digest.hexdigest()[:24]
+
+
+@functools.cache
+def _base_digest() -> str:
+    import llvmlite  # type: ignore[import-untyped]
+    import numba
+    import numpy
+
+    from romanesco._version import __version__
+
+    root = Path(__file__).parent
+    digest = hashlib.sha256()
+    for part in (_LAYOUT, __version__, numba.__version__, llvmlite.__version__,
+                 numpy.__version__, sys.version, sys.platform):  # fmt: skip
+        digest.update(part.encode() + b"\0")
+    for path in [*sorted((root / "envs").glob("*.py")), *_search_sources(root)]:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _search_sources(root: Path) -> list[Path]:
+    return [root / "search" / "_kernel.py", root / "search" / "_rules.py", Path(__file__)]
+
+
+def _source_of(module: ModuleType) -> str | None:
+    try:
+        return inspect.getsource(module)
+    except (OSError, TypeError):
+        return None
+
+
+def kernel_imports(cls: type) -> tuple[str, list[ModuleType]] | None:
+    """Lines binding ``_step_one``, ``_observe_one``, ``_start_one`` to ``cls``'s kernels.
+
+    With the modules whose source they come from, for :func:`load_module`;
+    None if some kernel cannot be imported by name (defined in ``__main__``
+    or inside a function), so that it cannot be cached.
+    """
+    lines = []
+    modules = [sys.modules.get(cls.__module__)]
+    for name in ("step_one", "observe_one", "start_one"):
+        function = getattr(cls, name)
+        module_name = getattr(function, "__module__", None) or ""
+        qualname = getattr(function, "__qualname__", "")
+        module = sys.modules.get(module_name)
+        target: Any = module
+        for part in qualname.split("."):
+            target = getattr(target, part, None)
+        if target is not function or module_name == "__main__" or "<" in qualname:
+            return None
+        lines.append(f"_{name} = importlib.import_module({module_name!r}).{qualname}")
+        modules.append(module)
+    unique = list({id(m): m for m in modules if m is not None}.values())
+    if any(_source_of(m) is None for m in unique):
+        return None
+    return "\n".join(lines), unique

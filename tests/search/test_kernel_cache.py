@@ -1,0 +1,157 @@
+"""The kernels are compiled once per machine: loaded from the disk cache by every process.
+
+Each process here is a fresh interpreter with its own ``ROMANESCO_CACHE_DIR``,
+so that what it compiles and what it loads is known; numba's dispatcher
+statistics (:func:`romanesco._compiled.compile_counts`) say which.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import romanesco
+import romanesco.exporters
+import romanesco.verify
+from romanesco.search import SearchSpace, ShardPool, _rules, resolve_config, search_pruned
+
+# A small search of the paper's mountain car: its kernel compiles as any other.
+_SEARCH = """
+import json, sys
+import romanesco
+from romanesco import _compiled
+result = romanesco.synthesise("broccoli/mcc", depth=1, actions="uniform:3",
+                              grid="increment:0.1,0.014", initial_states="list:-0.5,0",
+                              horizon=999, workers=1)
+print(json.dumps({"score": result.score.hex(), "tree": result.tree.to_json(),
+                  "trees": result.stats.trees_considered,
+                  "compiled": _compiled.compile_counts()}))
+"""
+
+
+def _start(cache: Path) -> subprocess.Popen[str]:
+    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache)}
+    return subprocess.Popen(
+        [sys.executable, "-c", _SEARCH], env=environment, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+
+
+def _finish(process: subprocess.Popen[str]) -> dict[str, Any]:
+    out, err = process.communicate(timeout=1800)
+    assert process.returncode == 0, err
+    return dict(json.loads(out))
+
+
+def _search_counts(run: dict[str, Any]) -> list[int]:
+    return [n for name, n in run["compiled"].items() if name.startswith("search-")]
+
+
+def _package_files() -> set[Path]:
+    """Every file in the folders of the installed package (and its subpackages)."""
+    folders = {Path(romanesco.__file__).parent}
+    folders |= {Path(m.__file__).parent for m in (romanesco.exporters, romanesco.verify)}
+    return {path for folder in folders for path in folder.rglob("*") if path.is_file()}
+
+
+@pytest.fixture(scope="module")
+def warm_cache(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """A cache filled by one process, and what that process found and compiled."""
+    cache = tmp_path_factory.mktemp("kernels")
+    before = _package_files()
+    first = _finish(_start(cache))
+    # Compiling wrote nothing into the package (numba's files go to the cache folder).
+    assert {p for p in _package_files() - before if p.suffix != ".pyc"} == set()
+    return cache, first
+
+
+def test_the_first_process_compiles_and_a_second_only_loads(
+    warm_cache: tuple[Path, dict[str, Any]],
+) -> None:
+    cache, first = warm_cache
+    assert first["compiled"] and all(n > 0 for n in first["compiled"].values())
+    second = _finish(_start(cache))
+    assert set(second["compiled"]) == set(first["compiled"])
+    assert all(n == 0 for n in second["compiled"].values()), second["compiled"]
+    assert (second["score"], second["tree"], second["trees"]) == (
+        first["score"], first["tree"], first["trees"],
+    )  # fmt: skip
+
+
+def test_a_corrupt_cache_file_is_rebuilt_with_the_same_result(
+    warm_cache: tuple[Path, dict[str, Any]],
+) -> None:
+    cache, first = warm_cache
+    (folder,) = cache.glob("search-*")
+    compiled = sorted((folder / "__pycache__").glob("*.nbc"))
+    assert compiled
+    data = bytearray(compiled[0].read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    compiled[0].write_bytes(bytes(data))
+    again = _finish(_start(cache))
+    assert _search_counts(again) == [1]
+    assert (again["score"], again["tree"], again["trees"]) == (
+        first["score"], first["tree"], first["trees"],
+    )  # fmt: skip
+    # Rebuilt and recorded: the next process loads it again.
+    assert _search_counts(_finish(_start(cache))) == [0]
+
+
+def test_a_truncated_index_is_rebuilt(warm_cache: tuple[Path, dict[str, Any]]) -> None:
+    cache, first = warm_cache
+    (folder,) = cache.glob("env-*")
+    index = sorted((folder / "__pycache__").glob("*.nbi"))[0]
+    index.write_bytes(index.read_bytes()[:10])
+    again = _finish(_start(cache))
+    assert again["score"] == first["score"]
+    assert all(n > 0 for name, n in again["compiled"].items() if name.startswith("env-"))
+
+
+def test_two_processes_filling_an_empty_cache_both_succeed(tmp_path: Path) -> None:
+    cache = tmp_path / "empty"
+    runs = [_finish(p) for p in [_start(cache), _start(cache)]]
+    assert runs[0]["score"] == runs[1]["score"] and runs[0]["tree"] == runs[1]["tree"]
+    # The lock: one compiled, the other waited and loaded what it wrote.
+    assert sorted(n for run in runs for n in _search_counts(run)) == [0, 1]
+
+
+def test_an_unwritable_cache_folder_is_named_in_the_error(tmp_path: Path) -> None:
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(blocked / "cache")}
+    done = subprocess.run(
+        [sys.executable, "-m", "romanesco", "synth", "--env", "broccoli/mcc", "--depth", "0",
+         "--out", str(tmp_path / "out")],
+        env=environment, capture_output=True, text=True, check=False, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert "ROMANESCO_CACHE_DIR" in done.stderr and str(blocked) in done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_rule_switched_off_in_the_config_is_off_in_the_workers() -> None:
+    # Trace jumps and redundant leaves neither read the bound nor carry state from
+    # one code to the next, so sharding leaves the stats as they are in one process.
+    env, config = resolve_config(
+        "broccoli/mcc", depth=2, actions="uniform:3", grid="count:4,4",
+        initial_states="list:-0.5,0", horizon=200,
+    )  # fmt: skip
+    few = replace(config, rules=_rules.TRACE_JUMPS | _rules.REDUNDANT_LEAVES)
+    none = replace(config, rules=0)
+    with ShardPool(2, search_here=False) as pool:
+        sharded_few = search_pruned(env, few, pool=pool, unit_trees=50)
+        sharded_none = search_pruned(env, none, pool=pool, unit_trees=50)
+    alone_few = search_pruned(env, few)
+    alone_all = search_pruned(env, config)
+    space = SearchSpace(config.grid, config.actions, config.depth, config.max_nodes)
+    assert sharded_none.stats.trees_considered == space.count()
+    assert sharded_few.stats.trees_considered == alone_few.stats.trees_considered
+    assert alone_all.stats.trees_considered < alone_few.stats.trees_considered < space.count()
+    assert sharded_few.tree == sharded_none.tree == alone_all.tree
