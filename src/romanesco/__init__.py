@@ -3,21 +3,52 @@
 The package finds optimal decision trees with the Broccoli search, and
 exports them as code that is proved to compute exactly the tree's function.
 Importing it registers the gymnasium versions of the environments gymnasium
-does not have (``romanesco/CartPoleContinuous-v1``, ``romanesco/broccoli-*-v0``).
+does not have (``romanesco/CartPoleContinuous-v1``, ``romanesco/broccoli-*-v0``),
+once gymnasium is imported. Importing it loads nothing heavy: the search,
+its compiled kernels and the rest come with their first use.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-try:
-    __version__ = version("romanesco")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+unknown"
+import importlib
+import sys
+from typing import TYPE_CHECKING, Any
 
-from romanesco.discretise import synthesise
-from romanesco.envs import register_gymnasium
+from romanesco._after_import import after_import
 from romanesco.errors import RomanescoError, SpecError, TreeFormatError
-from romanesco.search import Result
 
-register_gymnasium()
+if TYPE_CHECKING:
+    from romanesco._version import __version__
+    from romanesco.discretise import synthesise
+    from romanesco.search import Result
 
 __all__ = ["Result", "RomanescoError", "SpecError", "TreeFormatError", "__version__", "synthesise"]
+
+# Names imported on first use: attribute -> the module that defines it.
+_LAZY = {
+    "__version__": "romanesco._version",  # importlib.metadata is slow to import
+    "synthesise": "romanesco.discretise",
+    "Result": "romanesco.search",
+}
+_SUBPACKAGES = ("discretise", "envs", "experiments", "exporters", "search", "teacher", "tree",
+                "verify")  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+    elif name in _SUBPACKAGES:
+        value = importlib.import_module(f"romanesco.{name}")
+    else:
+        raise AttributeError(f"module 'romanesco' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def _register_gymnasium() -> None:
+    # romanesco.envs registers the IDs when it is imported (it imports gymnasium too).
+    if "romanesco.envs" not in sys.modules:
+        importlib.import_module("romanesco.envs")
+
+
+after_import("gymnasium", _register_gymnasium)

@@ -2,42 +2,61 @@
 
 Exit codes: 0 success, 1 a check failed, 2 bad usage or bad input, 130
 interrupted. Library code never prints; the commands do. Each command is a
-module with a ``register(subparsers)`` function that sets ``run``.
+module with a ``register(subparsers)`` function that sets ``run``; only the
+module of the command being run is imported (``romanesco --help`` imports
+none), so each command loads what it uses and nothing more.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 from collections.abc import Sequence
 
-from romanesco import __version__
-from romanesco.cli import _envs, _experiment, _export, _replay, _synth, _teacher, _verify
-from romanesco.cli._common import EXIT_OK, EXIT_USAGE
+from romanesco.cli._common import COMMAND_HELP, COMMANDS, EXIT_OK, EXIT_USAGE
 from romanesco.errors import RomanescoError
 
 __all__ = ["main"]
 
-COMMANDS = (_synth, _export, _replay, _verify, _envs, _experiment, _teacher)
 
-
-def _parser() -> argparse.ArgumentParser:
+def _parser(command: str) -> argparse.ArgumentParser:
+    """The parser: every command listed, the options of ``command`` alone read in full."""
     parser = argparse.ArgumentParser(
         prog="romanesco",
         description="Provably optimal decision-tree policies for continuous control.",
     )
-    parser.add_argument("--version", action="version", version=f"romanesco {__version__}")
+    parser.add_argument("--version", action=_Version, help="show the version and exit")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for command in COMMANDS:
-        command.register(commands)
+    for name, module in COMMANDS.items():
+        if name == command:
+            importlib.import_module(module).register(commands)
+        else:
+            commands.add_parser(name, help=COMMAND_HELP[name])
     return parser
+
+
+class _Version(argparse.Action):
+    """``--version``: the version is looked up only when asked for."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, help: str) -> None:
+        super().__init__(option_strings, dest, nargs=0, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
+        from romanesco._version import __version__
+
+        print(f"romanesco {__version__}")
+        parser.exit()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    parser = _parser()
-    args = parser.parse_args(argv)  # argparse exits with 2 on bad usage
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    # The top level takes no option with a value: the first other word is the command.
+    command = next((word for word in arguments if not word.startswith("-")), "")
+    parser = _parser(command)
+    args = parser.parse_args(arguments)  # argparse exits with 2 on bad usage
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE

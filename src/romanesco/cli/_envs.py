@@ -6,13 +6,13 @@ import argparse
 import json
 from typing import Any
 
-from romanesco.cli._common import EXIT_OK
+from romanesco.cli._common import COMMAND_HELP, EXIT_OK
 from romanesco.envs import ENVIRONMENTS
 
 
 def register(commands: Any) -> None:
     """Add the ``envs`` command to the top-level subparsers."""
-    parser = commands.add_parser("envs", help="list the built-in environments")
+    parser = commands.add_parser("envs", help=COMMAND_HELP["envs"])
     parser.add_argument("--json", action="store_true", help="print the specs as a JSON list")
     parser.set_defaults(run=run)
 

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco.cli._common import COMMAND_HELP, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from romanesco.cli._synth import ProgressBar
 from romanesco.errors import SpecError
 from romanesco.experiments import EXPERIMENTS, Hooks, run_experiment
@@ -32,7 +32,7 @@ def register(commands: Any) -> None:
     """Add the ``experiment`` command."""
     parser = commands.add_parser(
         "experiment",
-        help="run the paper's experiments (tables and plots)",
+        help=COMMAND_HELP["experiment"],
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

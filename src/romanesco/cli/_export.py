@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from romanesco._atomic import write_bytes_atomic
-from romanesco.cli._common import EXIT_OK
+from romanesco.cli._common import COMMAND_HELP, EXIT_OK
 from romanesco.errors import SpecError
 from romanesco.exporters import EXPORTERS, check_name, export, parse_c_type
 from romanesco.tree import TreeDocument, read_tree
@@ -18,7 +18,7 @@ def register(commands: Any) -> None:
     """Add the ``export`` command to the top-level subparsers."""
     parser = commands.add_parser(
         "export",
-        help="export a tree as code, SMT-LIB, rules or a picture",
+        help=COMMAND_HELP["export"],
         description=(
             "Export a romanesco.tree/1 document. Every text target is exact: "
             "`romanesco verify exports` proves it computes the tree's function. "

@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from romanesco.cli._common import EXIT_OK, whole_number
+from romanesco.cli._common import COMMAND_HELP, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import RESULT_FORMAT, Result
@@ -29,7 +29,7 @@ def register(commands: Any) -> None:
     """Add the ``replay`` command to the top-level subparsers."""
     parser = commands.add_parser(
         "replay",
-        help="record a tree's rollout as a romanesco.trace/1 file",
+        help=COMMAND_HELP["replay"],
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -25,7 +25,14 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
-from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.cli._common import (
+    COMMAND_HELP,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    whole_number,
+)
 from romanesco.discretise import DISCRETISERS, StaticDiscretiser, resolve_discretiser
 from romanesco.envs import make
 from romanesco.errors import SpecError
@@ -44,7 +51,6 @@ from romanesco.search import (
 from romanesco.search._checkpoint import CHECKPOINT_NAME
 from romanesco.search._parallel import AUTO_MIN_TREES
 from romanesco.tree import format_tree
-from romanesco.verify import self_check
 
 DEFAULT_ENV = "MountainCarContinuous-v0"
 DEFAULT_ACTIONS = "uniform:3"
@@ -56,7 +62,7 @@ def register(commands: Any) -> None:
     """Add the ``synth`` command."""
     parser = commands.add_parser(
         "synth",
-        help="search for the optimal decision tree",
+        help=COMMAND_HELP["synth"],
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -257,6 +263,9 @@ def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
 
 def _self_check(result: Result, out: Path, stream: TextIO) -> int:
     """Prove the exports, replay the trace; write the trace and the report."""
+    # The verifiers (z3, the C reader) load only for a run that checks itself.
+    from romanesco.verify import self_check
+
     report = self_check(result)
     trace_path, report_path = out / "trace.json", out / "verify-report.json"
     report.trace.write(trace_path)

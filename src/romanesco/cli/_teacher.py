@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.cli._common import COMMAND_HELP, EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.envs import make
 from romanesco.errors import SpecError
 
@@ -25,7 +25,7 @@ def register(commands: Any) -> None:
     """Add the ``teacher`` command and its ``train`` subcommand."""
     parser = commands.add_parser(
         "teacher",
-        help="train TD3 teachers for the td3 and critic discretisers",
+        help=COMMAND_HELP["teacher"],
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from romanesco.cli._common import EXIT_FAILED, EXIT_OK
+from romanesco.cli._common import COMMAND_HELP, EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import c_type_argument, load_tree
 from romanesco.cli._verify_checks import register_property, register_search, register_theorem1
 from romanesco.cli._verify_reach import register_reach
@@ -22,7 +22,7 @@ _DEFAULT_C_TYPES = ("double", "float", "fixed:Q16.16")
 
 def register(commands: Any) -> None:
     """Add the ``verify`` command group to the top-level subparsers."""
-    parser = commands.add_parser("verify", help="prove and test what romanesco claims")
+    parser = commands.add_parser("verify", help=COMMAND_HELP["verify"])
     checks = parser.add_subparsers(dest="check", metavar="CHECK", required=True)
     for register_check in SUBCOMMANDS:
         register_check(checks)

@@ -46,3 +46,5 @@ __all__ = [
     "parse_initial_states",
     "register_gymnasium",
 ]
+
+register_gymnasium()

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from romanesco import __version__
 from romanesco._atomic import write_text_atomic
+from romanesco._version import __version__
 from romanesco.errors import SpecError
 from romanesco.search._problem import Found, Position
 from romanesco.search._result import SearchConfig

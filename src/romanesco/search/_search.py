@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from romanesco import __version__
+from romanesco._version import __version__
 from romanesco.envs import Environment
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import _kernel, _parallel

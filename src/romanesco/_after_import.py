@@ -1,0 +1,77 @@
+"""Run a function right after a module is first imported, without importing it now.
+
+``import romanesco`` registers its gymnasium IDs, but importing gymnasium
+costs more than the rest of ``import romanesco``: registration waits for
+whoever imports gymnasium (at once if it already is).
+
+Examples
+--------
+>>> after_import("json", lambda: None)  # json is imported already: runs now
+"""
+
+from __future__ import annotations
+
+import importlib.abc
+import importlib.machinery
+import sys
+from collections.abc import Callable, Sequence
+from types import ModuleType
+from typing import Any
+
+__all__ = ["after_import"]
+
+
+def after_import(name: str, then: Callable[[], None]) -> None:
+    """Call ``then()`` once module ``name`` is imported: now if it is, else right after."""
+    if name in sys.modules:
+        then()
+    else:
+        sys.meta_path.insert(0, _Finder(name, then))
+
+
+class _Finder(importlib.abc.MetaPathFinder):
+    def __init__(self, name: str, then: Callable[[], None]) -> None:
+        self.name = name
+        self.then = then
+
+    def find_spec(
+        self, fullname: str, path: Sequence[str] | None, target: ModuleType | None = None
+    ) -> importlib.machinery.ModuleSpec | None:
+        if fullname != self.name:
+            return None
+        for finder in sys.meta_path:
+            find = getattr(finder, "find_spec", None)
+            spec = None if finder is self or find is None else find(fullname, path, target)
+            if spec is not None:
+                if spec.loader is not None:
+                    spec.loader = _Loader(spec.loader, self)
+                return spec
+        return None
+
+    def done(self) -> None:
+        """The module ran: stop looking for it and call ``then``."""
+        if self in sys.meta_path:
+            sys.meta_path.remove(self)
+        self.then()
+
+
+class _Loader(importlib.abc.Loader):
+    """The module's own loader, and then the finder's ``then()`` once the module has run."""
+
+    def __init__(self, loader: importlib.abc.Loader, finder: _Finder) -> None:
+        self.loader = loader
+        self.finder = finder
+
+    def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType | None:
+        return self.loader.create_module(spec)
+
+    def exec_module(self, module: ModuleType) -> None:
+        self.loader.exec_module(module)
+        # Later readers of the module's loader (resources, say) get the original.
+        module.__loader__ = self.loader
+        if module.__spec__ is not None:
+            module.__spec__.loader = self.loader
+        self.finder.done()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.loader, name)
