@@ -19,9 +19,11 @@ order); it never stands in for a unit's incumbent.
 ``executor="process"``: this process works too, on units of its own
 between looking after the others, so ``workers=N`` starts ``N - 1``
 processes (from a fork server, else spawned: never forked from this
-process, whose numba state a fork could break). Each started process
-imports romanesco and compiles the kernel for its environment before its
-first unit, about 4-5 s on a quiet machine. ``executor="ray"`` runs the
+process, whose numba state a fork could break). The fork server imports
+romanesco and sets up numba once (:mod:`romanesco.search._forkserver`);
+each process forked from it loads the kernel for its environment from the
+disk cache (:mod:`romanesco._compiled`) before its first unit, a fraction
+of a second once the cache is warm. ``executor="ray"`` runs the
 units as Ray tasks (:mod:`romanesco.search._ray`).
 """
 
@@ -263,8 +265,9 @@ class ShardPool:
     starts ``workers - 1`` processes. With ``search_here`` False this
     process only hands out units and merges, and the pool starts
     ``workers`` processes (the tests use it, so that every unit is a shard
-    of its own; it may change between searches). Each process compiles the
-    kernel for an environment the first time a unit of it arrives. A search
+    of its own; it may change between searches). Each process loads the
+    kernel for an environment (from the disk cache, compiling it into the
+    cache if need be) the first time a unit of it arrives. A search
     starts a pool of its own unless given one; tests give one to many searches.
 
     For example, ``with ShardPool(2) as pool: search_pruned(env, config,
@@ -354,7 +357,7 @@ _PROBLEM: tuple[str, Problem] | None = None
 
 
 def problem_for(env_id: str, compiled: bool, config: SearchConfig) -> Problem:
-    """The problem of a unit, built (and its kernel compiled) once per worker and config."""
+    """The problem of a unit, built (and its kernel loaded) once per worker and config."""
     global _PROBLEM
     key = f"{env_id}:{compiled}:{config_digest(config)}"
     if _PROBLEM is None or _PROBLEM[0] != key:
@@ -421,8 +424,9 @@ def _compile_in_thread(problem: Problem) -> threading.Event:
 def _context() -> multiprocessing.context.BaseContext:
     if "forkserver" in multiprocessing.get_all_start_methods():
         context = multiprocessing.get_context("forkserver")
-        # The fork server imports romanesco once; each worker forked from it skips that.
-        context.set_forkserver_preload(["romanesco.search._parallel"])
+        # The fork server imports romanesco and sets up numba once; each worker forked
+        # from it skips that and loads its kernels from the disk cache.
+        context.set_forkserver_preload(["romanesco.search._forkserver"])
         return context
     return multiprocessing.get_context("spawn")
 

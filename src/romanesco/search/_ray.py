@@ -3,7 +3,8 @@
 The units and their merge are those of :mod:`romanesco.search._parallel`;
 each unit is a Ray task on the cluster ``ray.init()`` joins (``RAY_ADDRESS``)
 or a local one, and gets the bound known when it was submitted. Each Ray
-worker process compiles the kernel once per environment.
+worker process loads the kernel once per environment and rule set, from
+the disk cache of the machine it runs on (:mod:`romanesco._compiled`).
 """
 
 from __future__ import annotations
