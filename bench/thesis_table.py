@@ -1,9 +1,13 @@
 """Print the README's speed table from ``bench/results/thesis_suite.json``.
 
 Run: ``python bench/thesis_table.py`` after ``python bench/thesis_suite.py``;
-paste its output into the README's Speed section. Estimated naive times
-(the whole space at the naive rate measured on its first trees) are marked
-with a tilde.
+paste its output into the README's Speed section. "search" is the
+in-process search time, "synth" the wall time of a fresh ``romanesco synth
+--no-verify`` process with the kernel cache warm and "empty cache" the same
+command's first run on a machine (compiling its kernels); "Rust" is the
+paper's Rust binary's wall time measured in the same run, and the ratio
+compares the two end-to-end times. Estimated naive times (the whole space
+at the naive rate measured on its first trees) are marked with a tilde.
 """
 
 from __future__ import annotations
@@ -15,11 +19,22 @@ from typing import Any
 RESULTS = Path(__file__).parent / "results" / "thesis_suite.json"
 
 
+def _seconds(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f} s"
+
+
 def row(name: str, data: dict[str, Any]) -> str:
     pruned = data["pruned"]
-    seconds = f"{pruned['seconds']:.2f} s" + ("" if pruned["finished"] else " (stopped)")
+    search = f"{pruned['seconds']:.2f} s" + ("" if pruned["finished"] else " (stopped)")
+    synth = _seconds(data.get("synth_no_verify_seconds"))
+    if "synth_workers_2_seconds" in data:
+        synth += f" ({data['synth_workers_2_seconds']:.2f} s on 2 workers)"
     rust = data.get("rust_seconds")
-    versus_rust = "-" if rust is None else f"{rust:g} s (x{data['speedup_vs_rust']:g})"
+    versus_rust = "-" if rust is None else f"{rust:.2f} s"
+    if "rust_stopped_after_seconds" in data:
+        versus_rust = f"> {data['rust_stopped_after_seconds']:.0f} s (stopped)"
+    if "speedup_vs_rust" in data:
+        versus_rust += f" (x{data['speedup_vs_rust']:g})"
     if "speedup_vs_naive" not in data:
         naive = "-"
     elif "naive_seconds" in data:
@@ -30,20 +45,31 @@ def row(name: str, data: dict[str, Any]) -> str:
         naive = "-"
     return (
         f"| {name} | {pruned['score']!r} | {pruned['trees_considered']:,} of "
-        f"{data['space_trees']:,} | {seconds} | {pruned['trees_per_second']:,} | "
-        f"{pruned['peak_rss_mib']:.0f} MiB | {versus_rust} | {naive} |"
+        f"{data['space_trees']:,} | {search} | {synth} | {_seconds(data.get('cold_seconds'))} | "
+        f"{versus_rust} | {pruned['peak_rss_mib']:.0f} MiB | {naive} |"
     )
 
 
 def main() -> None:
     document = json.loads(RESULTS.read_text())
     print(
-        "| configuration | score | trees rolled out (of the space) | pruned | trees/s "
-        "| peak memory | Rust | naive |"
+        "| configuration | score | trees rolled out (of the space) | search | synth "
+        "(end to end) | empty cache | Rust (end to end) | peak memory | naive |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, data in document["configurations"].items():
         print(row(name, data))
+    totals = [
+        (data["synth_no_verify_seconds"], data["rust_seconds"])
+        for data in document["configurations"].values()
+        if "rust_seconds" in data and "synth_no_verify_seconds" in data
+    ]
+    if totals:
+        ours, theirs = (sum(column) for column in zip(*totals, strict=True))
+        print(
+            f"\nEnd to end over the {len(totals)} configurations run by both: "
+            f"romanesco {ours:.1f} s, Rust {theirs:.1f} s (x{theirs / ours:.1f})."
+        )
 
 
 if __name__ == "__main__":
