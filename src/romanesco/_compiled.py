@@ -18,12 +18,18 @@ search kernel, as globals, with the rule set a constant; numba caches those
 user's own ``cache=True`` functions are left to numba's usual places
 (``NUMBA_CACHE_DIR`` is not touched).
 
-Why not numba's ahead-of-time path (``numba.pycc``): it is deprecated, wants
-every signature spelled out (named tuples of arrays are not expressible),
-and builds a C extension, so a first run would need a C toolchain. A cold
-start with the generated modules costs the same compile as before; a warm
-one loads the machine code, about 0.1 s per kernel once numba is imported
-(the figures are in ``bench/results/thesis_suite.json``).
+Measured (this 2-core machine, load average 10-13 from other work): the
+paper's mountain car with 4 actions took 171 s in a fresh process with an
+empty cache, 10 s with the cache warm (the same search, the same tree); the
+search kernel itself loads in 0.4 s and each of the environment's kernels
+in well under that. What remains of a warm start is numba's own: importing
+it and setting up its compiler's target (which imports scipy), paid once
+per process whatever is cached; the worker processes skip it by forking
+from a server that did it once (:mod:`romanesco.search._forkserver`).
+numba's ahead-of-time path (``numba.pycc``) would skip that too, but it is
+deprecated, wants every signature spelled out (named tuples of arrays are
+not expressible) and builds a C extension, so a first run would need a C
+toolchain; it was not pursued.
 
 Trust. numba checks only the time stamp of the file holding the cached
 function, not the sources of the functions it calls. Each generated module
