@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from romanesco.cli._common import EXIT_OK, whole_number
+from romanesco.cli._common import COMMAND_HELP, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
 from romanesco.cli._out import check_output_file
 from romanesco.cli._states import check_initial_states
@@ -31,7 +31,7 @@ def register(commands: Any) -> None:
     """Add the ``replay`` command to the top-level subparsers."""
     parser = commands.add_parser(
         "replay",
-        help="record a tree's rollout as a romanesco.trace/1 file",
+        help=COMMAND_HELP["replay"],
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -17,12 +17,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from romanesco.envs import Environment, KernelEnvironment
-from romanesco.search import _kernel
+from romanesco.search import _kernel, _rules
 from romanesco.search._result import SearchConfig
 from romanesco.search._space import SearchSpace, Shape
 from romanesco.tree import Node
@@ -133,20 +133,31 @@ class Problem:
         self.grid_values, self.grid_sizes = config.grid.padded()
         self.action_values = np.array(config.actions.values, dtype=np.float64)
         self.mean = config.aggregate == "mean"
-        self.kernel, self.env_kernels = _kernels(env)
-        # The return-bound rule's (R, T): the most one step, or a terminating step, earns.
-        self.reward_bounds = _kernel.reward_bounds(env, self.action_values)
-        self.shape_arrays: list[tuple[np.ndarray, np.ndarray]] = []
+        self.inputs = _kernel.Inputs(
+            self.initial, config.horizon, env.spec.goal, self.mean, self.grid_values,
+            self.grid_sizes, self.action_values,
+            # The return-bound rule's (R, T): the most one step, or a terminating step, earns.
+            _kernel.reward_bounds(env, self.action_values),
+        )  # fmt: skip
+        # The kernel's rule bits: none for the naive search.
+        self.rules = config.rules if config.prune else 0
+        self.params = env.params if isinstance(env, KernelEnvironment) else None
+        # Loaded (or compiled) by the first call of :meth:`compile`.
+        self.kernel: Callable[..., bool] | None = None
         blocks: list[Block] = []
+        self.trees: list[_kernel.Tree] = []
         n_actions = len(config.actions.values)
         for shape_index, shape in enumerate(self.space.shapes):
-            self.shape_arrays.append(
-                (np.array(shape.le, dtype=np.int64), np.array(shape.gt, dtype=np.int64))
-            )
             for features in self.space.feature_assignments(shape):
                 per_code = math.prod(len(config.grid.thresholds[f]) for f in features)
                 n_codes = n_actions**shape.n_leaves
                 blocks.append(Block(len(blocks), shape_index, shape, features, n_codes, per_code))
+                self.trees.append(
+                    _kernel.Tree(
+                        np.array(shape.le, dtype=np.int64), np.array(shape.gt, dtype=np.int64),
+                        np.array(features, dtype=np.int64),
+                    )
+                )  # fmt: skip
         self.blocks: tuple[Block, ...] = tuple(blocks)
         # A tree of the space known before the search (a warm start, see _incumbent.py):
         # every kernel call's bound is at least its result.
@@ -189,16 +200,11 @@ class Problem:
         ``state`` is :meth:`new_block_state`'s, carried over the calls of one
         run of consecutive codes of the block.
         """
-        le, gt = self.shape_arrays[block.shape_index]
-        k = self.env_kernels
+        kernel = self.kernel if self.kernel is not None else self.compile()
         bound = self._with_known(bound)
-        improved = self.kernel(
-            k[0], k[1], k[2], k[3],
-            self.initial, self.config.horizon, self.env.spec.goal, self.mean,
-            le, gt, np.array(block.features, dtype=np.int64),
-            self.grid_values, self.grid_sizes, self.action_values,
-            start, stop, self.config.prune, incumbent, best_codes, stats, recorded,
-            bound, self.reward_bounds, _kernel.RULES, *state,
+        improved = kernel(
+            self.params, self.inputs, self.trees[block.index], start, stop,
+            _kernel.Outputs(incumbent, best_codes, stats, recorded), bound, *state,
         )  # fmt: skip
         return bool(improved)
 
@@ -214,30 +220,39 @@ class Problem:
             return bound
         return np.array([1.0, float(known.goal), known.score])
 
-    def compile(self) -> None:
-        """Compile the kernel for this problem's types: one call on no codes at all."""
-        block = self.blocks[0]
-        self.run(
-            block, 0, 0, np.zeros(3), np.zeros(1 + block.shape.size, dtype=np.int64),
-            np.zeros(3, dtype=np.int64), np.zeros((0, 2)), np.zeros(3),
-            self.new_block_state(block),
-        )  # fmt: skip
+    def compile(self) -> Callable[..., bool]:
+        """The kernel for this environment and rule set, loaded from the disk cache.
+
+        Compiled into the cache (:mod:`romanesco._compiled`) the first time on
+        this machine; the kernels of an environment outside it are compiled here,
+        or run as plain Python.
+        """
+        if self.kernel is None:
+            block = self.blocks[0]
+            sample = (
+                self.params, self.inputs, self.trees[0], 0, 0,
+                _kernel.Outputs(
+                    np.zeros(3), np.zeros(1 + block.shape.size, dtype=np.int64),
+                    np.zeros(3, dtype=np.int64), np.zeros((0, 2)),
+                ),
+                np.zeros(3), *self.new_block_state(block),
+            )  # fmt: skip
+            self.kernel = _search_kernel(self.env, self.rules, sample)
+        return self.kernel
 
     def new_block_state(self, block: Block) -> tuple[Any, ...]:
         """Kernel state kept over consecutive calls within one block.
 
         The unvisited-leaves memo and the shared-prefix cache
-        (:func:`_kernel.new_memo`). The sequential search makes one per
-        block, a unit one of its own: the rules carry what they learnt from
-        earlier codes, so the trees they skip depend on where a run of codes
-        starts, never the tree returned.
+        (:func:`_kernel.new_memo`, :func:`_kernel.new_prefix_cache`). The
+        sequential search makes one per block, a unit one of its own: the
+        rules carry what they learnt from earlier codes, so the trees they
+        skip depend on where a run of codes starts, never the tree returned.
         """
-        return _kernel.new_memo(
-            block.shape.size,
-            np.array(block.features, dtype=np.int64),
-            self.grid_sizes,
-            self.initial,
-            self.config.horizon,
+        tree = self.trees[block.index]
+        return (
+            _kernel.new_memo(block.shape.size, tree.features, self.grid_sizes),
+            _kernel.new_prefix_cache(self.initial, self.grid_sizes.shape[0], self.config.horizon),
         )
 
     def run_unit(self, unit: Unit, bound: np.ndarray) -> UnitResult:
@@ -297,12 +312,85 @@ def found_from(incumbent: np.ndarray, block: Block, best_codes: np.ndarray) -> F
     )
 
 
-def _kernels(env: Environment) -> tuple[Callable[..., bool], tuple[Any, Any, Any, Any]]:
-    """The kernel to run and its environment arguments (step, observe, start, params)."""
+# The module generated per environment class and rule set (romanesco._compiled):
+# the search kernel with the class's kernels as globals and the rules a constant.
+_SEARCH_MODULE = '''"""The search kernel of {name}, rules {rules}: generated by romanesco.search."""
+
+import importlib
+
+from numba import njit
+
+from romanesco.search import _kernel
+
+{imports}
+RULES = {bits}
+
+
+@njit(cache=True)
+def search_block(params, inputs, tree, code_start, code_stop, outputs, bound, memo, prefix):
+    return _kernel.search_block(
+        _step_one, _observe_one, _start_one, params, inputs, tree, code_start, code_stop,
+        RULES, outputs, bound, memo, prefix,
+    )
+'''
+
+
+def _search_kernel(env: Environment, rules: int, sample: tuple[Any, ...]) -> Callable[..., bool]:
+    """The kernel ``(params, inputs, tree, start, stop, outputs, bound, memo, prefix)``.
+
+    Compiled and cached per environment class and rule set where the class's
+    kernels can be imported by name, compiled in this process where not, plain
+    Python for an environment without compiled kernels.
+    """
+    if isinstance(env, KernelEnvironment) and env.kernels().compiled:
+        from romanesco import _compiled
+
+        cls = type(env)
+        imports = _compiled.kernel_imports(cls)
+        if imports is not None:
+            module = _compiled.load_module(
+                f"search-{cls.__name__}-{rules}",
+                _SEARCH_MODULE.format(
+                    name=f"{cls.__module__}.{cls.__qualname__}",
+                    imports=imports[0],
+                    bits=rules,
+                    rules=", ".join(_rules.rule_names(rules)) or "none",
+                ),
+                imports[1],
+                {"search_block": [sample]},
+            )
+            return cast(Callable[..., bool], module.search_block)
+        return _bind(_kernel.search_block_compiled, env.kernels(), rules)
     if isinstance(env, KernelEnvironment):
-        kernels = env.kernels()
-        run = _kernel.search_block_compiled if kernels.compiled else _kernel.search_block
-        return run, (kernels.step_one, kernels.observe_one, kernels.start_one, env.params)
+        return _bind(_kernel.search_block, env.kernels(), rules)
+    return _bind(_kernel.search_block, _black_box_kernels(env), rules)
+
+
+def _bind(run: Callable[..., bool], kernels: Any, rules: int) -> Callable[..., bool]:
+    """``run`` with the kernels and the rules bound: the generated kernel's signature."""
+    step_one, observe_one, start_one = kernels.step_one, kernels.observe_one, kernels.start_one
+
+    def search_block(
+        params: Any, inputs: Any, tree: Any, code_start: int, code_stop: int, outputs: Any,
+        bound: np.ndarray, memo: Any, prefix: Any,
+    ) -> bool:  # fmt: skip
+        return run(
+            step_one, observe_one, start_one, params, inputs, tree, code_start, code_stop, rules,
+            outputs, bound, memo, prefix,
+        )  # fmt: skip
+
+    return search_block
+
+
+@dataclass(frozen=True, slots=True)
+class _BlackBoxKernels:
+    step_one: Callable[..., Any]
+    observe_one: Callable[..., None]
+    start_one: Callable[..., Any]
+
+
+def _black_box_kernels(env: Environment) -> _BlackBoxKernels:
+    """Scalar kernels over any environment's batched operations (plain Python)."""
 
     def step_one(state: np.ndarray, action: float, params: Any, out: np.ndarray) -> Any:
         step = env.step(state[None, :], np.array([action]))
@@ -316,4 +404,4 @@ def _kernels(env: Environment) -> tuple[Callable[..., bool], tuple[Any, Any, Any
         returns, terminated = env.start(state[None, :])
         return float(returns[0]), bool(terminated[0])
 
-    return _kernel.search_block, (step_one, observe_one, start_one, None)
+    return _BlackBoxKernels(step_one, observe_one, start_one)

@@ -17,6 +17,7 @@ from romanesco.errors import DocumentError, ResultFormatError, RomanescoError, S
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._rollout import aggregate
+from romanesco.search._rules import ALL_RULES, check_rules, rule_bits, rule_names
 from romanesco.tree import TreeDocument, dumps_tree
 
 __all__ = ["RESULT_FORMAT", "Result", "SearchConfig", "SearchStats"]
@@ -36,7 +37,12 @@ _STATS_KEYS = ("trees_considered", "rollouts", "env_steps", "seconds")
 
 @dataclass(frozen=True, slots=True)
 class SearchConfig:
-    """Everything that defines a search, enough to run it again."""
+    """Everything that defines a search, enough to run it again.
+
+    ``rules`` is the bit set of pruning rules a pruned search applies
+    (:mod:`romanesco.search._rules`; all by default), so that it travels
+    with the config to every worker.
+    """
 
     env: str
     grid: PredicateGrid
@@ -48,8 +54,10 @@ class SearchConfig:
     max_nodes: int
     prune: bool
     aggregate: str = "min"
+    rules: int = ALL_RULES
 
     def __post_init__(self) -> None:
+        check_rules(self.rules)
         if self.aggregate not in AGGREGATES:
             raise SpecError(f"aggregate must be one of {AGGREGATES}, got {self.aggregate!r}")
         if not isinstance(self.horizon, int) or self.horizon < 0:
@@ -75,6 +83,7 @@ class SearchConfig:
             "max_nodes": self.max_nodes,
             "prune": self.prune,
             "aggregate": self.aggregate,
+            "rules": list(rule_names(self.rules)),
         }
 
     @classmethod
@@ -87,7 +96,7 @@ class SearchConfig:
             (or ``reader``'s error) naming the JSON path of the first bad value.
         """
         reader = reader or Reader(ResultFormatError, "search config")
-        config = reader.fields(data, path, required=_CONFIG_KEYS)
+        config = reader.fields(data, path, required=_CONFIG_KEYS, optional=("rules",))
         grid = reader.fields(config["grid"], f"{path}.grid", required=("spec", "thresholds"))
         thresholds = reader.array(grid["thresholds"], f"{path}.grid.thresholds")
         actions = reader.fields(config["actions"], f"{path}.actions", required=("spec", "values"))
@@ -142,7 +151,24 @@ class SearchConfig:
             max_nodes=reader.integer(config["max_nodes"], f"{path}.max_nodes", minimum=0),
             prune=reader.boolean(config["prune"], f"{path}.prune"),
             aggregate=aggregate,
+            # Results written before the rules were configurable applied all of them.
+            rules=(
+                _read_rules(reader, config["rules"], f"{path}.rules")
+                if "rules" in config
+                else ALL_RULES
+            ),
         )
+
+
+def _read_rules(reader: Reader, value: object, path: str) -> int:
+    """The bit set of a config's ``rules``: a list of rule names."""
+    names = [
+        reader.string(name, f"{path}[{i}]") for i, name in enumerate(reader.array(value, path))
+    ]
+    try:
+        return rule_bits(names)
+    except SpecError as error:
+        raise reader.fail(path, str(error)) from None
 
 
 @dataclass(frozen=True, slots=True)
