@@ -42,6 +42,7 @@ from romanesco.search import (
     SearchConfig,
     SearchSpace,
     _kernel,
+    _lazy,
     search_naive,
     search_pruned,
 )
@@ -126,13 +127,21 @@ def _fit(grid: PredicateGrid, actions: ActionSet, depth: int, max_nodes: int, li
     return space.max_nodes
 
 
+#: Depth-3 instances (up to 7 splits) need a larger space to hold any.
+MAX_DEEP_TREES = 25_000
+
+
 @st.composite
 def instances(
     draw: st.DrawFn,
     env_ids: tuple[str, ...] = tuple(ENVIRONMENTS),
     max_trees: int = MAX_TREES,
+    depths: tuple[int, ...] = (2, 2, 2, 1, 0),
+    max_thresholds: int = 4,
+    max_horizon: int = 150,
+    min_thresholds: int = 1,
 ) -> Instance:
-    """Random small instances over the environments ``env_ids``."""
+    """Random small instances over the environments ``env_ids``, of a depth in ``depths``."""
     env_id = draw(st.sampled_from(env_ids))
     env = make(env_id)
     spec = env.spec
@@ -147,11 +156,11 @@ def instances(
         )
     )  # fmt: skip
     action_set = ActionSet.of(actions, spec)
-    horizon = draw(st.integers(0, 150))
+    horizon = draw(st.integers(0, max_horizon))
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     early, late = _observed(env, states, action_set.values, min(horizon, 60), rng)
     n_features = len(spec.features)
-    budget = draw(st.integers(1, 4))
+    budget = draw(st.integers(min_thresholds, max_thresholds))
     thresholds: list[set[float]] = [set() for _ in range(n_features)]
     for _ in range(budget):
         feature = draw(st.integers(0, n_features - 1))
@@ -166,7 +175,7 @@ def instances(
         thresholds[feature].add(value)
     grid = PredicateGrid(tuple(tuple(sorted(t)) for t in thresholds))
     # Full depth-2 trees first: hypothesis favours the first choices.
-    depth = draw(st.sampled_from([2, 2, 2, 1, 0]))
+    depth = draw(st.sampled_from(depths))
     max_nodes = draw(st.sampled_from([2**depth - 1] * 3 + list(range(2**depth - 1, -1, -1))))
     config = SearchConfig(
         env=env_id,
@@ -181,6 +190,19 @@ def instances(
         aggregate=draw(st.sampled_from(["min", "min", "mean"])),
     )
     return Instance(env, config)
+
+
+def deep_instances(env_ids: tuple[str, ...] = tuple(ENVIRONMENTS)) -> st.SearchStrategy[Instance]:
+    """Depth-3 instances, up to 7 splits: one to three thresholds, a short horizon.
+
+    A split repeating a predicate of an ancestor is redundant, so a tree
+    that needs its depth 3 takes three thresholds; with one, 7 splits fit.
+    """
+    return instances(
+        env_ids, MAX_DEEP_TREES, depths=(3,), max_thresholds=3, max_horizon=40
+    ) | instances(
+        env_ids, MAX_DEEP_TREES, depths=(3,), min_thresholds=3, max_thresholds=3, max_horizon=40
+    )
 
 
 def _subset(draw: st.DrawFn, values: tuple[Any, ...], low: int, high: int) -> tuple[Any, ...]:
@@ -326,6 +348,55 @@ def _check_rules(
     return pruned
 
 
+#: The lazy search's rule sets (:mod:`romanesco.search._lazy`): none, bounds, bounds and ties.
+LAZY_RULE_SETS: dict[str, int] = {
+    "lazy, no rules": 0,
+    "lazy, return bounds": _lazy.BOUNDS,
+    "lazy, all rules": _lazy.ALL_RULES,
+}
+
+
+def check_lazy_equals_naive(instance: Instance) -> Result:
+    """The lazy search equals the naive one with each rule set, seeded or not.
+
+    Its leaves partition the space into trees sharing one result, so with
+    no rules they reach exactly the naive search's outcomes; with rules they
+    reach only outcomes the naive search sees, the optimum among them.
+    Returns the result with all rules.
+    """
+    every: list[tuple[bool, float]] = []
+    naive = search_naive(instance.env, instance.config, scores=every)
+    optimum = outcomes([(naive.goal, naive.score)])
+    result = naive
+    for label, rules in LAZY_RULE_SETS.items():
+        with _lazy.lazy_rules(rules):
+            result = search_pruned(instance.env, instance.config, strategy="lazy")
+        check_same_result(result, naive, label)
+        rows = np.full((naive.stats.trees_considered + 1, 2), np.nan)
+        found = _lazy.search(instance.env, instance.config, rules=rules, seed=False, recorded=rows)
+        _require(
+            found.trees <= naive.stats.trees_considered,
+            f"{label}: {found.trees} leaves, more than the naive search's "
+            f"{naive.stats.trees_considered} trees",
+        )
+        seen = outcomes([(bool(g), float(v)) for g, v in rows[: found.trees - found.cut]])
+        _require(
+            seen <= outcomes(every) and optimum <= seen,
+            f"{label}: the leaves reach {sorted(seen - outcomes(every))}, outcomes no tree "
+            f"has, or miss the optimum {sorted(optimum - seen)}",
+        )
+        _require(
+            rules != 0 or seen == outcomes(every),
+            f"{label}: the leaves miss the outcomes {sorted(outcomes(every) - seen)}",
+        )
+        unseeded = _lazy.LazyProblem(instance.env, instance.config).tree(found.key or ())
+        _require(
+            unseeded == naive.tree.root,
+            f"{label}, unseeded: tree {unseeded!r} != naive {naive.tree.root!r}",
+        )
+    return result
+
+
 def _smaller(config: SearchConfig) -> list[tuple[str, SearchConfig]]:
     """Sub-spaces of ``config``'s space: one action, one split or one level fewer."""
     smaller = []
@@ -386,6 +457,7 @@ def check_deterministic(instance: Instance, result: Result) -> None:
 
 def check_instance(instance: Instance) -> None:
     """Every search check on one instance; :class:`SearchCheckFailure` on the first that fails."""
+    check_lazy_equals_naive(instance)
     pruned = check_each_rule(instance)
     check_monotone(instance, pruned)
     check_deterministic(instance, pruned)

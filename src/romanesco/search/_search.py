@@ -17,7 +17,7 @@ import numpy as np
 from romanesco import __version__
 from romanesco.envs import Environment
 from romanesco.errors import RomanescoError, SpecError
-from romanesco.search import _kernel, _parallel
+from romanesco.search import _kernel, _lazy, _parallel
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
 from romanesco.search._ctrl_c import catching_ctrl_c
 from romanesco.search._parallel import Outcome, ShardPool
@@ -131,6 +131,7 @@ def search_pruned(
     resume: Checkpoint | None = None,
     unit_trees: int | None = None,
     pool: ShardPool | None = None,
+    strategy: str = "auto",
 ) -> Result:
     """Broccoli's search with trace-based threshold pruning (``config.prune``).
 
@@ -154,7 +155,15 @@ def search_pruned(
     checkpoint, which must be of this ``config``. ``pool``, a
     :class:`~romanesco.search._parallel.ShardPool`, shards the search over
     its processes instead of starting new ones (``workers`` is then the pool's).
+
+    ``strategy`` picks the algorithm: ``"lazy"`` (:mod:`romanesco.search._lazy`,
+    one process, deciding each part of the tree when a rollout first needs
+    it), ``"blocks"`` (the block kernel, which alone shards, checkpoints and
+    records ``scores``), or ``"auto"``: lazy whenever the call needs none of
+    those (``workers`` 1 or None), blocks otherwise. Both return the same tree.
     """
+    if _lazy_applies(config, strategy, scores, workers, executor, checkpoint, resume, pool):
+        return _search_lazy(env, config, progress)
     problem = Problem(env, config)
     if resume is not None:
         resume.require_config(config)
@@ -187,6 +196,59 @@ def search_pruned(
     if outcome.interrupted:
         raise SearchInterrupted(result)
     assert result is not None  # every space holds the single-leaf trees
+    return result
+
+
+#: The values of :func:`search_pruned`'s ``strategy``.
+STRATEGIES = ("auto", "lazy", "blocks")
+
+
+def _lazy_applies(
+    config: SearchConfig,
+    strategy: str,
+    scores: object,
+    workers: int | None,
+    executor: str,
+    checkpoint: object,
+    resume: object,
+    pool: object,
+) -> bool:
+    """Whether ``strategy`` means the lazy search for this call (SpecError if it cannot)."""
+    if strategy not in STRATEGIES:
+        raise SpecError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
+    if strategy == "blocks":
+        return False
+    needs_blocks = {
+        "prune=False": not config.prune,
+        f"depth > {_lazy.MAX_LAZY_DEPTH}": config.depth > _lazy.MAX_LAZY_DEPTH,
+        "scores": scores is not None,
+        "checkpoint": checkpoint is not None,
+        "resume": resume is not None,
+        "pool": pool is not None,
+        "executor 'ray'": executor != "process",
+        "workers > 1": workers not in (None, 1),
+    }
+    reasons = [name for name, needed in needs_blocks.items() if needed]
+    if strategy == "lazy" and reasons:
+        raise SpecError(f"strategy 'lazy' cannot run with {', '.join(reasons)}")
+    return not reasons
+
+
+def _search_lazy(
+    env: Environment, config: SearchConfig, progress: ProgressCallback | None
+) -> Result:
+    """The lazy search, as a :class:`Result` (Ctrl-C: :class:`SearchInterrupted`)."""
+    start = time.perf_counter()
+    with catching_ctrl_c():
+        outcome = _lazy.search(env, config, progress=progress)
+    stats = SearchStats(outcome.trees, outcome.rollouts, outcome.steps, time.perf_counter() - start)
+    result = None
+    if outcome.key is not None:
+        tree = _lazy.LazyProblem(env, config).tree(outcome.key)
+        result = _result(env, config, tree, outcome.goal, outcome.score, stats, outcome.finished)
+    if not outcome.finished:
+        raise SearchInterrupted(result)
+    assert result is not None  # a finished search decided at least one leaf
     return result
 
 

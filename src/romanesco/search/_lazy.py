@@ -1,0 +1,751 @@
+"""The lazy search: roll out with the tree still open, fix each part when a rollout needs it.
+
+A depth-first search over *partial trees*. A partial tree fixes some node
+positions (of the complete binary tree of the space's depth, numbered as a
+heap: root 0, children ``2p + 1`` (``le``) and ``2p + 2`` (``gt``)) and
+leaves the others *open*. A fixed node is a leaf with its action, or a split
+with its feature and an *interval* ``[lo, hi)`` of indices into the
+feature's thresholds. The partial tree stands for its *completions*: every
+tree of the space that has the fixed leaves and splits, a threshold of each
+split's interval, and anything (within depth and size) at the open positions
+under fixed splits.
+
+The search rolls out the partial tree from the first initial state; each
+step walks it from the root with the step's observation ``v`` and decides
+only what this walk needs:
+
+- an open node is decided (a branch per choice): a leaf with one of the
+  actions, ascending, then, if its depth and the number of splits allow, a
+  split on each feature that has thresholds, ascending, with the whole
+  threshold list as its interval;
+- at a split on feature ``f`` with interval ``[lo, hi)``, let ``c`` be the
+  first index in it with ``v <= t_c`` (``hi`` if none; a NaN ``v`` has
+  none). Every threshold of ``[c, hi)`` sends the walk to ``le`` and every
+  one of ``[lo, c)`` to ``gt`` (the thresholds ascend); if both are
+  non-empty the interval is cut in two, a branch each, ``[lo, c)`` first.
+
+Every completion of the partial tree takes the same path (the walk only
+reads fixed nodes, and each split's interval lies on one side of ``v``), so
+the same action, the same next state and reward: by induction over the
+steps, all completions of the partial tree at the end of a branch share
+every rollout, and one result. A rollout ends, the next initial state's
+starts with the partial tree so far; when the last ends, the branch is a
+*leaf* of the search. The branches of a decision split the completions into
+disjoint sets, so the leaves partition the space.
+
+The representative. The completions of a partial tree have a first one in
+canonical order (:mod:`romanesco.search._space`): open positions as leaves
+(the fewest splits, which ranks first; the split positions then determine
+the one shape of that size, ranked by :func:`romanesco.search._space.shapes`'s
+index), the fixed features, open actions as the first action and each split
+at the first threshold of its interval. Its key (:func:`representative`) is
+``(shape index, features in preorder, action indices left to right,
+threshold indices in preorder)``, compared lexicographically: exactly the
+canonical order, as the naive search walks it. The answer is the leaf whose
+result is best (goal, then score, NaN worst; :func:`romanesco.search._kernel.better`)
+and, among equal results, whose representative key is least: the first best
+tree in canonical order, the naive search's. The order the leaves are met in
+does not matter.
+
+Return bounds (``BOUNDS``). Mid-rollout, with the worst-case aggregation and
+finite declared reward bounds ``(R, T)``, the kernel's closed-form bounds
+(:func:`romanesco.search._kernel._nonterm_term_bounds`) bound the rollout's
+return, so the tree's score (the least return) by the least of them and
+the returns already made: a pair of outcomes ``(goal still possible,
+terminating bound)`` and ``(False, non-terminating bound)``, valid for every
+completion, as they share the rollout. After a rollout that is not the last
+its return and goal flag bound every completion too (worst case: the score;
+mean: the goal only). A branch is cut when the incumbent is strictly better
+than each outcome it can reach: no completion can be the answer.
+
+Ties (``TIES``). An outcome that can at best tie the incumbent cannot win
+either when every completion comes after the incumbent in canonical order:
+the representative's key is the least of the completions', so if it is
+greater than the incumbent's the branch is cut when every outcome it can
+reach is strictly worse or ties. In particular once the incumbent reaches
+the best possible result, everything after it is cut at its first step.
+A branch whose key equals the incumbent's holds the incumbent (a seed) and
+is not cut by this rule.
+
+Seeding. :func:`search` may start from an incumbent: a tree of the space
+with its exact result (the optimum of one level less, found by this search),
+as the best so far; it only makes cuts earlier, the answer is the same.
+
+Each branch continues from the saved rollout state (an explicit stack of
+frames: the partial tree, the initial state's index, the environment state
+and return, the aggregates so far), so work grows with the distinct traces
+and prefixes are shared. Written once as plain Python and compiled with
+numba for the built-in environments, like :mod:`romanesco.search._kernel`;
+the kernel runs for a bounded amount of work per call (its whole state is
+in arrays), so the driver can report progress and honour Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+from numba.extending import register_jitable
+
+from romanesco.envs import Environment, KernelEnvironment
+from romanesco.errors import SpecError
+from romanesco.search import _kernel
+from romanesco.search._ctrl_c import raise_if_pressed
+from romanesco.search._result import SearchConfig
+from romanesco.search._space import SearchSpace, Shape
+from romanesco.search._tracker import Progress, ProgressCallback
+from romanesco.tree import Node
+
+__all__ = [
+    "ALL_RULES",
+    "BOUNDS",
+    "MAX_LAZY_DEPTH",
+    "TIES",
+    "LazyOutcome",
+    "LazyProblem",
+    "heap_mask",
+    "lazy_rules",
+    "search",
+    "search_lazy",
+    "search_lazy_compiled",
+]
+
+# Node kinds and the rows of a partial tree.
+OPEN, LEAF, SPLIT = 0, 1, 2
+KIND, FEAT, LO, HI, ACT = 0, 1, 2, 3, 4
+# rules bits.
+BOUNDS, TIES = 1, 2
+ALL_RULES = BOUNDS | TIES
+#: The rules :func:`search` applies (:func:`lazy_rules` changes it for checks).
+RULES = ALL_RULES
+# Split positions are bits of an int64 mask: depth <= 5 (63 positions).
+MAX_LAZY_DEPTH = 5
+# ctl[] slots: the kernel's state between calls.
+C_PHASE, C_SP, C_I, C_STEPS, C_DONE, C_ALL_GOAL, C_SPLITS, C_FORCED, C_KEEP = range(9)
+N_CTL = 9
+# phases
+START, STEP, BACKTRACK, FINISHED = 0, 1, 2, 3
+# fl[] slots
+F_RET, F_TOTAL, F_WORST = 0, 1, 2
+# frame_int[] slots
+FR_NODE, FR_NEXT, FR_ALTS, FR_I, FR_STEPS, FR_ALL_GOAL, FR_SPLITS = range(7)
+# incumbent[] slots, as the block kernel's
+HAVE_BEST, BEST_GOAL, BEST_SCORE = _kernel.HAVE_BEST, _kernel.BEST_GOAL, _kernel.BEST_SCORE
+# stats[] slots: leaves (trees decided), rollouts, steps, leaves cut
+TREES, ROLLOUTS, STEPS, CUT = 0, 1, 2, 3
+
+
+@register_jitable
+def _first_le(values: np.ndarray, lo: int, hi: int, v: float) -> int:
+    """The first index in ``[lo, hi)`` with ``v <= values[index]``; ``hi`` if none (NaN: none)."""
+    if v != v:
+        return hi
+    a, b = lo, hi
+    while a < b:
+        mid = (a + b) // 2
+        if v <= values[mid]:
+            b = mid
+        else:
+            a = mid + 1
+    return a
+
+
+@register_jitable
+def representative(
+    tree: np.ndarray, shape_masks: np.ndarray, shape_ids: np.ndarray, key: np.ndarray
+) -> None:
+    """The key of the partial tree's first completion in canonical order, into ``key``.
+
+    ``key`` is ``(shape index, features in preorder, action indices of the
+    leaves left to right, threshold indices in preorder)``: open positions
+    as leaves with action 0, each split at the first index of its interval.
+    """
+    n_pos = tree.shape[1]
+    mask = 0
+    k = 0
+    for p in range(n_pos):
+        if tree[KIND, p] == SPLIT:
+            mask |= 1 << p
+            k += 1
+    at = np.searchsorted(shape_masks, mask)
+    key[0] = shape_ids[at]
+    # Preorder: an explicit stack of positions, le child on top.
+    stack = np.empty(k + 2, dtype=np.int64)
+    top = 0
+    stack[0] = 0
+    top = 1
+    n_split = 0
+    n_leaf = 0
+    while top > 0:
+        top -= 1
+        p = stack[top]
+        if p < n_pos and tree[KIND, p] == SPLIT:
+            key[1 + n_split] = tree[FEAT, p]
+            key[1 + k + (k + 1) + n_split] = tree[LO, p]
+            n_split += 1
+            stack[top] = 2 * p + 2
+            stack[top + 1] = 2 * p + 1
+            top += 2
+        else:
+            key[1 + k + n_leaf] = tree[ACT, p] if p < n_pos and tree[KIND, p] == LEAF else 0
+            n_leaf += 1
+    for j in range(3 * k + 2, key.shape[0]):
+        key[j] = -1
+
+
+@register_jitable
+def _key_less(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether key ``a`` comes before key ``b`` (same shape: same length; -1 pads)."""
+    for j in range(a.shape[0]):
+        if a[j] != b[j]:
+            return a[j] < b[j]
+    return False
+
+
+@register_jitable
+def _cannot_win(b_goal: bool, b_score: float, later: bool, goal: bool, score: float) -> bool:
+    """Whether an outcome loses to the incumbent: strictly worse, or a tie coming later."""
+    if _kernel.better(b_goal, b_score, goal, score):
+        return True
+    return later and not _kernel.better(goal, score, b_goal, b_score)
+
+
+@register_jitable
+def _least(worst: float, bound: float) -> float:
+    """The least of the returns so far and a bound on the current one (NaN if either is)."""
+    if math.isnan(worst) or math.isnan(bound):
+        return np.nan
+    return min(worst, bound)
+
+
+def search_lazy(
+    step_one: Callable[..., tuple[float, bool]],
+    observe_one: Callable[..., None],
+    start_one: Callable[..., tuple[float, bool]],
+    params: Any,
+    initial_states: np.ndarray,
+    horizon: int,
+    goal_env: bool,
+    mean: bool,
+    depth: int,
+    max_splits: int,
+    usable: np.ndarray,
+    grid_values: np.ndarray,
+    grid_sizes: np.ndarray,
+    action_values: np.ndarray,
+    shape_masks: np.ndarray,
+    shape_ids: np.ndarray,
+    reward_bounds: np.ndarray,
+    rules: int,
+    budget: int,
+    incumbent: np.ndarray,
+    inc_key: np.ndarray,
+    stats: np.ndarray,
+    recorded: np.ndarray,
+    ctl: np.ndarray,
+    fl: np.ndarray,
+    state: np.ndarray,
+    tree: np.ndarray,
+    frame_tree: np.ndarray,
+    frame_int: np.ndarray,
+    frame_fl: np.ndarray,
+    frame_state: np.ndarray,
+) -> bool:
+    """Run the lazy search for about ``budget`` steps and decisions; True once it is finished.
+
+    The whole search state is in the arrays (from :func:`new_state`), so
+    calls continue one another. ``incumbent`` ``(have, goal, score)`` and
+    ``inc_key`` (its representative key) are the best so far, replaced by
+    a strictly better leaf or an equal one with a smaller key. ``stats``
+    accumulates leaves (decided trees), rollouts started, environment
+    steps and leaves cut by a rule. If ``recorded`` has rows, row ``n`` gets
+    ``(goal, score)`` of the ``n``-th leaf rolled out to the end (the
+    outcome-set checks read them; leaves past its end are not recorded).
+    ``rules`` selects ``BOUNDS`` and ``TIES``; ``reward_bounds`` is the block
+    kernel's ``(R, T)``.
+    """
+    n_initial = initial_states.shape[0]
+    n_actions = action_values.shape[0]
+    n_usable = usable.shape[0]
+    n_pos = tree.shape[1]
+    n_obs = grid_values.shape[0]
+    bounded = (rules & BOUNDS) != 0
+    ties = (rules & TIES) != 0
+    r_step = reward_bounds[0]
+    r_term = reward_bounds[1]
+    mid_checks = bounded and not mean and r_step < np.inf and r_term < np.inf
+    obs = np.empty(n_obs)
+    following = np.empty(state.shape[0])
+    key = np.empty(inc_key.shape[0], dtype=np.int64)
+    later = False
+    dirty = True
+    work = 0
+    while work < budget:
+        work += 1
+        phase = ctl[C_PHASE]
+        if phase == FINISHED:
+            return True
+        if phase == BACKTRACK:
+            sp = ctl[C_SP]
+            if sp == 0:
+                ctl[C_PHASE] = FINISHED
+                return True
+            f = sp - 1
+            for r in range(5):
+                for p in range(n_pos):
+                    tree[r, p] = frame_tree[f, r, p]
+            ctl[C_I] = frame_int[f, FR_I]
+            ctl[C_STEPS] = frame_int[f, FR_STEPS]
+            ctl[C_ALL_GOAL] = frame_int[f, FR_ALL_GOAL]
+            ctl[C_SPLITS] = frame_int[f, FR_SPLITS]
+            ctl[C_DONE] = 0
+            for s in range(3):
+                fl[s] = frame_fl[f, s]
+            for c in range(state.shape[0]):
+                state[c] = frame_state[f, c]
+            alt = frame_int[f, FR_NEXT]
+            frame_int[f, FR_NEXT] = alt + 1
+            if alt + 1 >= frame_int[f, FR_ALTS]:
+                ctl[C_SP] = sp - 1
+                ctl[C_KEEP] = 0
+            else:
+                ctl[C_KEEP] = 1
+            ctl[C_FORCED] = alt
+            ctl[C_PHASE] = STEP
+            dirty = True
+            continue
+        if phase == START:
+            i = ctl[C_I]
+            for c in range(state.shape[0]):
+                state[c] = initial_states[i, c]
+            ret, over = start_one(state, params)
+            fl[F_RET] = ret
+            ctl[C_DONE] = 1 if over else 0
+            ctl[C_STEPS] = 0
+            stats[ROLLOUTS] += 1
+            ctl[C_PHASE] = STEP
+            continue
+        # STEP
+        have = incumbent[HAVE_BEST] != 0.0
+        b_goal = incumbent[BEST_GOAL] != 0.0
+        b_score = incumbent[BEST_SCORE]
+        if ties and have and dirty:
+            representative(tree, shape_masks, shape_ids, key)
+            later = _key_less(inc_key, key)
+            dirty = False
+        steps = ctl[C_STEPS]
+        all_goal = ctl[C_ALL_GOAL] != 0
+        ret = fl[F_RET]
+        if ctl[C_DONE] != 0 or steps >= horizon:
+            if ctl[C_DONE] == 0:
+                all_goal = False
+                ctl[C_ALL_GOAL] = 0
+            fl[F_TOTAL] += ret
+            worst = fl[F_WORST]
+            if not math.isnan(worst) and (math.isnan(ret) or ret < worst):
+                fl[F_WORST] = ret
+            if ctl[C_I] < n_initial - 1:
+                # This rollout's return and goal flag bound every completion.
+                if (
+                    bounded
+                    and have
+                    and _cannot_win(
+                        b_goal, b_score, ties and later, all_goal and goal_env,
+                        np.inf if mean else fl[F_WORST],
+                    )
+                ):  # fmt: skip
+                    stats[TREES] += 1
+                    stats[CUT] += 1
+                    ctl[C_PHASE] = BACKTRACK
+                    continue
+                ctl[C_I] += 1
+                ctl[C_PHASE] = START
+                continue
+            score = fl[F_TOTAL] / n_initial if mean else fl[F_WORST]
+            goal = all_goal and goal_env
+            if recorded.shape[0] > 0:
+                row = stats[TREES] - stats[CUT]
+                if row < recorded.shape[0]:
+                    recorded[row, 0] = 1.0 if goal else 0.0
+                    recorded[row, 1] = score
+            stats[TREES] += 1
+            representative(tree, shape_masks, shape_ids, key)
+            if (
+                not have
+                or _kernel.better(goal, score, b_goal, b_score)
+                or (not _kernel.better(b_goal, b_score, goal, score) and _key_less(key, inc_key))
+            ):
+                incumbent[HAVE_BEST] = 1.0
+                incumbent[BEST_GOAL] = 1.0 if goal else 0.0
+                incumbent[BEST_SCORE] = score
+                for j in range(key.shape[0]):
+                    inc_key[j] = key[j]
+            ctl[C_PHASE] = BACKTRACK
+            continue
+        if mid_checks and have:
+            ub_nonterm, ub_term = _kernel._nonterm_term_bounds(ret, horizon - steps, r_step, r_term)
+            worst = fl[F_WORST]
+            lose = ties and later
+            if _cannot_win(
+                b_goal, b_score, lose, all_goal and goal_env, _least(worst, ub_term)
+            ) and _cannot_win(b_goal, b_score, lose, False, _least(worst, ub_nonterm)):
+                if ctl[C_FORCED] >= 0:
+                    # The frame's other choices share this bound and come later still.
+                    if ctl[C_KEEP] != 0:
+                        ctl[C_SP] -= 1
+                    ctl[C_FORCED] = -1
+                stats[TREES] += 1
+                stats[CUT] += 1
+                ctl[C_PHASE] = BACKTRACK
+                continue
+        observe_one(state, params, obs)
+        p = 0
+        while True:
+            kind = tree[KIND, p]
+            if kind == LEAF:
+                break
+            if kind == OPEN:
+                # Leaves first (one per action), then a split per usable feature.
+                d = 0
+                q = p
+                while q > 0:
+                    q = (q - 1) // 2
+                    d += 1
+                n_alts = n_actions
+                if d < depth and ctl[C_SPLITS] < max_splits:
+                    n_alts += n_usable
+                alt = _choose(ctl, frame_tree, frame_int, frame_fl, frame_state, tree, fl, state,
+                              p, n_alts)  # fmt: skip
+                if alt < n_actions:
+                    tree[KIND, p] = LEAF
+                    tree[ACT, p] = alt
+                else:
+                    feature = usable[alt - n_actions]
+                    tree[KIND, p] = SPLIT
+                    tree[FEAT, p] = feature
+                    tree[LO, p] = 0
+                    tree[HI, p] = grid_sizes[feature]
+                    ctl[C_SPLITS] += 1
+                dirty = True
+                continue
+            feature = tree[FEAT, p]
+            lo = tree[LO, p]
+            hi = tree[HI, p]
+            c = _first_le(grid_values[feature], lo, hi, obs[feature])
+            if c == lo:
+                p = 2 * p + 1
+            elif c == hi:
+                p = 2 * p + 2
+            else:
+                alt = _choose(ctl, frame_tree, frame_int, frame_fl, frame_state, tree, fl, state,
+                              p, 2)  # fmt: skip
+                dirty = True
+                if alt == 0:
+                    tree[HI, p] = c
+                    p = 2 * p + 2
+                else:
+                    tree[LO, p] = c
+                    p = 2 * p + 1
+        reward, over = step_one(state, action_values[tree[ACT, p]], params, following)
+        for c in range(state.shape[0]):
+            state[c] = following[c]
+        fl[F_RET] = ret + reward
+        ctl[C_DONE] = 1 if over else 0
+        ctl[C_STEPS] = steps + 1
+        stats[STEPS] += 1
+    return False
+
+
+@register_jitable
+def _choose(
+    ctl: np.ndarray,
+    frame_tree: np.ndarray,
+    frame_int: np.ndarray,
+    frame_fl: np.ndarray,
+    frame_state: np.ndarray,
+    tree: np.ndarray,
+    fl: np.ndarray,
+    state: np.ndarray,
+    node: int,
+    n_alts: int,
+) -> int:
+    """The choice to take at ``node``: the one a backtrack forced, or the first (saving a frame).
+
+    A frame saves the partial tree and the rollout as they are before the
+    step's walk met ``node``; backtracking restores it and walks again,
+    meeting ``node`` first, and takes its next choice.
+    """
+    forced = ctl[C_FORCED]
+    if forced >= 0:
+        ctl[C_FORCED] = -1
+        return forced
+    if n_alts > 1:
+        f = ctl[C_SP]
+        for r in range(5):
+            for p in range(tree.shape[1]):
+                frame_tree[f, r, p] = tree[r, p]
+        frame_int[f, FR_NODE] = node
+        frame_int[f, FR_NEXT] = 1
+        frame_int[f, FR_ALTS] = n_alts
+        frame_int[f, FR_I] = ctl[C_I]
+        frame_int[f, FR_STEPS] = ctl[C_STEPS]
+        frame_int[f, FR_ALL_GOAL] = ctl[C_ALL_GOAL]
+        frame_int[f, FR_SPLITS] = ctl[C_SPLITS]
+        for s in range(3):
+            frame_fl[f, s] = fl[s]
+        for c in range(state.shape[0]):
+            frame_state[f, c] = state[c]
+        ctl[C_SP] = f + 1
+    return 0
+
+
+# Not cached on disk, for the reason given in romanesco.search._kernel.
+search_lazy_compiled = njit(search_lazy)
+
+
+@contextmanager
+def lazy_rules(rules: int) -> Iterator[None]:
+    """Within the block, lazy searches apply only ``rules`` (for checks of single rules).
+
+    ``TIES`` refines ``BOUNDS`` (a tie is judged on the same bounds), so it
+    acts only with it. Not thread-safe: it sets the module-level :data:`RULES`.
+    """
+    global RULES
+    saved = RULES
+    RULES = rules
+    try:
+        yield
+    finally:
+        RULES = saved
+
+
+@dataclass(frozen=True, slots=True)
+class LazyOutcome:
+    """What :func:`search` found: the best tree's key, result and stats.
+
+    ``key`` is the representative key (:func:`representative`) in the
+    search's space, None if interrupted before any leaf; ``finished`` says
+    whether the search ran to its end (so the tree is proven optimal).
+    """
+
+    key: tuple[int, ...] | None
+    goal: bool
+    score: float
+    trees: int
+    rollouts: int
+    steps: int
+    cut: int
+    finished: bool
+
+
+# Work units (steps, decisions, backtracks) per kernel call: a few hundredths of
+# a second compiled, so progress and Ctrl-C are prompt.
+_BUDGET = 1 << 21
+
+
+class LazyProblem:
+    """The lazy kernel's inputs for one search.
+
+    Examples
+    --------
+    >>> from romanesco.search import resolve_config
+    >>> env, config = resolve_config("broccoli/mcc", depth=1, actions="uniform:2",
+    ...                              grid="count:2", initial_states="list:-0.5,0")
+    >>> LazyProblem(env, config).shape_masks.tolist()
+    [0, 1]
+    """
+
+    def __init__(self, env: Environment, config: SearchConfig) -> None:
+        if config.depth > MAX_LAZY_DEPTH:
+            raise SpecError(
+                f"the lazy search needs depth <= {MAX_LAZY_DEPTH}, got depth {config.depth}"
+            )
+        self.env = env
+        self.config = config
+        self.space = SearchSpace(config.grid, config.actions, config.depth, config.max_nodes)
+        self.shapes = self.space.shapes
+        self.max_splits = max(shape.size for shape in self.shapes)
+        masks = [heap_mask(shape) for shape in self.shapes]
+        order = np.argsort(masks, kind="stable")
+        self.shape_masks = np.array([masks[i] for i in order], dtype=np.int64)
+        self.shape_ids = np.array(order, dtype=np.int64)
+        self.initial = np.ascontiguousarray(config.initial_state_array)
+        self.grid_values, self.grid_sizes = config.grid.padded()
+        self.usable = np.array(config.grid.usable_features, dtype=np.int64)
+        self.action_values = np.array(config.actions.values, dtype=np.float64)
+        self.reward_bounds = _kernel.reward_bounds(env, self.action_values)
+        self.n_positions = 2 ** (config.depth + 1) - 1
+        self.key_length = 3 * self.max_splits + 2
+        self.kernel, self.env_kernels = _kernels(env)
+
+    def new_state(self) -> tuple[np.ndarray, ...]:
+        """The kernel's state before the search: at the first initial state, nothing decided."""
+        n_state = self.initial.shape[1]
+        # Each frame is a decision: at most one per position, plus one per cut interval.
+        frames = self.n_positions + self.max_splits * int(max(self.grid_sizes, default=0)) + 1
+        ctl = np.zeros(N_CTL, dtype=np.int64)
+        ctl[C_PHASE] = START
+        ctl[C_ALL_GOAL] = 1
+        ctl[C_FORCED] = -1
+        fl = np.array([0.0, 0.0, np.inf])
+        tree = np.zeros((5, self.n_positions), dtype=np.int64)
+        return (
+            ctl,
+            fl,
+            np.empty(n_state),
+            tree,
+            np.zeros((frames, 5, self.n_positions), dtype=np.int64),
+            np.zeros((frames, 7), dtype=np.int64),
+            np.zeros((frames, 3)),
+            np.zeros((frames, n_state)),
+        )
+
+    def run(
+        self,
+        rules: int,
+        budget: int,
+        incumbent: np.ndarray,
+        inc_key: np.ndarray,
+        stats: np.ndarray,
+        recorded: np.ndarray,
+        state: tuple[np.ndarray, ...],
+    ) -> bool:
+        """One call to the kernel; True once the search is finished."""
+        k = self.env_kernels
+        mean = self.config.aggregate == "mean"
+        finished = self.kernel(
+            k[0], k[1], k[2], k[3],
+            self.initial, self.config.horizon, self.env.spec.goal, mean,
+            self.config.depth, self.max_splits, self.usable, self.grid_values, self.grid_sizes,
+            self.action_values, self.shape_masks, self.shape_ids, self.reward_bounds, rules,
+            budget, incumbent, inc_key, stats, recorded, *state,
+        )  # fmt: skip
+        return bool(finished)
+
+    def key_of(self, mask: int, rest: tuple[int, ...]) -> tuple[int, ...]:
+        """The key in this space of the tree with split positions ``mask`` and key tail ``rest``."""
+        at = int(np.searchsorted(self.shape_masks, mask))
+        if at >= len(self.shape_masks) or self.shape_masks[at] != mask:
+            raise ValueError(f"no shape of this space has split positions {mask:#x}")
+        return (int(self.shape_ids[at]), *rest)
+
+    def mask_of(self, key: tuple[int, ...]) -> int:
+        return heap_mask(self.shapes[key[0]])
+
+    def tree(self, key: tuple[int, ...]) -> Node:
+        """The tree a representative key names."""
+        shape = self.shapes[key[0]]
+        k = shape.size
+        features = tuple(key[1 : 1 + k])
+        values = self.config.actions.values
+        actions = tuple(values[a] for a in key[1 + k : 2 + 2 * k])
+        thresholds = tuple(
+            self.config.grid.thresholds[f][i]
+            for f, i in zip(features, key[2 + 2 * k : 2 + 3 * k], strict=True)
+        )
+        return shape.build(features, thresholds, actions)
+
+
+def heap_mask(shape: Shape) -> int:
+    """The shape's split positions as bits, positions numbered as a heap (root 0).
+
+    >>> from romanesco.search._space import shapes
+    >>> [heap_mask(s) for s in shapes(2, 3)]
+    [0, 1, 5, 3, 7]
+    """
+    mask = 0
+    if not shape.size:
+        return mask
+    stack = [(0, 0)]
+    while stack:
+        split, position = stack.pop()
+        mask |= 1 << position
+        for child, offset in ((shape.le[split], 1), (shape.gt[split], 2)):
+            if child >= 0:
+                stack.append((child, 2 * position + offset))
+    return mask
+
+
+def search(
+    env: Environment,
+    config: SearchConfig,
+    *,
+    progress: ProgressCallback | None = None,
+    rules: int | None = None,
+    seed: bool = True,
+    recorded: np.ndarray | None = None,
+) -> LazyOutcome:
+    """The lazy search of ``config``'s space, seeded with the optimum of one level less.
+
+    ``rules`` defaults to :data:`RULES`. With ``seed`` (and depth >= 2) the
+    best tree of depth ``depth - 1`` (and at most ``max_nodes`` splits),
+    found by this search first, is the starting incumbent. ``recorded``, if
+    given, receives the outcomes of the leaves rolled out to the end (see
+    :func:`search_lazy`). Ctrl-C returns what was found, ``finished`` False.
+    """
+    rules = RULES if rules is None else rules
+    problem = LazyProblem(env, config)
+    start = time.perf_counter()
+    incumbent = np.zeros(3)
+    inc_key = np.full(problem.key_length, -1, dtype=np.int64)
+    stats = np.zeros(4, dtype=np.int64)
+    space_size = problem.space.count()
+    finished = False
+    try:
+        if seed and config.depth >= 2 and rules & BOUNDS and problem.max_splits > 1:
+            smaller = dataclasses.replace(
+                config,
+                depth=config.depth - 1,
+                max_nodes=min(config.max_nodes, 2 ** (config.depth - 1) - 1),
+            )
+            sub = search(env, smaller, rules=rules, seed=True)
+            stats[:] = (sub.trees, sub.rollouts, sub.steps, sub.cut)
+            if sub.key is not None:
+                sub_problem = LazyProblem(env, smaller)
+                seed_key = problem.key_of(sub_problem.mask_of(sub.key), sub.key[1:])
+                incumbent[:] = (1.0, float(sub.goal), sub.score)
+                inc_key[: len(seed_key)] = seed_key
+            if not sub.finished:
+                raise KeyboardInterrupt
+        state = problem.new_state()
+        rows = np.zeros((0, 2)) if recorded is None else recorded
+        while not problem.run(rules, _BUDGET, incumbent, inc_key, stats, rows, state):
+            raise_if_pressed()
+            if progress is not None:
+                best = float(incumbent[BEST_SCORE]) if incumbent[HAVE_BEST] else None
+                progress(Progress(int(stats[TREES]), space_size, best, time.perf_counter() - start))
+        finished = True
+    except KeyboardInterrupt:
+        pass
+    key: tuple[int, ...] | None = None
+    if incumbent[HAVE_BEST]:
+        shape = problem.shapes[int(inc_key[0])]
+        key = tuple(int(v) for v in inc_key[: 3 * shape.size + 2])
+    return LazyOutcome(
+        key,
+        bool(incumbent[BEST_GOAL]),
+        float(incumbent[BEST_SCORE]),
+        int(stats[TREES]),
+        int(stats[ROLLOUTS]),
+        int(stats[STEPS]),
+        int(stats[CUT]),
+        finished,
+    )
+
+
+def _kernels(env: Environment) -> tuple[Callable[..., bool], tuple[Any, Any, Any, Any]]:
+    """The kernel to run and its environment arguments (step, observe, start, params)."""
+    if isinstance(env, KernelEnvironment):
+        kernels = env.kernels()
+        run = search_lazy_compiled if kernels.compiled else search_lazy
+        return run, (kernels.step_one, kernels.observe_one, kernels.start_one, env.params)
+    from romanesco.search._problem import _kernels as block_kernels
+
+    return search_lazy, block_kernels(env)[1]
