@@ -217,6 +217,34 @@ def _cannot_win(b_goal: bool, b_score: float, later: bool, goal: bool, score: fl
     return later and not _kernel.better(goal, score, b_goal, b_score)
 
 
+# Integers up to this size are floats, and so are their sums.
+_EXACT = 2.0**53
+
+
+@register_jitable
+def _bounds(ret: float, left: int, r_step: float, r_term: float) -> tuple[float, float]:
+    """Bounds on the final return with ``left >= 1`` steps to go: (not terminating, terminating).
+
+    The block kernel's (:func:`romanesco.search._kernel._nonterm_term_bounds`),
+    made exact when ``ret``, ``R`` and ``T`` are integers and
+    ``|ret| + left R + |T| < 2^53`` (cart-pole's rewards): every partial sum
+    is then an integer below ``2^53``, so each rounded addition is exact, and
+    the largest return the rewards allow is ``ret + left R`` (``+ T`` for a
+    last terminating step). Float addition is monotone in each argument, so
+    no rollout ends above it; being exact, it lets a tree that can at best
+    reach the best result tie it rather than seem to beat it.
+    """
+    if (
+        r_step > 0.0
+        and r_step == math.floor(r_step)
+        and ret == math.floor(ret)
+        and r_term == math.floor(r_term)
+        and abs(ret) + left * r_step + abs(r_term) < _EXACT
+    ):
+        return ret + left * r_step, ret + (left - 1) * r_step + r_term
+    return _kernel._nonterm_term_bounds(ret, left, r_step, r_term)
+
+
 @register_jitable
 def _least(worst: float, bound: float) -> float:
     """The least of the returns so far and a bound on the current one (NaN if either is)."""
@@ -390,7 +418,7 @@ def search_lazy(
             ctl[C_PHASE] = BACKTRACK
             continue
         if mid_checks and have:
-            ub_nonterm, ub_term = _kernel._nonterm_term_bounds(ret, horizon - steps, r_step, r_term)
+            ub_nonterm, ub_term = _bounds(ret, horizon - steps, r_step, r_term)
             worst = fl[F_WORST]
             lose = ties and later
             if _cannot_win(
