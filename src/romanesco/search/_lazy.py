@@ -61,11 +61,14 @@ than each outcome it can reach: no completion can be the answer.
 Ties (``TIES``). An outcome that can at best tie the incumbent cannot win
 either when every completion comes after the incumbent in canonical order:
 the representative's key is the least of the completions', so if it is
-greater than the incumbent's the branch is cut when every outcome it can
-reach is strictly worse or ties. In particular once the incumbent reaches
-the best possible result, everything after it is cut at its first step.
-A branch whose key equals the incumbent's holds the incumbent (a seed) and
-is not cut by this rule.
+greater than the incumbent's, the branch is cut when every outcome it can
+reach is strictly worse or a tie. If it equals the incumbent's, the
+incumbent is a completion of the branch (the branches' sets of completions
+are disjoint, and each holds its representative) and is already held,
+while every other completion comes after it: the branch is cut the same
+way. In particular once the incumbent reaches the best possible result
+(exactly: :func:`_bounds`), everything after it in canonical order is cut
+at its first step, without a rollout.
 
 Seeding. :func:`search` may start from an incumbent: a tree of the space
 with its exact result (the optimum of one level less, found by this search),
@@ -211,7 +214,7 @@ def _key_less(a: np.ndarray, b: np.ndarray) -> bool:
 
 @register_jitable
 def _cannot_win(b_goal: bool, b_score: float, later: bool, goal: bool, score: float) -> bool:
-    """Whether an outcome loses to the incumbent: strictly worse, or a tie coming later."""
+    """Whether an outcome loses to the incumbent: strictly worse, or a tie not coming first."""
     if _kernel.better(b_goal, b_score, goal, score):
         return True
     return later and not _kernel.better(goal, score, b_goal, b_score)
@@ -366,7 +369,7 @@ def search_lazy(
         b_score = incumbent[BEST_SCORE]
         if ties and have and dirty:
             representative(tree, shape_masks, shape_ids, key)
-            later = _key_less(inc_key, key)
+            later = not _key_less(key, inc_key)
             dirty = False
         steps = ctl[C_STEPS]
         all_goal = ctl[C_ALL_GOAL] != 0
@@ -417,13 +420,17 @@ def search_lazy(
                     inc_key[j] = key[j]
             ctl[C_PHASE] = BACKTRACK
             continue
-        if mid_checks and have:
+        checking = mid_checks and have
+        ub_term = ub_nonterm = np.inf
+        if checking:
             ub_nonterm, ub_term = _bounds(ret, horizon - steps, r_step, r_term)
-            worst = fl[F_WORST]
+            ub_term = _least(fl[F_WORST], ub_term)
+            ub_nonterm = _least(fl[F_WORST], ub_nonterm)
+            goal_possible = all_goal and goal_env
             lose = ties and later
-            if _cannot_win(
-                b_goal, b_score, lose, all_goal and goal_env, _least(worst, ub_term)
-            ) and _cannot_win(b_goal, b_score, lose, False, _least(worst, ub_nonterm)):
+            if _cannot_win(b_goal, b_score, lose, goal_possible, ub_term) and _cannot_win(
+                b_goal, b_score, lose, False, ub_nonterm
+            ):
                 if ctl[C_FORCED] >= 0:
                     # The frame's other choices share this bound and come later still.
                     if ctl[C_KEEP] != 0:
@@ -481,6 +488,20 @@ def search_lazy(
                 else:
                     tree[LO, p] = c
                     p = 2 * p + 1
+        if checking and ties and dirty:
+            # The walk decided something: the branch's first tree moved on in the order.
+            representative(tree, shape_masks, shape_ids, key)
+            later = not _key_less(key, inc_key)
+            dirty = False
+            if (
+                later
+                and _cannot_win(b_goal, b_score, True, all_goal and goal_env, ub_term)
+                and _cannot_win(b_goal, b_score, True, False, ub_nonterm)
+            ):
+                stats[TREES] += 1
+                stats[CUT] += 1
+                ctl[C_PHASE] = BACKTRACK
+                continue
         reward, over = step_one(state, action_values[tree[ACT, p]], params, following)
         for c in range(state.shape[0]):
             state[c] = following[c]
@@ -573,6 +594,10 @@ class LazyOutcome:
     finished: bool
 
 
+#: :func:`search` seeds searches of this depth and more (measured: at depth 2 the
+#: depth-1 search costs more than it saves; cart-pole from (0, 0, 0, 0) repeats
+#: its one long rollout).
+SEED_DEPTH = 3
 # Work units (steps, decisions, backtracks) per kernel call: a few hundredths of
 # a second compiled, so progress and Ctrl-C are prompt.
 _BUDGET = 1 << 21
@@ -727,7 +752,7 @@ def search(
     space_size = problem.space.count()
     finished = False
     try:
-        if seed and config.depth >= 2 and rules & BOUNDS and problem.max_splits > 1:
+        if seed and config.depth >= SEED_DEPTH and rules & BOUNDS and problem.max_splits > 1:
             smaller = dataclasses.replace(
                 config,
                 depth=config.depth - 1,
