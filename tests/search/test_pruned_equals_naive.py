@@ -51,7 +51,8 @@ def test_plain_kernel_equals_naive_search(instance: Instance) -> None:
     # The same algorithm, uncompiled: the path environments outside the registry take.
     plain = make(instance.config.env, compiled=False)
     check_same_result(
-        search_pruned(plain, instance.config), search_naive(instance.env, instance.config)
+        search_pruned(plain, instance.config, strategy="blocks"),
+        search_naive(instance.env, instance.config),
     )
 
 

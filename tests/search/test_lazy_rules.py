@@ -1,0 +1,70 @@
+"""The lazy search's rules, each on a case built to need it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from romanesco.search import _lazy, resolve_config, search_naive, search_pruned
+from romanesco.verify.search_checks import check_same_result
+
+
+def test_integer_rewards_have_an_exact_bound() -> None:
+    # Cart-pole: 1 per surviving step, 0 for the step that leaves; from return 1
+    # with 5 steps left the best is exactly 6 (and 5 if the last step leaves).
+    assert _lazy._bounds(1.0, 5, 1.0, 0.0) == (6.0, 5.0)
+    # Every return the rewards allow stays within it: the bound is an upper bound.
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        rewards = rng.choice([0.0, 1.0, -1.0], size=7)
+        total = 3.0
+        for reward in rewards:
+            total += reward
+        assert total <= _lazy._bounds(3.0, 7, 1.0, 0.0)[0]
+
+
+@pytest.mark.parametrize("horizon", [3, 10, 40])
+@pytest.mark.parametrize("states", ["list:0,0,0,0", "list:-0.05,0.05,0.05,0.05"])
+def test_ties_at_the_best_possible_result_go_to_the_first_tree(horizon: int, states: str) -> None:
+    # Many trees survive a short horizon and tie at the best possible result:
+    # the lazy search cuts them and must still return the first in canonical order.
+    env, config = resolve_config(
+        "broccoli/cpc", depth=2, actions="uniform:3", grid="count:2",
+        initial_states=states, horizon=horizon,
+    )  # fmt: skip
+    naive = search_naive(env, config)
+    for rules in (_lazy.BOUNDS, _lazy.ALL_RULES):
+        with _lazy.lazy_rules(rules):
+            check_same_result(search_pruned(env, config, strategy="lazy"), naive)
+
+
+def test_a_tie_cut_saves_the_rollouts() -> None:
+    # From rest the single leaf "0" survives every step: nothing after it is rolled out.
+    env, config = resolve_config(
+        "broccoli/cpc", depth=2, actions="uniform:5", grid="count:3",
+        initial_states="list:0,0,0,0", horizon=2000,
+    )  # fmt: skip
+    with _lazy.lazy_rules(_lazy.BOUNDS):
+        bounds_only = search_pruned(env, config, strategy="lazy")
+    with_ties = search_pruned(env, config, strategy="lazy")
+    assert with_ties.tree == bounds_only.tree
+    assert with_ties.stats.env_steps < 2100 < bounds_only.stats.env_steps
+
+
+@pytest.mark.parametrize("depth", [2, 3])
+def test_thresholds_equal_to_observations_fall_on_the_le_side(depth: int) -> None:
+    # mcc from (-0.5, 0): the first observation's velocity is exactly 0.0, a
+    # threshold of the grid; "v <= t" sends it le, and the lazy cut must agree.
+    env, config = resolve_config(
+        "broccoli/mcc", depth=depth, actions=[-1.0, 1.0], grid="list:-0.5;0.0",
+        initial_states="list:-0.5,0", horizon=60,
+    )  # fmt: skip
+    check_same_result(search_pruned(env, config, strategy="lazy"), search_naive(env, config))
+
+
+def test_strategy_lazy_refuses_what_only_the_block_kernel_does() -> None:
+    env, config = resolve_config("broccoli/mcc", depth=1, actions="uniform:2", grid="count:1")
+    with pytest.raises(Exception, match="strategy 'lazy' cannot run with scores"):
+        search_pruned(env, config, strategy="lazy", scores=[])
+    with pytest.raises(Exception, match="strategy must be one of"):
+        search_pruned(env, config, strategy="fast")
