@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from romanesco.search import _lazy, resolve_config, search_naive, search_pruned
-from romanesco.verify.search_checks import check_same_result
+from romanesco.verify.search_checks import Instance, check_lazy_equals_naive, check_same_result
 
 
 def test_integer_rewards_have_an_exact_bound() -> None:
@@ -51,15 +51,17 @@ def test_a_tie_cut_saves_the_rollouts() -> None:
     assert with_ties.stats.env_steps < 2100 < bounds_only.stats.env_steps
 
 
-@pytest.mark.parametrize("depth", [2, 3])
+@pytest.mark.parametrize("depth", [1, 2])
 def test_thresholds_equal_to_observations_fall_on_the_le_side(depth: int) -> None:
-    # mcc from (-0.5, 0): the first observation's velocity is exactly 0.0, a
-    # threshold of the grid; "v <= t" sends it le, and the lazy cut must agree.
+    # mcc from (-0.5, 0): the first observation's velocity is exactly 0.0, the
+    # grid's one threshold; "v <= t" sends it le, and the lazy cut must agree
+    # (the answer, "v <= 0: -1 else 1", swings back first).
     env, config = resolve_config(
-        "broccoli/mcc", depth=depth, actions=[-1.0, 1.0], grid="list:-0.5;0.0",
-        initial_states="list:-0.5,0", horizon=60,
+        "broccoli/mcc", depth=depth, actions=[-1.0, 1.0], grid="list:;0.0",
+        initial_states="list:-0.5,0",
     )  # fmt: skip
-    check_same_result(search_pruned(env, config, strategy="lazy"), search_naive(env, config))
+    result = check_lazy_equals_naive(Instance(env, config))
+    assert str(result.tree.root).startswith("if obs[1] <= 0.0:")
 
 
 def test_strategy_lazy_refuses_what_only_the_block_kernel_does() -> None:
