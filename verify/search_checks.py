@@ -128,7 +128,7 @@ def _fit(grid: PredicateGrid, actions: ActionSet, depth: int, max_nodes: int, li
 
 
 #: Depth-3 instances (up to 7 splits) need a larger space to hold any.
-MAX_DEEP_TREES = 25_000
+MAX_DEEP_TREES = 12_000
 
 
 @st.composite
@@ -493,14 +493,15 @@ def check_search(
     """Run ``check`` on ``examples`` instances drawn with ``seed``; shrink any failure.
 
     With ``config``, instances are cut down from it (:func:`shrunk_instances`);
-    otherwise they are drawn over every environment (:func:`instances`).
+    otherwise they are drawn over every environment, to depth 2
+    (:func:`instances`) and at depth 3 (:func:`deep_instances`).
     """
     if isinstance(examples, bool) or not isinstance(examples, int) or examples < 1:
         raise SpecError(f"examples must be an integer >= 1, got {examples!r}")
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise SpecError(f"seed must be an integer, got {seed!r}")
     strategy = (
-        instances(max_trees=max_trees)
+        instances(max_trees=max_trees) | deep_instances()
         if config is None
         else shrunk_instances(config, max_trees=max_trees)
     )
