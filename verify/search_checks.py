@@ -438,9 +438,9 @@ def check_monotone(instance: Instance, result: Result) -> None:
         )
 
 
-def check_deterministic(instance: Instance, result: Result) -> None:
-    """A second pruned run gives ``result`` again, wall seconds aside."""
-    again = search_pruned(instance.env, instance.config)
+def check_deterministic(instance: Instance, result: Result, strategy: str = "auto") -> None:
+    """A second pruned run (with ``strategy``) gives ``result`` again, wall seconds aside."""
+    again = search_pruned(instance.env, instance.config, strategy=strategy)
 
     def without_seconds(r: Result) -> dict[str, Any]:
         data = r.to_json()
@@ -457,10 +457,11 @@ def check_deterministic(instance: Instance, result: Result) -> None:
 
 def check_instance(instance: Instance) -> None:
     """Every search check on one instance; :class:`SearchCheckFailure` on the first that fails."""
-    check_lazy_equals_naive(instance)
+    lazy = check_lazy_equals_naive(instance)
     pruned = check_each_rule(instance)
     check_monotone(instance, pruned)
-    check_deterministic(instance, pruned)
+    check_deterministic(instance, lazy, "lazy")
+    check_deterministic(instance, pruned, "blocks")
 
 
 @dataclass(frozen=True, slots=True)

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from romanesco.search import _lazy, resolve_config, search_naive, search_pruned
+from romanesco.search import (
+    Progress,
+    SearchInterrupted,
+    _lazy,
+    resolve_config,
+    search_naive,
+    search_pruned,
+)
 from romanesco.verify.search_checks import Instance, check_lazy_equals_naive, check_same_result
 
 
@@ -70,3 +77,24 @@ def test_strategy_lazy_refuses_what_only_the_block_kernel_does() -> None:
         search_pruned(env, config, strategy="lazy", scores=[])
     with pytest.raises(Exception, match="strategy must be one of"):
         search_pruned(env, config, strategy="fast")
+
+
+def test_ctrl_c_returns_the_best_tree_so_far_not_proven() -> None:
+    env, config = resolve_config(
+        "broccoli/mcc", depth=3, max_nodes=7, actions="uniform:5", grid="increment:0.1,0.014",
+        initial_states="list:-0.5,0",
+    )  # fmt: skip
+    calls = []
+
+    def stop(progress: Progress) -> None:
+        calls.append(progress)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(SearchInterrupted) as stopped:
+        search_pruned(env, config, progress=stop, strategy="lazy")
+    result = stopped.value.result
+    assert result is not None and not result.proven_optimal
+    # The best so far is at least the depth-2 optimum it was seeded with.
+    assert result.score >= 95.85
+    assert calls[-1].trees_considered > calls[0].trees_considered

@@ -162,7 +162,11 @@ def _first_le(values: np.ndarray, lo: int, hi: int, v: float) -> int:
 
 @register_jitable
 def representative(
-    tree: np.ndarray, shape_masks: np.ndarray, shape_ids: np.ndarray, key: np.ndarray
+    tree: np.ndarray,
+    shape_masks: np.ndarray,
+    shape_ids: np.ndarray,
+    key: np.ndarray,
+    stack: np.ndarray,
 ) -> None:
     """The key of the partial tree's first completion in canonical order, into ``key``.
 
@@ -180,8 +184,6 @@ def representative(
     at = np.searchsorted(shape_masks, mask)
     key[0] = shape_ids[at]
     # Preorder: an explicit stack of positions, le child on top.
-    stack = np.empty(k + 2, dtype=np.int64)
-    top = 0
     stack[0] = 0
     top = 1
     n_split = 0
@@ -315,6 +317,7 @@ def search_lazy(
     obs = np.empty(n_obs)
     following = np.empty(state.shape[0])
     key = np.empty(inc_key.shape[0], dtype=np.int64)
+    scratch = np.empty(inc_key.shape[0], dtype=np.int64)
     later = False
     dirty = True
     work = 0
@@ -368,7 +371,7 @@ def search_lazy(
         b_goal = incumbent[BEST_GOAL] != 0.0
         b_score = incumbent[BEST_SCORE]
         if ties and have and dirty:
-            representative(tree, shape_masks, shape_ids, key)
+            representative(tree, shape_masks, shape_ids, key, scratch)
             later = not _key_less(key, inc_key)
             dirty = False
         steps = ctl[C_STEPS]
@@ -407,7 +410,7 @@ def search_lazy(
                     recorded[row, 0] = 1.0 if goal else 0.0
                     recorded[row, 1] = score
             stats[TREES] += 1
-            representative(tree, shape_masks, shape_ids, key)
+            representative(tree, shape_masks, shape_ids, key, scratch)
             if (
                 not have
                 or _kernel.better(goal, score, b_goal, b_score)
@@ -490,7 +493,7 @@ def search_lazy(
                     p = 2 * p + 1
         if checking and ties and dirty:
             # The walk decided something: the branch's first tree moved on in the order.
-            representative(tree, shape_masks, shape_ids, key)
+            representative(tree, shape_masks, shape_ids, key, scratch)
             later = not _key_less(key, inc_key)
             dirty = False
             if (
