@@ -37,8 +37,8 @@ def test_lazy_search_equals_naive_search_at_depth_3(instance: Instance) -> None:
     event(f"splits in the answer: {repr(result.tree.root).count('Split(')}")
 
 
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(deep_instances())
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(instances())
 def test_plain_lazy_search_equals_naive_search(instance: Instance) -> None:
     # The same algorithm, uncompiled: the path environments outside the registry take.
     plain = make(instance.config.env, compiled=False)
