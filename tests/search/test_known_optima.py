@@ -118,7 +118,7 @@ def test_ctrl_c_returns_the_best_tree_so_far() -> None:
             raise KeyboardInterrupt
 
     with pytest.raises(SearchInterrupted) as interrupted:
-        search_pruned(env, config, progress=progress)
+        search_pruned(env, config, progress=progress, strategy="blocks")
     result = interrupted.value.result
     assert result is not None and not result.proven_optimal
     assert result.stats.trees_considered == calls[-1].trees_considered
