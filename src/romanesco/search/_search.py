@@ -160,7 +160,8 @@ def search_pruned(
     one process, deciding each part of the tree when a rollout first needs
     it), ``"blocks"`` (the block kernel, which alone shards, checkpoints and
     records ``scores``), or ``"auto"``: lazy whenever the call needs none of
-    those (``workers`` 1 or None), blocks otherwise. Both return the same tree.
+    those (``workers`` 1 or None) and the block kernel's rules are all on,
+    blocks otherwise. Both return the same tree.
     """
     if _lazy_applies(config, strategy, scores, workers, executor, checkpoint, resume, pool):
         return _search_lazy(env, config, progress)
@@ -231,7 +232,8 @@ def _lazy_applies(
     reasons = [name for name, needed in needs_blocks.items() if needed]
     if strategy == "lazy" and reasons:
         raise SpecError(f"strategy 'lazy' cannot run with {', '.join(reasons)}")
-    return not reasons
+    # A caller that chose the block kernel's rules (_kernel.rules_enabled) checks that kernel.
+    return not reasons and (strategy == "lazy" or _kernel.RULES == _kernel.ALL_RULES)
 
 
 def _search_lazy(
