@@ -27,7 +27,16 @@ from romanesco.search._result import SearchConfig
 from romanesco.search._space import SearchSpace, Shape
 from romanesco.tree import Node
 
-__all__ = ["Block", "Found", "Position", "Problem", "Unit", "UnitResult", "merge"]
+__all__ = [
+    "Block",
+    "Found",
+    "Position",
+    "Problem",
+    "Unit",
+    "UnitResult",
+    "black_box_kernels",
+    "merge",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -363,7 +372,7 @@ def _search_kernel(env: Environment, rules: int, sample: tuple[Any, ...]) -> Cal
         return _bind(_kernel.search_block_compiled, env.kernels(), rules)
     if isinstance(env, KernelEnvironment):
         return _bind(_kernel.search_block, env.kernels(), rules)
-    return _bind(_kernel.search_block, _black_box_kernels(env), rules)
+    return _bind(_kernel.search_block, black_box_kernels(env), rules)
 
 
 def _bind(run: Callable[..., bool], kernels: Any, rules: int) -> Callable[..., bool]:
@@ -389,7 +398,7 @@ class _BlackBoxKernels:
     start_one: Callable[..., Any]
 
 
-def _black_box_kernels(env: Environment) -> _BlackBoxKernels:
+def black_box_kernels(env: Environment) -> _BlackBoxKernels:
     """Scalar kernels over any environment's batched operations (plain Python)."""
 
     def step_one(state: np.ndarray, action: float, params: Any, out: np.ndarray) -> Any:

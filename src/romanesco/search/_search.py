@@ -17,7 +17,7 @@ import numpy as np
 from romanesco._version import __version__
 from romanesco.envs import Environment
 from romanesco.errors import RomanescoError, SpecError
-from romanesco.search import _kernel, _parallel
+from romanesco.search import _kernel, _lazy, _parallel
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
 from romanesco.search._ctrl_c import catching_ctrl_c
 from romanesco.search._incumbent import incumbent_found
@@ -25,6 +25,7 @@ from romanesco.search._parallel import Outcome, ShardPool
 from romanesco.search._problem import Found, Position, Problem, found_from, merge
 from romanesco.search._result import Result, SearchConfig, SearchStats
 from romanesco.search._rollout import aggregate, evaluate, evaluate_block, first_best
+from romanesco.search._rules import ALL_RULES
 from romanesco.search._space import SearchSpace, Shape
 from romanesco.search._tracker import Prefix, Progress, ProgressCallback, Tracker
 from romanesco.tree import Node, TreeDocument
@@ -133,6 +134,7 @@ def search_pruned(
     unit_trees: int | None = None,
     pool: ShardPool | None = None,
     incumbent: Node | None = None,
+    strategy: str = "blocks",
 ) -> Result:
     """Broccoli's search with trace-based threshold pruning (``config.prune``).
 
@@ -159,7 +161,19 @@ def search_pruned(
     ``incumbent``, a tree of the space, starts the search's bound at its
     result (:mod:`romanesco.search._incumbent`): the same tree and score,
     usually fewer trees rolled out; a tree outside the space is refused.
+
+    ``strategy`` picks the algorithm: ``"blocks"`` (the default: the block
+    kernel, which alone shards, checkpoints, records ``scores``, takes an
+    ``incumbent`` and loads its compiled kernel from the disk cache),
+    ``"lazy"`` (:mod:`romanesco.search._lazy`, one process, deciding each part
+    of the tree when a rollout first needs it; compiled in each process), or
+    ``"auto"``: lazy whenever the call needs none of the block kernel's
+    features and its rules are all on. Both return the same tree.
     """
+    if _lazy_applies(
+        config, strategy, scores, workers, executor, checkpoint, resume, pool, incumbent
+    ):
+        return _search_lazy(env, config, progress)
     problem = Problem(env, config)
     if incumbent is not None:
         problem.known = incumbent_found(problem, incumbent)
@@ -209,6 +223,62 @@ def _check_known(problem: Problem, best: Found | None, interrupted: bool) -> Non
             f"internal error: the search's best {found!r} is worse than the incumbent's "
             f"{(known.goal, known.score)!r}, a tree of the same space"
         )
+
+
+#: The values of :func:`search_pruned`'s ``strategy``.
+STRATEGIES = ("auto", "lazy", "blocks")
+
+
+def _lazy_applies(
+    config: SearchConfig,
+    strategy: str,
+    scores: object,
+    workers: int | None,
+    executor: str,
+    checkpoint: object,
+    resume: object,
+    pool: object,
+    incumbent: object,
+) -> bool:
+    """Whether ``strategy`` means the lazy search for this call (SpecError if it cannot)."""
+    if strategy not in STRATEGIES:
+        raise SpecError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
+    if strategy == "blocks":
+        return False
+    needs_blocks = {
+        "prune=False": not config.prune,
+        f"depth > {_lazy.MAX_LAZY_DEPTH}": config.depth > _lazy.MAX_LAZY_DEPTH,
+        "scores": scores is not None,
+        "checkpoint": checkpoint is not None,
+        "resume": resume is not None,
+        "pool": pool is not None,
+        "executor 'ray'": executor != "process",
+        "workers > 1": workers not in (None, 1),
+        "incumbent": incumbent is not None,
+    }
+    reasons = [name for name, needed in needs_blocks.items() if needed]
+    if strategy == "lazy" and reasons:
+        raise SpecError(f"strategy 'lazy' cannot run with {', '.join(reasons)}")
+    # A caller that chose the block kernel's rules checks that kernel.
+    return not reasons and (strategy == "lazy" or config.rules == ALL_RULES)
+
+
+def _search_lazy(
+    env: Environment, config: SearchConfig, progress: ProgressCallback | None
+) -> Result:
+    """The lazy search, as a :class:`Result` (Ctrl-C: :class:`SearchInterrupted`)."""
+    start = time.perf_counter()
+    with catching_ctrl_c():
+        outcome = _lazy.search(env, config, progress=progress)
+    stats = SearchStats(outcome.trees, outcome.rollouts, outcome.steps, time.perf_counter() - start)
+    result = None
+    if outcome.key is not None:
+        tree = _lazy.LazyProblem(env, config).tree(outcome.key)
+        result = _result(env, config, tree, outcome.goal, outcome.score, stats, outcome.finished)
+    if not outcome.finished:
+        raise SearchInterrupted(result)
+    assert result is not None  # a finished search decided at least one leaf
+    return result
 
 
 def _search_here(
