@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 
+import romanesco.verify
 from romanesco.cli import _synth, _verify_checks, main
 
 SMALL = [
@@ -50,7 +51,8 @@ def test_sigterm_during_start_up_exits_143(
 def test_ctrl_c_in_the_self_check_keeps_the_result(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(_synth, "self_check", _interrupt)
+    # synth imports the verifiers when it checks itself.
+    monkeypatch.setattr(romanesco.verify, "self_check", _interrupt)
     out = tmp_path / "out"
     assert main([*SMALL, "--out", str(out)]) == 130
     err = capsys.readouterr().err
