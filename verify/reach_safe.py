@@ -45,7 +45,7 @@ def parse_safe(expression: str, names: tuple[str, ...]) -> Formula:
     try:
         formula = parse_property(expression, names)
     except SpecError as error:
-        raise SpecError("--safe" + str(error).removeprefix("--assert")) from None
+        raise SpecError("--safe" + str(error).removeprefix("expression")) from None
 
     def check(node: Formula) -> None:
         if isinstance(node, Comparison):
