@@ -437,7 +437,7 @@ def check_monotone(instance: Instance, result: Result) -> None:
         )
 
 
-def check_deterministic(instance: Instance, result: Result, strategy: str = "auto") -> None:
+def check_deterministic(instance: Instance, result: Result, strategy: str = "blocks") -> None:
     """A second pruned run (with ``strategy``) gives ``result`` again, wall seconds aside."""
     again = search_pruned(instance.env, instance.config, strategy=strategy)
 
