@@ -31,6 +31,28 @@ deprecated, wants every signature spelled out (named tuples of arrays are
 not expressible) and builds a C extension, so a first run would need a C
 toolchain; it was not pursued.
 
+Where a first compile goes, and what was cut. Measured by
+``bench/compile_time.py`` (numba's compile events and CPU time, the
+paper's mountain car with 9 actions; the host was shared and loaded, 1-minute
+load average 6-12, so CPU seconds, which a loaded host inflates less than wall
+seconds, and two variants compiled side by side at the same time): the
+search module is one ``cache=True`` function, numba compiles each of the
+kernel's helpers (``register_jitable``) as a library of its own, with machine
+code, and links it into its caller, which optimises and generates code for
+all of it again; so cost follows the number of helpers and the depth of
+the call chain (search loop, tree, rollout, prefix replay). Of about 22 CPU
+seconds, the formatting of the shape-mismatch error of an array slice
+assignment (integer and string helpers numba compiles for ``a[:] = b``) took
+about 7; the kernel now copies element by element (``_copy``), which left
+15-16 s. numba's ``searchsorted`` brought seven generic helpers; a bisection
+of its own (``_first_at_least``) took it to 14 s. The warm search is no slower
+(CPU seconds of the mcc 9-action search, side by side at load 9: 10.7 s
+against 15.2 s before). Tried and rejected: ``inline='always'`` on the
+helpers of the rollout chain (numba types an inlined body again at every
+level: 53 s of compile), no C-function wrappers for the helpers (no
+difference), ``NUMBA_OPT=1`` (11% less compile, the warm search twice as
+slow). The environment's module (its six kernels) takes 2-3 s more.
+
 Trust. numba checks only the time stamp of the file holding the cached
 function, not the sources of the functions it calls. Each generated module
 therefore lives in a folder named by a digest of everything the machine

@@ -384,6 +384,36 @@ def _leaf(obs: np.ndarray, tree: Tree, thresholds: np.ndarray, tree_seen: np.nda
 
 
 @register_jitable
+def _copy(target: np.ndarray, source: np.ndarray) -> None:
+    """``target[:] = source`` for two vectors of one length, element by element.
+
+    Not the slice assignment itself: for that numba compiles the formatting of
+    its shape-mismatch error (integer and string helpers), about a third of
+    the kernel's first compile, for a mismatch that cannot happen here.
+    """
+    for c in range(source.shape[0]):
+        target[c] = source[c]
+
+
+@register_jitable
+def _first_at_least(values: np.ndarray, size: int, x: float) -> int:
+    """``np.searchsorted(values[:size], x)``: the first index whose value is ``>= x``.
+
+    A bisection of its own: numba's ``searchsorted`` compiles several generic
+    helpers (seconds of a first run) for this one float64 lookup. NaN goes
+    past the end, as NumPy sorts it.
+    """
+    low, high = 0, size
+    while low < high:
+        middle = (low + high) // 2
+        if values[middle] >= x:
+            high = middle
+        else:
+            low = middle + 1
+    return low
+
+
+@register_jitable
 def _advance(
     index: np.ndarray,
     seen: np.ndarray,
@@ -405,10 +435,7 @@ def _advance(
         elif seen[j] == np.inf:
             step_to = size
         else:
-            step_to = max(
-                index[j] + 1,
-                np.searchsorted(grid_values[features[j], :size], seen[j]),
-            )
+            step_to = max(index[j] + 1, _first_at_least(grid_values[features[j]], size, seen[j]))
         seen[j] = np.inf
         if step_to < size:
             index[j] = step_to
@@ -437,7 +464,7 @@ def _replay_prefix(
     The first use of a slot fills it with the initial state.
     """
     if prefix.meta[i, LENGTH] < 0:
-        prefix.state[i, 0, :] = initial_state
+        _copy(prefix.state[i, 0], initial_state)
         start, over = start_one(prefix.state[i, 0], params)
         prefix.values[i, RET, 0] = start
         prefix.meta[i, LENGTH] = 0
@@ -498,9 +525,9 @@ def _rollout(
         if steps == length and prefix.meta[i, ENDED] != 0:
             repeated = True
         else:
-            state[:] = prefix.state[i, steps]
+            _copy(state, prefix.state[i, steps])
     else:
-        state[:] = inputs.initial_states[i]
+        _copy(state, inputs.initial_states[i])
         ret, done = start_one(state, params)
     if repeated:
         return ret, done, 0, visited, False
@@ -519,9 +546,9 @@ def _rollout(
         ret += reward
         state, following = following, state
         if prefix_on:
-            prefix.obs[i, steps] = obs
+            _copy(prefix.obs[i, steps], obs)
             prefix.values[i, ACT, steps] = digits[leaf]
-            prefix.state[i, steps + 1] = state
+            _copy(prefix.state[i, steps + 1], state)
             prefix.values[i, RET, steps + 1] = ret
         steps += 1
         live += 1
