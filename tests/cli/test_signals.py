@@ -69,14 +69,38 @@ def test_ctrl_c_in_verify_search_exits_130_not_1(
     assert capsys.readouterr().err == "romanesco verify: interrupted\n"
 
 
+def test_ctrl_c_while_the_command_imports_its_modules_exits_130_without_a_traceback() -> None:
+    # A real SIGINT, sent as the command's module first imports numpy (seconds of start-up on
+    # a loaded machine); the import hook only sends it.
+    script = (
+        "import os, signal, sys\n"
+        "class SendSigint:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'numpy':\n"
+        "            sys.meta_path.remove(self)\n"
+        "            os.kill(os.getpid(), signal.SIGINT)\n"
+        "        return None\n"
+        "from romanesco.cli import main\n"
+        "sys.meta_path.insert(0, SendSigint())\n"
+        f"sys.exit(main({SMALL!r}))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=ENV, timeout=300
+    )
+    assert done.returncode == 130, done.stderr
+    assert done.stderr == "romanesco synth: interrupted\n"
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("sent", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_verify_search_interrupted_for_real_ends_cleanly(sent: signal.Signals, code: int) -> None:
-    # The signal comes from a timer started once the imports are done (a signal during the
-    # imports, before main runs, is the start-up's business), a few seconds into the checks.
+    # The signal comes from a timer started once the command's modules are imported (on a
+    # loaded machine their imports alone outlast the timer), a few seconds into the checks.
     script = (
         "import os, sys, threading\n"
         "from romanesco.cli import main\n"
+        "import romanesco.cli._verify, romanesco.cli._verify_checks\n"
+        "import romanesco.verify.search_checks\n"
         f"threading.Timer(5, os.kill, (os.getpid(), {int(sent)})).start()\n"
         "sys.exit(main(['verify', 'search', '--examples', '100000']))\n"
     )

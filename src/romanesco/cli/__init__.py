@@ -57,7 +57,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     arguments = list(sys.argv[1:] if argv is None else argv)
     # The top level takes no option with a value: the first other word is the command.
     command = next((word for word in arguments if not word.startswith("-")), "")
-    parser = _parser(command)
+    try:
+        # Importing the command's module loads numpy, numba and the rest: seconds of
+        # start-up in which a Ctrl-C must end the command as quietly as later.
+        parser = _parser(command)
+    except KeyboardInterrupt:
+        print(f"{' '.join(filter(None, ('romanesco', command)))}: interrupted", file=sys.stderr)
+        return interrupted_code()
     args = parser.parse_args(arguments)  # argparse exits with 2 on bad usage
     if args.command is None:
         parser.print_help(sys.stderr)
