@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 
 from romanesco.cli import _synth, main
-from romanesco.cli._out import lock_directory
+from romanesco.cli._out import lock_directory, lock_output_file
 from romanesco.search import Checkpoint, CheckpointWriter, SearchInterrupted, resolve_config
 
 SMALL = [
@@ -132,6 +132,28 @@ def test_a_second_process_is_refused_naming_the_first(tmp_path: Path) -> None:
         )  # fmt: skip
     assert done.returncode == 2
     assert f"is in use by another run (pid {os.getpid()}: " in done.stderr
+
+
+def test_a_second_teacher_training_into_one_out_is_refused_naming_the_first(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "teacher.pt"
+    train = ["teacher", "train", "--env", "Pendulum-v1", "--timesteps", "1", "--out", str(out)]
+    with lock_output_file(out, "--out"):
+        assert main(train) == 2
+    err = capsys.readouterr().err
+    assert f"--out {str(out)!r} is being written by another run (pid {os.getpid()}: " in err
+    assert "wait for it to end or choose another --out" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_output_file_lock_is_released_and_leaves_no_file(tmp_path: Path) -> None:
+    out = tmp_path / "teacher.pt"
+    with lock_output_file(out, "--out"):
+        assert [p.name for p in tmp_path.iterdir()] == [".teacher.pt.lock"]
+    with lock_output_file(out, "--out"):
+        pass
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_no_verify_rerun_leaves_no_old_trace_or_report(

@@ -24,6 +24,7 @@ __all__ = [
     "check_checkpoint",
     "check_output_file",
     "lock_directory",
+    "lock_output_file",
     "prepare_directory",
     "remove_stale",
 ]
@@ -93,6 +94,43 @@ def lock_directory(path: Path, flag: str) -> Iterator[None]:
         if created:
             with contextlib.suppress(OSError):
                 path.rmdir()  # only if empty
+
+
+@contextlib.contextmanager
+def lock_output_file(path: Path, flag: str) -> Iterator[None]:
+    """Hold an exclusive lock on the output file ``path`` while the block runs.
+
+    For a command that writes files rather than a folder (``teacher train
+    --out PATH.pt``): the lock is on a hidden ``.NAME.lock`` beside ``path``,
+    removed when the block ends, so other files of the folder stay free. A
+    second run is refused with :class:`SpecError` naming the holder.
+    """
+    lock = path.with_name(f".{path.name}.lock")
+    while True:
+        try:
+            descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as error:
+            raise SpecError(f"{flag} {str(path)!r} cannot be locked: {error.strerror}") from None
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = _holder(descriptor)
+            os.close(descriptor)
+            raise SpecError(
+                f"{flag} {str(path)!r} is being written by another run ({holder}): "
+                f"wait for it to end or choose another {flag}"
+            ) from None
+        # The run before may have removed the lock file between our open and flock.
+        with contextlib.suppress(FileNotFoundError):
+            if os.path.samestat(os.fstat(descriptor), os.stat(lock)):
+                break
+        os.close(descriptor)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        os.close(descriptor)
 
 
 def _holder(descriptor: int) -> str:

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from romanesco.cli._common import COMMAND_HELP, EXIT_OK, EXIT_USAGE, whole_number
-from romanesco.cli._out import check_output_file
+from romanesco.cli._out import check_output_file, lock_output_file
 from romanesco.envs import make
 from romanesco.errors import SpecError
 
@@ -61,10 +61,12 @@ def run_train(args: argparse.Namespace) -> int:
     except SpecError as error:
         print(f"romanesco teacher: error: {error}", file=sys.stderr)
         return EXIT_USAGE
-    from romanesco.teacher import train_teacher
+    # Two trainings into one --out would each overwrite the other's weights or record.
+    with lock_output_file(out, "--out"):
+        from romanesco.teacher import train_teacher
 
-    teacher = train_teacher(args.env, timesteps=args.timesteps, seed=args.seed)
-    weights, record = teacher.save(out)
+        teacher = train_teacher(args.env, timesteps=args.timesteps, seed=args.seed)
+        weights, record = teacher.save(out)
     metadata = teacher.metadata
     evaluation = metadata["evaluation"]
     print(
