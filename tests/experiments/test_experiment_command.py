@@ -282,6 +282,24 @@ def test_progress_names_each_search(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert "final" in err and "trees (of at most" in err
 
 
+def test_a_reused_out_keeps_no_file_of_an_earlier_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # What exp3 on broccoli/mcc left before this run on broccoli/cpc, beside the user's files.
+    out = tmp_path / "out"
+    out.mkdir()
+    stale = ["exp3-broccoli-mcc.png", "exp3-broccoli-mcc-result.json"]
+    kept = ["exp3-notes.txt", "exp1.csv", "exp1-broccoli-mcc.png"]
+    for name in stale + kept:
+        (out / name).write_text("earlier")
+    assert main(["experiment", "exp3", "--quick", "--quiet", "--env", "broccoli/cpc",
+                 "--out", str(out)]) == 0  # fmt: skip
+    capsys.readouterr()
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [*kept, "exp3.csv", "exp3.md", "exp3-broccoli-cpc.png", "exp3-broccoli-cpc-result.json"]
+    )
+
+
 def test_searching_discretisers_report_their_stages() -> None:
     setting = romanesco.experiments.PAPER_QUICK["broccoli/penc"]
     found = _runs.run_search(setting, "cheap-trees:n=2,k=2,m=1,seed=3", _runs.Hooks())

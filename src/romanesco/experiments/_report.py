@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import glob
 import io
 import math
 import os
@@ -58,7 +59,18 @@ class Report:
         return files
 
     def write(self, out_dir: str | os.PathLike[str]) -> list[Path]:
-        """Write every file into ``out_dir`` (created), each atomically; the paths written."""
+        """Write every file into ``out_dir`` (created), each atomically; the paths written.
+
+        The plots and result files an earlier run of the same experiment left
+        there (``NAME-*.png``, ``NAME-*.json``: of other environments, say)
+        are removed, so that the folder holds this run's files only.
+
+        >>> import tempfile
+        >>> out = Path(tempfile.mkdtemp())
+        >>> _ = Report("exp9", ("a",), (), "", plots={"exp9-old.png": b""}).write(out)
+        >>> [p.name for p in Report("exp9", ("a",), (), "").write(out)], sorted(os.listdir(out))
+        (['exp9.csv', 'exp9.md'], ['exp9.csv', 'exp9.md'])
+        """
         files = self.files  # render everything before the first file is written
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -67,6 +79,9 @@ class Report:
             path = out / name
             write_bytes_atomic(path, data)
             paths.append(path)
+        for stale in out.glob(f"{glob.escape(self.name)}-*"):
+            if stale.suffix in (".png", ".json") and stale.name not in files and stale.is_file():
+                stale.unlink()
         return paths
 
 
