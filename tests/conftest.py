@@ -1,0 +1,34 @@
+"""How the suite runs: spread over pytest-xdist's workers, and hypothesis without a clock.
+
+Each test module runs on one worker (``--dist loadgroup`` in pyproject), so
+that its module-scoped fixtures (a trained teacher, the reach reports) are
+built once. The modules that run the lazy search share one worker: its
+kernels are compiled in each process that uses them (they are not in the
+disk cache), so a second worker would compile them all again.
+
+Tests assert no timings, and hypothesis's deadline and too-slow health check
+are timings: on a shared two-core machine they failed examples that pass
+(``FlakyFailure``, ``FailedHealthCheck``). The profile turns both off; every
+test still runs all its examples.
+"""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+settings.register_profile("romanesco", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("romanesco")
+
+_LAZY_SEARCH_MODULES = {
+    "tests/search/test_lazy_equals_naive.py",
+    "tests/search/test_lazy_rules.py",
+    "tests/verify/test_search_checks.py",
+}
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        module = item.path.relative_to(config.rootpath).as_posix()
+        group = "lazy-search" if module in _LAZY_SEARCH_MODULES else module
+        item.add_marker(pytest.mark.xdist_group(group))
