@@ -36,6 +36,13 @@ so, so the shares add up to 1 (12 levels deep, where proofs keep failing,
 a box is cut into 16 parts at once). Larger boxes go first, so the map is
 refined evenly while the budget lasts.
 
+A CartPoleContinuous-v1 tree that splits on the pole only (the bang-bang
+trees ``synth`` finds) is proved over cells of the pole's plane instead
+(:mod:`romanesco.verify.reach_cells`): an invariant of the pole and a
+bound on the cart for every start of the box's ``(x, x_dot)`` part, the
+method ``cells``; a box they do not prove is searched and bisected as
+above.
+
 With ``min_return`` the return is enclosed beside the state: each set
 carries the least and the greatest return of its rollouts so far, summed
 as the kernel sums it (``fl(r + w)`` is monotone in both operands, so the
@@ -71,6 +78,7 @@ from romanesco.tree import Leaf, Node, Split, TreeDocument
 
 from ._interval_affine import Affine, join, renormalise
 from .property import Formula
+from .reach_cells import CellBounds, applies, decide_cart, pole_cells
 from .reach_exhaust import below32, codes32, float_count, lattice, lattice_size, values32
 from .reach_models import MODELS, Bounds, ReachModel, State
 from .reach_safe import parse_safe, safe_holds, safe_over
@@ -109,7 +117,9 @@ class ReachBox:
     non-degenerate dimensions); ``reason`` says why a proof failed or how the
     counterexample fails; ``method`` how the verdict was reached: ``affine``
     (the set pushed through the loop), ``exhaustive`` (every float state
-    rolled out, see :mod:`romanesco.verify.reach_exhaust`), ``search`` (a
+    rolled out, see :mod:`romanesco.verify.reach_exhaust`), ``cells`` (the
+    pole's cells and the cart's bound, see
+    :mod:`romanesco.verify.reach_cells`), ``search`` (a
     sampled counterexample) or ``""`` for an unknown box.
     """
 
@@ -321,6 +331,7 @@ def check_reach(
     seed: int = 0,
     min_return: float | None = None,
     exhaust: int = 200_000,
+    cells: int = 12,
     on_start: Callable[[], None] | None = None,
 ) -> ReachReport:
     """Prove or refute, box by box, that the tree's rollouts from ``[lo, hi]`` satisfy the property.
@@ -357,6 +368,11 @@ def check_reach(
         Where the affine proof of a box stalls, roll out every float state
         of the box, or of its reached sets after some step, when there are
         at most this many (0: never).
+    cells : int
+        The resolution of the pole's cells (:mod:`romanesco.verify.reach_cells`,
+        cells ``2**-cells`` wide in the angle) that prove a
+        CartPoleContinuous-v1 tree splitting on the pole only, in place of
+        the affine sets; 0: never.
     on_start : callable, optional
         Called once the arguments are checked, before the proof starts.
 
@@ -364,7 +380,8 @@ def check_reach(
     yet are ``unknown`` and the report says ``interrupted``.
     """
     problem = _problem(document, env, lo, hi, goal, safe, horizon, budget, min_return)
-    for name, value, least in (("--max-boxes", max_boxes, 1), ("--exhaust", exhaust, 0)):
+    checks = (("--max-boxes", max_boxes, 1), ("--exhaust", exhaust, 0), ("cells", cells, 0))
+    for name, value, least in checks:
         if value is not None and (
             isinstance(value, bool) or not isinstance(value, int) or value < least
         ):
@@ -372,7 +389,11 @@ def check_reach(
     if on_start is not None:
         on_start()
     started = time.monotonic()
-    search = _Search(problem, started + budget, np.random.default_rng(seed), max_boxes, exhaust)
+    if cells > 30:
+        raise SpecError(f"cells must be at most 30 (cells 2**-cells wide), got {cells!r}")
+    search = _Search(
+        problem, started + budget, np.random.default_rng(seed), max_boxes, exhaust, cells
+    )
     counter = itertools.count()
     queue: list[_Entry] = [(-1.0, next(counter), problem.lo, problem.hi, 0, None)]
     boxes: list[ReachBox] = []
@@ -425,6 +446,7 @@ class _Search:
         rng: np.random.Generator,
         max_boxes: int | None,
         exhaust: int,
+        cells: int = 0,
     ) -> None:
         self.problem = problem
         self.deadline = deadline
@@ -435,6 +457,17 @@ class _Search:
         self.dims = [i for i in range(len(problem.lo)) if problem.lo[i] < problem.hi[i]]
         self.confirmed: dict[tuple[float, ...], str] = {}
         self.found_by: dict[tuple[float, ...], str] = {}
+        # The pole's cells, where they apply, in place of the affine sets (whose
+        # sets fork at every step of a chattering tree); one run per pole box.
+        self.cells = (
+            cells
+            if cells
+            and applies(problem.root, problem.env.spec.id)
+            and problem.formula is not None
+            and problem.min_return is None
+            else 0
+        )
+        self.pole: dict[tuple[float, ...], CellBounds] = {}
 
     def decide(self, entry: _Entry) -> tuple[list[ReachBox], list[_Entry]]:
         """The box's verdict, or the halves to try instead (their tie-breakers to be set)."""
@@ -447,10 +480,15 @@ class _Search:
             if self.max_boxes is not None and self.attempts >= self.max_boxes:
                 return [ReachBox(lo, hi, "unknown", None, "box limit reached", share)], []
             self.attempts += 1
-            reason, snapshot = _prove(problem, lo, hi, self.deadline, self.exhaust)
+            if self.cells:
+                reason, snapshot = self._by_cells(lo, hi), None
+                if reason is None:
+                    return [ReachBox(lo, hi, "proved", None, "", share, "cells")], []
+            else:
+                reason, snapshot = _prove(problem, lo, hi, self.deadline, self.exhaust)
             if reason is None:
                 return [ReachBox(lo, hi, "proved", None, "", share, "affine")], []
-            if reason != "budget ran out" and self.exhaust:
+            if reason != "budget ran out" and self.exhaust and not self.cells:
                 outcome = _exhaust(problem, lo, hi, snapshot, self.exhaust, self.deadline)
                 if isinstance(outcome, str):
                     return [ReachBox(lo, hi, "proved", None, outcome, share, "exhaustive")], []
@@ -482,6 +520,29 @@ class _Search:
             self.confirmed[known] = _confirm(problem, known)
         why = self.confirmed[known]
         return [ReachBox(lo, hi, "refuted", known, why, share, self.found_by[known])], []
+
+    def _by_cells(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> str | None:
+        """Why the pole's cells do not prove the box (None: proved)."""
+        problem = self.problem
+        state = _initial_set(problem, lo, hi)
+        reason = _admit(problem, state, problem.model.start(state), 0)
+        if reason is not None:
+            return reason
+        key = (lo[2], hi[2], lo[3], hi[3])
+        if key not in self.pole:
+            self.pole[key] = pole_cells(
+                problem.root,
+                (lo[2], hi[2]),
+                (lo[3], hi[3]),
+                horizon=problem.horizon,
+                resolution=self.cells,
+                deadline=self.deadline,
+                params=getattr(problem.env, "params", None),
+            )
+        bounds = self.pole[key]
+        if bounds.reason is not None and bounds.reason.startswith("the budget ran out"):
+            return "budget ran out"
+        return decide_cart(bounds, (lo[0], hi[0]), (lo[1], hi[1]), problem.formula)
 
 
 def _problem(

@@ -1,0 +1,300 @@
+"""The pole's cells and the cart's bound: enclosures, the exact decision, and proofs replayed.
+
+Each enclosure is checked against the exact kernel on states of the cell
+(its corners included), with the slow variable's step compared in exact
+rationals; a box the cells prove is replayed from random starts with the
+kernel and gymnasium, and the states must lie within the bounds; a tree
+that drops the pole must never be proved.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from romanesco.envs import make
+from romanesco.envs.cartpole import CartPoleContinuous
+from romanesco.errors import SpecError
+from romanesco.tree import Leaf, Split, TreeDocument
+from romanesco.verify import record_trace
+from romanesco.verify._interval import cos_bounds, sin_bounds
+from romanesco.verify.reach import check_reach
+from romanesco.verify.reach_cells import (
+    _K,
+    _ROUNDING,
+    CellBounds,
+    _Grid,
+    _pole_step,
+    applies,
+    decide_cart,
+    pole_cells,
+    x_within,
+)
+from romanesco.verify.reach_safe import parse_safe
+from romanesco.verify.replay import replay_trace
+
+CP = "CartPoleContinuous-v1"
+P = CartPoleContinuous.params
+# The tree `romanesco synth` finds with its defaults on CartPoleContinuous-v1.
+SYNTH = Split(
+    2,
+    0.0,
+    Split(3, 0.0, Leaf(-1.0), Leaf(0.0)),
+    Split(3, -0.19999999999999996, Leaf(-1.0), Leaf(1.0)),
+)
+FEATURES = CartPoleContinuous.spec.features
+SAFE = "x >= -2.4 and x <= 2.4"
+VERITREE = ((-0.05, -0.05, -0.025, -0.2), (0.05, 0.05, 0.025, 0.2))
+
+
+def _array(value: float) -> np.ndarray:
+    return np.array([value])
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(-0.2, 0.2),
+    st.floats(0.0, 0.01),
+    st.floats(-1.0, 1.0),
+    st.floats(0.0, 0.05),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+    st.sampled_from([-1.0, 0.0, 1.0, 0.3, -0.7]),
+    st.floats(-1.0, 1.0),
+    st.floats(-2.0, 2.0),
+)
+def test_the_step_of_a_cell_encloses_the_kernel(
+    theta: float,
+    width: float,
+    w: float,
+    height: float,
+    a: float,
+    b: float,
+    action: float,
+    x_dot: float,
+    x: float,
+) -> None:
+    # A state of the cell (a corner when a or b is 0 or 1), stepped by the kernel.
+    th_lo, th_hi, w_lo, w_hi = theta, theta + width, w, w + height
+    state = np.array(
+        [[x, x_dot, th_lo + a * (th_hi - th_lo), w_lo + b * (w_hi - w_lo)]], dtype=np.float64
+    )
+    state[0, 2] = min(max(state[0, 2], th_lo), th_hi)
+    state[0, 3] = min(max(state[0, 3], w_lo), w_hi)
+    after = make(CP).step(state, np.array([action])).states[0]
+    cos = tuple(_array(v) for v in cos_bounds(th_lo, th_hi))
+    sin = tuple(_array(v) for v in sin_bounds(th_lo, th_hi))
+    force = P.force_mag * min(max(float(np.float32(action)), -1.0), 1.0)
+    th_next, w_next, slow, _ = _pole_step(
+        (_array(th_lo), _array(th_hi)), (_array(w_lo), _array(w_hi)), cos, sin, force, P
+    )
+    assert th_next[0][0] <= after[2] <= th_next[1][0]
+    assert w_next[0][0] <= after[3] <= w_next[1][0]
+    # P = x_dot + k theta_dot and y = x + k theta step by tau (xacc + k thetaacc) and
+    # tau P, up to the rounding bound: checked in exact rationals.
+    k, tau, rounding = Fraction(_K), Fraction(P.tau), Fraction(_ROUNDING)
+    before = [Fraction(v) for v in state[0]]
+    stepped = [Fraction(v) for v in after]
+    change_p = (stepped[1] + k * stepped[3]) - (before[1] + k * before[3])
+    assert (
+        tau * Fraction(slow[0][0]) - rounding <= change_p <= tau * Fraction(slow[1][0]) + rounding
+    )
+    change_y = (stepped[0] + k * stepped[2]) - (before[0] + k * before[2])
+    p_before = before[1] + k * before[3]
+    assert abs(change_y - tau * p_before) <= rounding
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 127), st.integers(0, 127), st.integers(-3, 3), st.integers(-3, 3))
+def test_the_cells_an_image_meets_enclose_it_to_the_ulp(
+    first: int, span: int, low_ulps: int, high_ulps: int
+) -> None:
+    # Image ends on a cell edge or a few ulps beside it: the cells must still enclose it.
+    grid = _Grid(0.0625, 0.5, 10)
+
+    def moved(value: float, ulps: int) -> float:
+        for _ in range(abs(ulps)):
+            value = math.nextafter(value, math.inf if ulps > 0 else -math.inf)
+        return value
+
+    last_edge = min(first + span, grid.columns)
+    lo = moved(grid.theta0 + first * grid.d_theta, low_ulps)
+    hi = moved(grid.theta0 + last_edge * grid.d_theta, high_ulps)
+    if hi < lo:
+        lo, hi = hi, lo
+    i0, i1 = grid.index(_array(lo), _array(hi), grid.theta0, grid.d_theta, grid.columns)
+    if i0[0] < 0 or i1[0] >= grid.columns:
+        # Off the grid: the proof must be told, never given a clipped cell.
+        assert lo < grid.theta0 or hi > grid.theta0 + grid.columns * grid.d_theta
+        return
+    assert grid.theta0 + i0[0] * grid.d_theta <= lo
+    assert hi <= grid.theta0 + (i1[0] + 1) * grid.d_theta
+    # One ulp past an edge reaches the next cell.
+    if high_ulps > 0 and last_edge < grid.columns:
+        assert i1[0] >= last_edge
+
+
+def _bounds(upper: float, lower: float, horizon: int = 3) -> CellBounds:
+    size = horizon + 1
+    pair = np.zeros((size, 2))
+    return CellBounds(
+        horizon=horizon,
+        steps=horizon,
+        upper=np.full(size, upper),
+        lower=np.full(size, lower),
+        speed_lo=np.zeros(size),
+        speed_hi=np.zeros(size),
+        theta=pair,
+        theta_dot=pair,
+        tau=P.tau,
+        cells=1,
+        closed_at=0,
+        resolution=10,
+        reason=None,
+        seconds=0.0,
+    )
+
+
+def test_the_cart_decision_is_exact_at_the_limit() -> None:
+    # x0 = 0 and x_dot0 = 0: x(t) lies in [lower, upper], and 2.4 itself survives.
+    assert decide_cart(_bounds(2.4, -2.4), (0.0, 0.0), (0.0, 0.0)) is None
+    over = math.nextafter(2.4, math.inf)
+    assert "leaves" in str(decide_cart(_bounds(over, -2.4), (0.0, 0.0), (0.0, 0.0)))
+    assert "leaves" in str(decide_cart(_bounds(2.4, -over), (0.0, 0.0), (0.0, 0.0)))
+    # The start's own x0 counts, exactly (2.3 + 0.1 <= 2.4 in the reals) ...
+    assert decide_cart(_bounds(2.3, -2.3), (0.0, 0.1), (0.0, 0.0)) is None
+    assert decide_cart(_bounds(2.3, -2.3), (0.0, 0.1000001), (0.0, 0.0)) is not None
+    # ... and tau t x_dot0: 3 steps of 0.02 at 1.6 keep 2.396, at 2.0 reach 2.42.
+    assert decide_cart(_bounds(2.3, -2.3), (0.0, 0.0), (0.0, 1.6)) is None
+    assert "at step 3" in str(decide_cart(_bounds(2.3, -2.3), (0.0, 0.0), (0.0, 2.0)))
+    lo, hi = x_within(_bounds(0.0, 0.0), (0.0, 0.0), (1.0, 1.0), np.array([3]))
+    assert Fraction(lo[0]) <= 3 * Fraction(P.tau) <= Fraction(hi[0])
+
+
+def test_bounds_that_stop_short_are_no_proof() -> None:
+    bounds = pole_cells(Leaf(1.0), (-0.05, 0.05), (-0.05, 0.05), horizon=200, resolution=8)
+    assert bounds.reason is not None and "angle limit" in bounds.reason
+    assert decide_cart(bounds, (0.0, 0.0), (0.0, 0.0)) == bounds.reason
+
+
+def test_only_trees_on_the_pole_of_the_faithful_cart_pole_apply() -> None:
+    assert applies(SYNTH, CP)
+    assert not applies(SYNTH, "broccoli/cpc")
+    assert not applies(Split(0, 0.0, Leaf(-1.0), Leaf(1.0)), CP)
+
+
+@functools.cache
+def _veritree() -> tuple[object, CellBounds]:
+    document = TreeDocument(SYNTH, FEATURES)
+    report = check_reach(document, CP, *VERITREE, safe=SAFE, horizon=25, budget=120, cells=9)
+    bounds = pole_cells(SYNTH, (-0.025, 0.025), (-0.2, 0.2), horizon=25, resolution=9)
+    return report, bounds
+
+
+def test_veritree_box_is_proved_by_the_cells() -> None:
+    report, bounds = _veritree()
+    assert report.proved_fraction == 1.0
+    assert {box.method for box in report.boxes} == {"cells"}
+    assert bounds.steps == 25 and bounds.reason is None
+
+
+def test_the_pole_invariant_holds_far_past_the_horizon() -> None:
+    # The cells close after a few steps: the angle stays in their hull at every
+    # horizon, here checked for 3,000 steps of 2,000 random starts.
+    bounds = pole_cells(SYNTH, (-0.05, 0.05), (-0.05, 0.05), horizon=25, resolution=9)
+    assert bounds.closed_at is not None and bounds.invariant is not None
+    (th_lo, th_hi), (w_lo, w_hi) = bounds.invariant
+    assert -P.theta_threshold_radians < th_lo and th_hi < P.theta_threshold_radians
+    env = make(CP)
+    states = np.random.default_rng(7).uniform(-0.05, 0.05, size=(2000, 4))
+    for _ in range(3000):
+        states = env.step(states, SYNTH.act_batch(env.observe(states))).states
+        assert np.all((th_lo <= states[:, 2]) & (states[:, 2] <= th_hi))
+        assert np.all((w_lo <= states[:, 3]) & (states[:, 3] <= w_hi))
+
+
+def _gymnasium_states(start: np.ndarray, steps: int) -> list[tuple[float, ...]]:
+    """The tree's rollout in gymnasium's CartPoleEnv, the force set per step.
+
+    gymnasium's cart-pole pushes with ``+-force_mag``; the tree's leaves
+    are -1, 0 and 1, so each step sets ``force_mag`` to ``10 |a|`` and pushes
+    the leaf's way: gymnasium's own physics with the continuous force.
+    """
+    import gymnasium
+
+    env = gymnasium.make("CartPole-v1").unwrapped
+    env.reset(seed=0)
+    env.state = np.array(start, dtype=np.float64)
+    states = []
+    for _ in range(steps):
+        observation = np.array(env.state, dtype=np.float32).astype(np.float64)
+        action = SYNTH.act(observation)
+        env.force_mag = P.force_mag * abs(action)
+        _, _, terminated, _, _ = env.step(1 if action > 0 else 0)
+        states.append(tuple(float(v) for v in env.state))
+        if terminated:
+            break
+    return states
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(*(st.floats(0.0, 1.0) for _ in range(4))), min_size=1, max_size=8))
+def test_a_proved_box_holds_from_random_starts_with_the_kernel_and_gymnasium(
+    points: list[tuple[float, float, float, float]],
+) -> None:
+    bounds = _veritree()[1]
+    assert isinstance(bounds, CellBounds)
+    lo, hi = VERITREE
+    starts = np.array(
+        [[a + u * (b - a) for a, b, u in zip(lo, hi, point, strict=True)] for point in points]
+    )
+    document = TreeDocument(SYNTH, FEATURES)
+    trace = record_trace(document, CP, starts, 25)
+    (result,) = replay_trace(trace, ["ir"])
+    assert result.status == "ok", result.detail
+    for start, episode in zip(starts, trace.episodes, strict=True):
+        assert not episode.terminated
+        assert _gymnasium_states(start, 25) == [step.state for step in episode.steps]
+        for t, step in enumerate(episode.steps, start=1):
+            x_lo, x_hi = x_within(bounds, (start[0], start[0]), (start[1], start[1]), np.array([t]))
+            assert x_lo[0] <= step.state[0] <= x_hi[0]
+            assert -2.4 <= step.state[0] <= 2.4
+            assert bounds.theta[t, 0] <= step.state[2] <= bounds.theta[t, 1]
+            assert bounds.theta_dot[t, 0] <= step.state[3] <= bounds.theta_dot[t, 1]
+            speed = step.state[1] - start[1]
+            assert bounds.speed_lo[t] <= speed <= bounds.speed_hi[t]
+
+
+def test_a_tree_that_drops_the_pole_is_refuted_not_proved() -> None:
+    document = TreeDocument(Leaf(1.0), FEATURES)
+    report = check_reach(
+        document, CP, (-0.01,) * 4, (0.01,) * 4, safe=SAFE, horizon=100, budget=60, cells=8
+    )
+    assert report.proved_fraction == 0.0
+    assert report.share("refuted") > 0.0
+    assert all("replayed by ir and gymnasium" in b.reason for b in report.boxes if b.counterexample)
+
+
+def test_a_safe_expression_the_bounds_cannot_show_is_not_proved() -> None:
+    # The pole swings through +-0.01 in the chattering loop: |theta| <= 0.001 fails.
+    document = TreeDocument(SYNTH, FEATURES)
+    narrow = "x >= -2.4 and x <= 2.4 and theta <= 0.001 and theta >= -0.001"
+    report = check_reach(document, CP, *VERITREE, safe=narrow, horizon=25, budget=20, cells=9)
+    assert report.share("proved", "cells") == 0.0
+    bounds = _veritree()[1]
+    assert isinstance(bounds, CellBounds)
+    formula = parse_safe(narrow, ("x", "x_dot", "theta", "theta_dot", *FEATURES))
+    assert decide_cart(bounds, (0.0, 0.0), (0.0, 0.0), formula) is not None
+
+
+@pytest.mark.parametrize("cells", [-1, 31, 2.5, True])
+def test_a_bad_resolution_is_refused(cells: object) -> None:
+    document = TreeDocument(SYNTH, FEATURES)
+    with pytest.raises(SpecError, match="cells must"):
+        check_reach(document, CP, *VERITREE, safe=SAFE, horizon=5, cells=cells)  # type: ignore[arg-type]
