@@ -40,8 +40,9 @@ A CartPoleContinuous-v1 tree that splits on the pole only (the bang-bang
 trees ``synth`` finds) is proved over cells of the pole's plane instead
 (:mod:`romanesco.verify.reach_cells`): an invariant of the pole and a
 bound on the cart for every start of the box's ``(x, x_dot)`` part, the
-method ``cells``; a box they do not prove is searched and bisected as
-above.
+method ``cells``; so is a ``--safe`` property of a Pendulum-v1 tree (the
+cells each step's rollouts are in). A box they do not prove is searched
+and bisected as above.
 
 With ``min_return`` the return is enclosed beside the state: each set
 carries the least and the greatest return of its rollouts so far, summed
@@ -78,7 +79,15 @@ from romanesco.tree import Leaf, Node, Split, TreeDocument
 
 from ._interval_affine import Affine, join, renormalise
 from .property import Formula
-from .reach_cells import CellBounds, applies, decide_cart, pole_cells
+from .reach_cells import (
+    CellBounds,
+    PendulumCells,
+    applies,
+    decide_cart,
+    decide_pendulum,
+    pendulum_cells,
+    pole_cells,
+)
 from .reach_exhaust import below32, codes32, float_count, lattice, lattice_size, values32
 from .reach_models import MODELS, Bounds, ReachModel, State
 from .reach_safe import parse_safe, safe_holds, safe_over
@@ -369,10 +378,10 @@ def check_reach(
         of the box, or of its reached sets after some step, when there are
         at most this many (0: never).
     cells : int
-        The resolution of the pole's cells (:mod:`romanesco.verify.reach_cells`,
-        cells ``2**-cells`` wide in the angle) that prove a
-        CartPoleContinuous-v1 tree splitting on the pole only, in place of
-        the affine sets; 0: never.
+        The resolution of the cells (:mod:`romanesco.verify.reach_cells`,
+        ``2**-cells`` wide in the angle) that prove a ``--safe`` property of
+        a Pendulum-v1 tree, or of a CartPoleContinuous-v1 tree splitting on
+        the pole only, in place of the affine sets; 0: never.
     on_start : callable, optional
         Called once the arguments are checked, before the proof starts.
 
@@ -467,7 +476,7 @@ class _Search:
             and problem.min_return is None
             else 0
         )
-        self.pole: dict[tuple[float, ...], CellBounds] = {}
+        self.pole: dict[tuple[float, ...], CellBounds | PendulumCells] = {}
 
     def decide(self, entry: _Entry) -> tuple[list[ReachBox], list[_Entry]]:
         """The box's verdict, or the halves to try instead (their tie-breakers to be set)."""
@@ -528,6 +537,23 @@ class _Search:
         reason = _admit(problem, state, problem.model.start(state), 0)
         if reason is not None:
             return reason
+        if problem.env.spec.id == "Pendulum-v1":
+            key = lo + hi
+            if key not in self.pole:
+                self.pole[key] = pendulum_cells(
+                    problem.root,
+                    (lo[0], hi[0]),
+                    (lo[1], hi[1]),
+                    horizon=problem.horizon,
+                    resolution=self.cells,
+                    deadline=self.deadline,
+                    params=getattr(problem.env, "params", None),
+                )
+            found = self.pole[key]
+            assert isinstance(found, PendulumCells) and problem.formula is not None
+            if found.reason is not None and found.reason.startswith("the budget ran out"):
+                return "budget ran out"
+            return decide_pendulum(found, problem.formula)
         key = (lo[2], hi[2], lo[3], hi[3])
         if key not in self.pole:
             self.pole[key] = pole_cells(
@@ -540,6 +566,7 @@ class _Search:
                 params=getattr(problem.env, "params", None),
             )
         bounds = self.pole[key]
+        assert isinstance(bounds, CellBounds)
         if bounds.reason is not None and bounds.reason.startswith("the budget ran out"):
             return "budget ran out"
         return decide_cart(bounds, (lo[0], hi[0]), (lo[1], hi[1]), problem.formula)

@@ -71,13 +71,23 @@ import numba
 import numpy as np
 
 from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
+from romanesco.envs.pendulum import Pendulum, PendulumParams
 from romanesco.tree import Leaf, Node, Split
 
 from ._interval import cos_bounds, sin_bounds
 from .property import Formula
 from .reach_safe import safe_over
 
-__all__ = ["CellBounds", "applies", "decide_cart", "pole_cells", "x_within"]
+__all__ = [
+    "CellBounds",
+    "PendulumCells",
+    "applies",
+    "decide_cart",
+    "decide_pendulum",
+    "pendulum_cells",
+    "pole_cells",
+    "x_within",
+]
 
 # k in P = x_dot + k theta_dot: any constant keeps the identities exact; 2/3
 # is the one that cancels the force.
@@ -127,7 +137,9 @@ class CellBounds:
 
 
 def applies(root: Node, env_id: str) -> bool:
-    """Whether the cells can prove this tree: CartPoleContinuous-v1, splits on the pole only."""
+    """Whether the cells can prove this tree: Pendulum-v1, or CartPoleContinuous-v1 on the pole."""
+    if env_id == Pendulum.spec.id:
+        return True
     if env_id != CartPoleContinuous.spec.id:
         return False
     return all(node.feature in (2, 3) for node in root.nodes() if isinstance(node, Split))
@@ -597,4 +609,185 @@ def decide_cart(
             state += [(float(np.float32(a)), float(np.float32(b))) for a, b in state]
             if safe_over(formula, state) is not True:
                 return f"may leave the safe set at step {step}"
+    return None
+
+
+# --- the pendulum: the same cells, its whole state ------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class PendulumCells:
+    """The cells reached by Pendulum-v1 rollouts of a tree: the hull of each step's cells.
+
+    ``theta[t]`` and ``theta_dot[t]`` are ``(lo, hi)`` of the cells reached
+    after ``t`` steps (``t <= steps``); ``reason`` says why they stop
+    short of the horizon (None when they reach it).
+    """
+
+    horizon: int
+    steps: int
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    cells: int
+    resolution: int
+    reason: str | None
+    seconds: float
+
+
+def _pendulum_step(
+    theta: _Pair, theta_dot: _Pair, sin: _Pair, action: float, p: PendulumParams
+) -> tuple[_Pair, _Pair]:
+    """:func:`romanesco.envs.pendulum.step_one` over cells, operation for operation."""
+    u = min(max(float(np.float32(action)), -p.max_torque), p.max_torque)
+    gravity = 3 * p.g / (2 * p.l)
+    torque = float(np.float32(3.0 / (p.m * p.l**2) * u))
+    acceleration = _shift(torque, _scale(gravity, sin))
+    speed = _add(theta_dot, _scale(p.dt, acceleration))
+    # min(max(v, -max_speed), max_speed) is monotone in v: exact on the bounds.
+    speed = (
+        np.clip(speed[0], -p.max_speed, p.max_speed),
+        np.clip(speed[1], -p.max_speed, p.max_speed),
+    )
+    return _add(theta, _scale(p.dt, speed)), speed
+
+
+def pendulum_cells(
+    root: Node,
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    *,
+    horizon: int,
+    resolution: int = 12,
+    deadline: float = math.inf,
+    params: PendulumParams | None = None,
+) -> PendulumCells:
+    """The cells every Pendulum-v1 rollout of the tree from the box is in, step by step.
+
+    A grid over ``(theta, theta_dot)`` (cells ``2**-resolution`` wide in
+    the angle, eight times that in the speed, doubled when the cells leave
+    it); each cell's image under each leaf its float32 observations of
+    ``cos``, ``sin`` and the speed may reach is enclosed outward, as for
+    the cart-pole. The pendulum never terminates, so a property is a
+    ``--safe`` expression checked on each step's hull (:func:`decide_pendulum`).
+    """
+    p = Pendulum.params if params is None else params
+    started = time.monotonic()
+    half_theta = _GRID_SLACK * max(abs(theta[0]), abs(theta[1]), 2.0**-resolution)
+    half_w = _GRID_SLACK * max(abs(theta_dot[0]), abs(theta_dot[1]), 8.0 * 2.0**-resolution)
+    while True:
+        grid = _Grid(half_theta, half_w, resolution)
+        if grid.size > _MAX_CELLS or half_theta > 4.0:
+            return PendulumCells(
+                horizon,
+                0,
+                np.zeros((0, 2)),
+                np.zeros((0, 2)),
+                0,
+                resolution,
+                "the cells left a grid of 6,000,000 (or |theta| <= 4)",
+                time.monotonic() - started,
+            )
+        found = _run_pendulum(
+            root, grid, theta, theta_dot, horizon, resolution, deadline, p, started
+        )
+        if found is not None:
+            return found
+        half_theta, half_w = 2.0 * half_theta, 2.0 * half_w
+
+
+def _run_pendulum(
+    root: Node,
+    grid: _Grid,
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    horizon: int,
+    resolution: int,
+    deadline: float,
+    p: PendulumParams,
+    started: float,
+) -> PendulumCells | None:
+    edges = grid.theta0 + np.arange(grid.columns + 1) * grid.d_theta
+    trig = np.array([cos_bounds(a, b) + sin_bounds(a, b) for a, b in itertools.pairwise(edges)])
+    f32 = lambda v: v.astype(np.float32).astype(np.float64)  # noqa: E731  (monotone rounding)
+    column = grid.column
+    observed = [
+        (f32(trig[column, 0]), f32(trig[column, 1])),
+        (f32(trig[column, 2]), f32(trig[column, 3])),
+        (f32(grid.w_lo), f32(grid.w_hi)),
+    ]
+    tables = []
+    for action, path in _leaves(root):
+        reach = np.ones(grid.size, dtype=np.bool_)
+        for feature, threshold, goes_le in path:
+            low, high = observed[feature]
+            reach &= (low <= threshold) if goes_le else (high > threshold)
+        cells = np.flatnonzero(reach)
+        if cells.size == 0:
+            continue
+        sin = (trig[column[cells], 2], trig[column[cells], 3])
+        th = (grid.theta_lo[cells], grid.theta_hi[cells])
+        w = (grid.w_lo[cells], grid.w_hi[cells])
+        th_next, w_next = _pendulum_step(th, w, sin, action, p)
+        i0, i1 = grid.index(th_next[0], th_next[1], grid.theta0, grid.d_theta, grid.columns)
+        j0, j1 = grid.index(w_next[0], w_next[1], grid.w0, grid.d_w, grid.rows)
+        tables.append((cells, i0, i1, j0, j1))
+    source, i0, i1, j0, j1 = (np.concatenate(part) for part in zip(*tables, strict=True))
+    outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
+    zeros = np.zeros(source.shape[0])
+    alive = (
+        (grid.theta_lo <= theta[1])
+        & (grid.theta_hi >= theta[0])
+        & (grid.w_lo <= theta_dot[1])
+        & (grid.w_hi >= theta_dot[0])
+    )
+    # The reachability only: the programme's values are carried and ignored.
+    y_hi, y_lo, q_hi, q_lo = (np.zeros(grid.size) for _ in range(4))
+    theta_b, theta_dot_b = np.full((horizon + 1, 2), np.nan), np.full((horizon + 1, 2), np.nan)
+    theta_b[0], theta_dot_b[0] = theta, theta_dot
+    reason, steps, seen = None, 0, alive.copy()
+    for t in range(1, horizon + 1):
+        if time.monotonic() > deadline:
+            reason = f"the budget ran out at step {t}"
+            break
+        if np.any(outside & alive[source]):
+            return None
+        alive, y_hi, y_lo, q_hi, q_lo = _propagate(
+            alive, y_hi, y_lo, q_hi, q_lo, source, i0, i1, j0, j1, zeros, zeros, grid.rows, 0.0, 0.0
+        )
+        seen |= alive
+        theta_b[t] = grid.theta_lo[alive].min(), grid.theta_hi[alive].max()
+        theta_dot_b[t] = grid.w_lo[alive].min(), grid.w_hi[alive].max()
+        steps = t
+    return PendulumCells(
+        horizon,
+        steps,
+        theta_b,
+        theta_dot_b,
+        int(seen.sum()),
+        resolution,
+        reason,
+        time.monotonic() - started,
+    )
+
+
+def decide_pendulum(cells: PendulumCells, formula: Formula) -> str | None:
+    """None when every step's cells satisfy ``formula`` (over theta, theta_dot, cos, sin), else why.
+
+    The features are the float32 cos and sin of the angle: their bounds
+    are those of the hull, rounded (monotone) to float32. Step 0, the
+    start box itself, is the caller's.
+    """
+    if cells.steps < cells.horizon:
+        return cells.reason or "the cells stopped short of the horizon"
+    for t in range(1, cells.horizon + 1):
+        th = (float(cells.theta[t, 0]), float(cells.theta[t, 1]))
+        cos, sin = cos_bounds(*th), sin_bounds(*th)
+        values = [
+            th,
+            (float(cells.theta_dot[t, 0]), float(cells.theta_dot[t, 1])),
+            (float(np.float32(cos[0])), float(np.float32(cos[1]))),
+            (float(np.float32(sin[0])), float(np.float32(sin[1]))),
+        ]
+        if safe_over(formula, values) is not True:
+            return f"may leave the safe set at step {t}"
     return None

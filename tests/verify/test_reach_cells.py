@@ -29,10 +29,13 @@ from romanesco.verify.reach_cells import (
     _K,
     _ROUNDING,
     CellBounds,
+    PendulumCells,
     _Grid,
+    _pendulum_step,
     _pole_step,
     applies,
     decide_cart,
+    pendulum_cells,
     pole_cells,
     x_within,
 )
@@ -298,3 +301,92 @@ def test_a_bad_resolution_is_refused(cells: object) -> None:
     document = TreeDocument(SYNTH, FEATURES)
     with pytest.raises(SpecError, match="cells must"):
         check_reach(document, CP, *VERITREE, safe=SAFE, horizon=5, cells=cells)  # type: ignore[arg-type]
+
+
+# --- the pendulum ---------------------------------------------------------------------
+
+PEN = "Pendulum-v1"
+PEN_FEATURES = ("cos_theta", "sin_theta", "theta_dot")
+# The tree `romanesco synth` finds with its defaults on Pendulum-v1.
+PEN_SYNTH = Split(
+    2,
+    0.0,
+    Split(0, 0.0, Leaf(-2.0), Leaf(2.0)),
+    Split(0, -0.19999999999999996, Leaf(2.0), Leaf(-2.0)),
+)
+UPRIGHT = "cos_theta >= 0.95"
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(-3.0, 3.0),
+    st.floats(0.0, 0.01),
+    st.floats(-8.0, 8.0),
+    st.floats(0.0, 0.1),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+    st.sampled_from([-2.0, 2.0, 0.0, 1.3, -5.0]),
+)
+def test_the_pendulum_step_of_a_cell_encloses_the_kernel(
+    theta: float, width: float, w: float, height: float, a: float, b: float, action: float
+) -> None:
+    state = np.array([[theta + a * width, w + b * height]])
+    state[0, 0] = min(max(state[0, 0], theta), theta + width)
+    state[0, 1] = min(max(state[0, 1], w), w + height)
+    after = make(PEN).step(state, np.array([action])).states[0]
+    sin = tuple(_array(v) for v in sin_bounds(theta, theta + width))
+    th_next, w_next = _pendulum_step(
+        (_array(theta), _array(theta + width)),
+        (_array(w), _array(w + height)),
+        sin,
+        action,
+        make(PEN).params,
+    )
+    assert th_next[0][0] <= after[0] <= th_next[1][0]
+    assert w_next[0][0] <= after[1] <= w_next[1][0]
+
+
+@functools.cache
+def _upright() -> tuple[object, PendulumCells]:
+    document = TreeDocument(PEN_SYNTH, PEN_FEATURES)
+    box = ((-0.02, -0.02), (0.02, 0.02))
+    report = check_reach(document, PEN, *box, safe=UPRIGHT, horizon=20, budget=120, cells=10)
+    cells = pendulum_cells(PEN_SYNTH, (-0.02, 0.02), (-0.02, 0.02), horizon=20, resolution=10)
+    return report, cells
+
+
+def test_an_upright_pendulum_box_is_proved_by_the_cells() -> None:
+    report, cells = _upright()
+    assert isinstance(cells, PendulumCells)
+    assert report.proved_fraction == 1.0  # type: ignore[attr-defined]
+    assert {box.method for box in report.boxes} == {"cells"}  # type: ignore[attr-defined]
+    assert cells.steps == 20 and cells.reason is None
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.02, 0.02), st.floats(-0.02, 0.02)), min_size=1, max_size=8))
+def test_a_proved_pendulum_box_holds_from_random_starts_with_the_kernel_and_gymnasium(
+    starts: list[tuple[float, float]],
+) -> None:
+    cells = _upright()[1]
+    document = TreeDocument(PEN_SYNTH, PEN_FEATURES)
+    trace = record_trace(document, PEN, np.array(starts), 20)
+    for result in replay_trace(trace, ["ir", "gymnasium"]):
+        assert result.status == "ok", result.detail
+    for episode in trace.episodes:
+        for t, step in enumerate(episode.steps, start=1):
+            assert cells.theta[t, 0] <= step.state[0] <= cells.theta[t, 1]
+            assert cells.theta_dot[t, 0] <= step.state[1] <= cells.theta_dot[t, 1]
+            assert float(np.float32(math.cos(step.state[0]))) >= 0.95
+
+
+def test_a_pendulum_that_falls_is_refuted_not_proved() -> None:
+    # From [-0.05, 0.05]^2 the tree lets the pendulum fall within 50 steps from
+    # some starts (8 % of them leave cos_theta >= 0.95).
+    document = TreeDocument(PEN_SYNTH, PEN_FEATURES)
+    report = check_reach(
+        document, PEN, (-0.05, -0.05), (0.05, 0.05), safe=UPRIGHT, horizon=50, budget=60, cells=10
+    )
+    assert report.share("proved") < 1.0
+    refuted = [box for box in report.boxes if box.verdict == "refuted"]
+    assert refuted and all("gymnasium" in box.reason for box in refuted)
