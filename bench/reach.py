@@ -11,7 +11,9 @@ The rows, each a tree, an environment, a start set and a property:
   with the trees of ``bench/results/experiments/exp2`` (uniform, 9 actions)
   and ``exp3`` (cheap trees), the same property over [-0.6, -0.4];
 - ``cartpole-gym``: CartPoleContinuous-v1 over gymnasium's whole start box,
-  all four state variables in [-0.05, 0.05], no termination for 500 steps;
+  all four state variables in [-0.05, 0.05], no termination for 500 steps,
+  and ``cartpole-gym-300`` the same for 300 steps (the horizon the pole's
+  cells prove over the whole box; see :mod:`romanesco.verify.reach_cells`);
 - ``cartpole-veritree-a`` and ``-b``: VeriTree's union of boxes for 25
   steps, (all four in [-0.05, 0.05]) and (x, x_dot in [-0.05, 0.05], theta
   in [-0.025, 0.025], theta_dot in [-0.2, 0.2]);
@@ -26,7 +28,7 @@ The rows, each a tree, an environment, a start set and a property:
 The MountainCar, CartPole and Pendulum trees are those ``romanesco synth``
 finds with its defaults on each faithful environment (run here, or read
 from ``--trees DIR`` of earlier runs). Each row records the share proved
-(by the affine sets and by exhaustion), refuted (counterexamples replayed
+(by the affine sets, by exhaustion and by cells), refuted (counterexamples replayed
 by the IR and gymnasium) and unknown, the boxes, the wall and CPU seconds
 and the 1-minute load average; then ``--samples`` random start states of
 the proved boxes are replayed with the exact kernel and gymnasium and
@@ -113,6 +115,18 @@ ROWS = (
         False,
         CP_SAFE,
         500,
+        None,
+        120.0,
+    ),
+    Row(
+        "cartpole-gym-300",
+        "CartPoleContinuous-v1",
+        "synth",
+        (-0.05,) * 4,
+        (0.05,) * 4,
+        False,
+        CP_SAFE,
+        300,
         None,
         120.0,
     ),
@@ -266,13 +280,15 @@ def _samples(soundness: object) -> str:
 
 def _text(records: list[dict[str, object]]) -> str:
     lines = [
-        f"{'row':22} {'proved':>10} {'affine':>10} {'exhaust':>10} {'refuted':>10} {'unknown':>10}"
+        f"{'row':22} {'proved':>10} {'affine':>10} {'exhaust':>10} {'cells':>10} {'refuted':>10}"
+        f" {'unknown':>10}"
         f" {'boxes':>6} {'wall s':>7} {'cpu s':>7} {'load':>5}  samples"
     ]
     for r in records:
         lines.append(
             f"{r['row']!s:22} {100 * r['proved_fraction']:9.5f}% {100 * r['proved_affine']:9.5f}%"  # type: ignore[operator]
-            f" {100 * r['proved_exhaustive']:9.5f}% {100 * r['refuted_fraction']:9.5f}%"  # type: ignore[operator]
+            f" {100 * r['proved_exhaustive']:9.5f}% {100 * r.get('proved_cells', 0.0):9.5f}%"  # type: ignore[operator]
+            f" {100 * r['refuted_fraction']:9.5f}%"  # type: ignore[operator]
             f" {100 * r['unknown_fraction']:9.5f}% {r['boxes']!s:>6} {r['seconds']!s:>7}"  # type: ignore[operator]
             f" {r['cpu_seconds']!s:>7} {r['load']!s:>5}  {_samples(r['soundness'])}"
         )
@@ -318,6 +334,7 @@ def main() -> None:
                 "proved_fraction": report.proved_fraction,
                 "proved_affine": report.share("proved", "affine"),
                 "proved_exhaustive": report.share("proved", "exhaustive"),
+                "proved_cells": report.share("proved", "cells"),
                 "refuted_fraction": report.share("refuted"),
                 "unknown_fraction": report.share("unknown"),
                 "boxes": len(report.boxes),

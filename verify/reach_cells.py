@@ -74,7 +74,7 @@ from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
 from romanesco.envs.pendulum import Pendulum, PendulumParams
 from romanesco.tree import Leaf, Node, Split
 
-from ._interval import cos_bounds, sin_bounds
+from ._interval import LIBM_ULPS, cos_bounds, sin_bounds
 from .property import Formula
 from .reach_safe import safe_over
 
@@ -341,6 +341,7 @@ def pole_cells(
     resolution: int = 12,
     deadline: float = math.inf,
     params: CartPoleParams | None = None,
+    span: int = 10,
 ) -> CellBounds:
     """Bound every rollout of the tree from the start box ``theta x theta_dot`` over the cells.
 
@@ -359,7 +360,7 @@ def pole_cells(
         grid = _Grid(half_theta, half_w, resolution)
         if grid.size > _MAX_CELLS:
             return _failed(horizon, resolution, p, "the cells left a grid of 6,000,000", started)
-        result = _run(root, grid, theta, theta_dot, horizon, resolution, deadline, p, started)
+        result = _run(root, grid, theta, theta_dot, horizon, resolution, deadline, p, started, span)
         if result is not None:
             return result
         half_theta, half_w = 2.0 * half_theta, 2.0 * half_w
@@ -388,6 +389,48 @@ def _failed(
     )
 
 
+def _trig(lo: np.ndarray, hi: np.ndarray) -> tuple[_Pair, _Pair]:
+    """cos and sin over ``[lo, hi]`` (``|x| <= 0.5``), as libm computes them, rounded outward.
+
+    Taylor's theorem with the Lagrange remainder, to the eighth power:
+    ``cos x = 1 - x**2/2 + x**4/24 - x**6/720 + r`` with ``|r| <=
+    x**8/40320`` and ``sin x = x - x**3/6 + x**5/120 - x**7/5040 + r`` with
+    ``|r| <= |x|**9/362880``, each term in outward interval arithmetic. cos
+    falls with ``|x|`` and sin rises with ``x`` on ``[-pi/2, pi/2]``, so the
+    ends bound them; libm's own error (``LIBM_ULPS`` each, as
+    :mod:`romanesco.verify._interval` assumes) widens the result.
+    """
+    if np.any(np.abs(lo) > 0.5) or np.any(np.abs(hi) > 0.5):
+        raise OverflowError("an angle left the range of the Taylor enclosure")
+    inner = np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+    outer = np.maximum(np.abs(lo), np.abs(hi))
+
+    def series(x: np.ndarray, powers: tuple[int, ...], last: int) -> _Pair:
+        point = (x, x)
+        power: _Pair = (np.ones_like(x), np.ones_like(x))
+        total: _Pair = (np.zeros_like(x), np.zeros_like(x))
+        sign = 1.0
+        for k in range(last + 1):
+            if k in powers:
+                term = _divide(power, float(math.factorial(k)))
+                total = _add(total, term) if sign > 0 else _sub(total, term)
+                sign = -sign
+            if k < last:
+                power = _mul(power, point)
+        # power is x**last: the remainder's bound, either way.
+        slack = _divide((np.abs(power[0]), np.abs(power[1])), float(math.factorial(last)))
+        return _down(total[0] - slack[1]), _up(total[1] + slack[1])
+
+    cos_outer = series(outer, (0, 2, 4, 6), 8)
+    cos_inner = series(inner, (0, 2, 4, 6), 8)
+    cos = (cos_outer[0], np.minimum(cos_inner[1], 1.0))
+    sin = (series(lo, (1, 3, 5, 7), 9)[0], series(hi, (1, 3, 5, 7), 9)[1])
+    for _ in range(2 * LIBM_ULPS):
+        cos = (_down(cos[0]), _up(cos[1]))
+        sin = (_down(sin[0]), _up(sin[1]))
+    return cos, sin
+
+
 def _run(
     root: Node,
     grid: _Grid,
@@ -398,47 +441,90 @@ def _run(
     deadline: float,
     p: CartPoleParams,
     started: float,
+    span: int,
 ) -> CellBounds | None:
-    """The bounds on this grid, or None when the cells leave it (a larger grid is needed)."""
-    # cos and sin of a cell depend on its column only.
-    edges = grid.theta0 + np.arange(grid.columns + 1) * grid.d_theta
-    trig = np.array([cos_bounds(a, b) + sin_bounds(a, b) for a, b in itertools.pairwise(edges)])
-    observed = [
-        (
-            np.float32(grid.theta_lo).astype(np.float64),
-            np.float32(grid.theta_hi).astype(np.float64),
-        ),
-        (np.float32(grid.w_lo).astype(np.float64), np.float32(grid.w_hi).astype(np.float64)),
-    ]
-    tables = []
-    largest = 0.0
-    for action, path in _leaves(root):
-        reach = np.ones(grid.size, dtype=np.bool_)
-        for feature, threshold, goes_le in path:
-            low, high = observed[feature - 2]
-            reach &= (low <= threshold) if goes_le else (high > threshold)
-        cells = np.flatnonzero(reach)
-        if cells.size == 0:
-            continue
-        force = p.force_mag * min(max(float(np.float32(action)), -1.0), 1.0)
-        column = grid.column[cells]
-        th = (grid.theta_lo[cells], grid.theta_hi[cells])
-        w = (grid.w_lo[cells], grid.w_hi[cells])
-        cos = (trig[column, 0], trig[column, 1])
-        sin = (trig[column, 2], trig[column, 3])
-        th_next, w_next, slow, (xacc, thetaacc) = _pole_step(th, w, cos, sin, force, p)
-        largest = max(largest, float(np.max(xacc)), float(np.max(thetaacc)))
-        i0, i1 = grid.index(th_next[0], th_next[1], grid.theta0, grid.d_theta, grid.columns)
-        j0, j1 = grid.index(w_next[0], w_next[1], grid.w0, grid.d_w, grid.rows)
-        step = _scale(p.tau, slow)
-        tables.append((cells, i0, i1, j0, j1, step[0], step[1]))
-    if p.tau * largest > 1.0:
-        return _failed(
-            horizon, resolution, p, "an acceleration exceeds the rounding bound", started
-        )
-    source, i0, i1, j0, j1, slow_lo, slow_hi = (
-        np.concatenate(part) for part in zip(*tables, strict=True)
-    )
+    """The bounds on this grid, or None when the cells leave it (a larger grid is needed).
+
+    Each cell is pushed ``span`` steps as one box (forking where the box's
+    observations reach several leaves) before its image is cut into cells
+    again: a cut lets the bound's path jump a cell, so fewer cuts leave the
+    bound tighter.
+    """
+    limit = p.theta_threshold_radians
+    source = np.arange(grid.size)
+    th: _Pair = (grid.theta_lo.copy(), grid.theta_hi.copy())
+    w: _Pair = (grid.w_lo.copy(), grid.w_hi.copy())
+    zeros = np.zeros(grid.size)
+    gain: _Pair = (zeros, zeros)  # Q(t + s) - Q(t)
+    rise: _Pair = (zeros, zeros)  # Y(t + s) - Y(t) - s tau Q(t)
+    bad = np.zeros(grid.size, dtype=np.bool_)
+    # Per row and sub-step: x's and x_dot's parts, the angle and its speed.
+    columns: list[list[np.ndarray]] = [[] for _ in range(8)]
+    for _ in range(span):
+        try:
+            cos, sin = _trig(*th)
+        except OverflowError:
+            return _failed(horizon, resolution, p, "the angle left |theta| <= 0.5", started)
+        observed = [(_f32(th[0]), _f32(th[1])), (_f32(w[0]), _f32(w[1]))]
+        parts = []
+        for action, path in _leaves(root):
+            reach = np.ones(source.shape[0], dtype=np.bool_)
+            for feature, threshold, goes_le in path:
+                low, high = observed[feature - 2]
+                reach &= (low <= threshold) if goes_le else (high > threshold)
+            rows = np.flatnonzero(reach)
+            if rows.size == 0:
+                continue
+            force = p.force_mag * min(max(float(np.float32(action)), -1.0), 1.0)
+
+            def pick(pair: _Pair, rows: np.ndarray = rows) -> _Pair:
+                return pair[0][rows], pair[1][rows]
+
+            th_next, w_next, slow, (xacc, thetaacc) = _pole_step(
+                pick(th), pick(w), pick(cos), pick(sin), force, p
+            )
+            step = _scale(p.tau, slow)
+            before = pick(gain)
+            old = pick(rise)
+            rise_next = (
+                _down(_down(old[0] + _down(p.tau * before[0])) - _ROUNDING),
+                _up(_up(old[1] + _up(p.tau * before[1])) + _ROUNDING),
+            )
+            gain_next = (
+                _down(_down(before[0] + step[0]) - _ROUNDING),
+                _up(_up(before[1] + step[1]) + _ROUNDING),
+            )
+            # The premises of the rounding bound and the angle limit, per row.
+            fails = (th_next[0] < -limit) | (th_next[1] > limit)
+            fails |= np.maximum(np.abs(w_next[0]), np.abs(w_next[1])) > 4.0
+            fails |= (p.tau * np.maximum(xacc, thetaacc)) > 1.0
+            bad[source[rows[fails]]] = True
+            parts.append((rows, th_next, w_next, gain_next, rise_next))
+        keep = np.concatenate([part[0] for part in parts])
+        source = source[keep]
+        columns = [[column[keep] for column in kept] for kept in columns]
+        th = (np.concatenate([q[1][0] for q in parts]), np.concatenate([q[1][1] for q in parts]))
+        w = (np.concatenate([q[2][0] for q in parts]), np.concatenate([q[2][1] for q in parts]))
+        gain = (np.concatenate([q[3][0] for q in parts]), np.concatenate([q[3][1] for q in parts]))
+        rise = (np.concatenate([q[4][0] for q in parts]), np.concatenate([q[4][1] for q in parts]))
+        for kept, value in zip(
+            columns,
+            (
+                _down(rise[0] - _up(_K * th[1])),
+                _up(rise[1] - _down(_K * th[0])),
+                _down(gain[0] - _up(_K * w[1])),
+                _up(gain[1] - _down(_K * w[0])),
+                th[0],
+                th[1],
+                w[0],
+                w[1],
+            ),
+            strict=True,
+        ):
+            kept.append(value)
+    table = np.stack([np.stack(kept, axis=1) for kept in columns])  # (8, rows, span)
+    i0, i1 = grid.index(th[0], th[1], grid.theta0, grid.d_theta, grid.columns)
+    j0, j1 = grid.index(w[0], w[1], grid.w0, grid.d_w, grid.rows)
     outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
 
     start = (
@@ -456,23 +542,26 @@ def _run(
     q_lo, q_hi = np.where(start, q_lo, np.inf), np.where(start, q_hi, -np.inf)
 
     size = horizon + 1
-    upper, lower = np.full(size, np.nan), np.full(size, np.nan)
-    speed_lo, speed_hi = np.full(size, np.nan), np.full(size, np.nan)
-    theta_b, theta_dot_b = np.full((size, 2), np.nan), np.full((size, 2), np.nan)
-    upper[0] = lower[0] = speed_lo[0] = speed_hi[0] = 0.0
-    theta_b[0], theta_dot_b[0] = theta, theta_dot
+    # Rows: x's lower and upper part, x_dot's, the angle's, its speed's.
+    found = np.full((8, size), np.nan)
+    found[:, 0] = (0.0, 0.0, 0.0, 0.0, *theta, *theta_dot)
     seen = alive.copy()
     closed_at: int | None = None
-    limit = p.theta_threshold_radians
     reason = None
     steps = 0
-    for t in range(1, horizon + 1):
+    spans = np.arange(1, span + 1, dtype=np.float64)
+    scale = (_down(p.tau * spans), _up(p.tau * spans))
+    for t in range(0, horizon, span):
         if time.monotonic() > deadline:
-            reason = f"the budget ran out at step {t}"
+            reason = f"the budget ran out at step {t + 1}"
             break
-        if np.any(outside & alive[source]):
+        if np.any(bad & alive):
+            reason = f"a cell's rollout may reach the angle limit after step {t}"
+            break
+        ahead = min(span, horizon - t)
+        if ahead == span and np.any(outside & alive[source]):
             return None
-        alive, y_hi, y_lo, q_hi, q_lo = _propagate(
+        bounds, alive, y_hi, y_lo, q_hi, q_lo = _propagate_span(
             alive,
             y_hi,
             y_lo,
@@ -483,46 +572,48 @@ def _run(
             i1,
             j0,
             j1,
-            slow_lo,
-            slow_hi,
+            table,
+            gain[0],
+            gain[1],
+            rise[0],
+            rise[1],
+            scale[0],
+            scale[1],
             grid.rows,
+            ahead,
+            span,
             p.tau,
-            _ROUNDING,
         )
-        cells = np.flatnonzero(alive)
-        th = (grid.theta_lo[cells], grid.theta_hi[cells])
-        w = (grid.w_lo[cells], grid.w_hi[cells])
-        theta_b[t] = th[0].min(), th[1].max()
-        theta_dot_b[t] = w[0].min(), w[1].max()
-        if theta_b[t, 0] < -limit or theta_b[t, 1] > limit:
-            reason = f"the pole's cells reach the angle limit at step {t}"
-            break
-        # x - x0 - tau t x_dot0 = Y - k theta; x_dot - x_dot0 = Q - k theta_dot.
-        upper[t] = float(np.max(_up(y_hi[cells] - _down(_K * th[0]))))
-        lower[t] = float(np.min(_down(y_lo[cells] - _up(_K * th[1]))))
-        speed_hi[t] = float(np.max(_up(q_hi[cells] - _down(_K * w[0]))))
-        speed_lo[t] = float(np.min(_down(q_lo[cells] - _up(_K * w[1]))))
-        steps = t
-        if closed_at is None:
+        found[:, t + 1 : t + 1 + ahead] = bounds[:, :ahead]
+        steps = t + ahead
+        if closed_at is None and ahead == span:
             if not np.any(alive & ~seen):
                 # post(union of the cells so far) = the union of their posts, inside it.
-                closed_at = t - 1
+                closed_at = t
             seen |= alive
     invariant = None
     if closed_at is not None:
+        # The cells hold the states every span steps; the rows' boxes those in between.
+        inside = seen[source]
         invariant = (
-            (float(grid.theta_lo[seen].min()), float(grid.theta_hi[seen].max())),
-            (float(grid.w_lo[seen].min()), float(grid.w_hi[seen].max())),
+            (
+                float(min(grid.theta_lo[seen].min(), table[4][inside].min())),
+                float(max(grid.theta_hi[seen].max(), table[5][inside].max())),
+            ),
+            (
+                float(min(grid.w_lo[seen].min(), table[6][inside].min())),
+                float(max(grid.w_hi[seen].max(), table[7][inside].max())),
+            ),
         )
     return CellBounds(
         horizon,
         steps,
-        upper,
-        lower,
-        speed_lo,
-        speed_hi,
-        theta_b,
-        theta_dot_b,
+        found[1],
+        found[0],
+        found[2],
+        found[3],
+        found[4:6].T.copy(),
+        found[6:8].T.copy(),
         p.tau,
         int(seen.sum()),
         closed_at,
@@ -531,6 +622,85 @@ def _run(
         time.monotonic() - started,
         invariant,
     )
+
+
+def _f32(values: np.ndarray) -> np.ndarray:
+    """The float32 roundings (monotone) of float64 values, as float64."""
+    return values.astype(np.float32).astype(np.float64)
+
+
+@numba.njit(cache=False)
+def _propagate_span(
+    alive: np.ndarray,
+    y_hi: np.ndarray,
+    y_lo: np.ndarray,
+    q_hi: np.ndarray,
+    q_lo: np.ndarray,
+    source: np.ndarray,
+    i0: np.ndarray,
+    i1: np.ndarray,
+    j0: np.ndarray,
+    j1: np.ndarray,
+    table: np.ndarray,
+    gain_lo: np.ndarray,
+    gain_hi: np.ndarray,
+    rise_lo: np.ndarray,
+    rise_hi: np.ndarray,
+    scale_lo: np.ndarray,
+    scale_hi: np.ndarray,
+    rows: int,
+    ahead: int,
+    span: int,
+    tau: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``span`` steps at once: the bounds of steps ``t+1 .. t+ahead`` and the cells after."""
+    n = alive.shape[0]
+    bounds = np.empty((8, span))
+    for s in range(span):
+        for r in range(4):
+            bounds[2 * r, s] = np.inf
+            bounds[2 * r + 1, s] = -np.inf
+    out_alive = np.zeros(n, np.bool_)
+    out_y_hi = np.full(n, -np.inf)
+    out_y_lo = np.full(n, np.inf)
+    out_q_hi = np.full(n, -np.inf)
+    out_q_lo = np.full(n, np.inf)
+    for k in range(source.shape[0]):
+        c = source[k]
+        if not alive[c]:
+            continue
+        for s in range(ahead):
+            # Y(t+s) = Y(t) + s tau Q(t) + rise(s); Q(t+s) = Q(t) + gain(s).
+            drift_hi = np.nextafter(max(scale_lo[s] * q_hi[c], scale_hi[s] * q_hi[c]), np.inf)
+            drift_lo = np.nextafter(min(scale_lo[s] * q_lo[c], scale_hi[s] * q_lo[c]), -np.inf)
+            low = np.nextafter(np.nextafter(y_lo[c] + drift_lo, -np.inf) + table[0, k, s], -np.inf)
+            high = np.nextafter(np.nextafter(y_hi[c] + drift_hi, np.inf) + table[1, k, s], np.inf)
+            bounds[0, s] = min(bounds[0, s], low)
+            bounds[1, s] = max(bounds[1, s], high)
+            bounds[2, s] = min(bounds[2, s], np.nextafter(q_lo[c] + table[2, k, s], -np.inf))
+            bounds[3, s] = max(bounds[3, s], np.nextafter(q_hi[c] + table[3, k, s], np.inf))
+            bounds[4, s] = min(bounds[4, s], table[4, k, s])
+            bounds[5, s] = max(bounds[5, s], table[5, k, s])
+            bounds[6, s] = min(bounds[6, s], table[6, k, s])
+            bounds[7, s] = max(bounds[7, s], table[7, k, s])
+        if ahead < span:
+            continue
+        last = span - 1
+        drift_hi = np.nextafter(max(scale_lo[last] * q_hi[c], scale_hi[last] * q_hi[c]), np.inf)
+        drift_lo = np.nextafter(min(scale_lo[last] * q_lo[c], scale_hi[last] * q_lo[c]), -np.inf)
+        yh = np.nextafter(np.nextafter(y_hi[c] + drift_hi, np.inf) + rise_hi[k], np.inf)
+        yl = np.nextafter(np.nextafter(y_lo[c] + drift_lo, -np.inf) + rise_lo[k], -np.inf)
+        qh = np.nextafter(q_hi[c] + gain_hi[k], np.inf)
+        ql = np.nextafter(q_lo[c] + gain_lo[k], -np.inf)
+        for i in range(i0[k], i1[k] + 1):
+            for j in range(j0[k], j1[k] + 1):
+                d = i * rows + j
+                out_alive[d] = True
+                out_y_hi[d] = max(out_y_hi[d], yh)
+                out_y_lo[d] = min(out_y_lo[d], yl)
+                out_q_hi[d] = max(out_q_hi[d], qh)
+                out_q_lo[d] = min(out_q_lo[d], ql)
+    return bounds, out_alive, out_y_hi, out_y_lo, out_q_hi, out_q_lo
 
 
 def x_within(

@@ -33,6 +33,7 @@ from romanesco.verify.reach_cells import (
     _Grid,
     _pendulum_step,
     _pole_step,
+    _trig,
     applies,
     decide_cart,
     pendulum_cells,
@@ -210,7 +211,7 @@ def test_veritree_box_is_proved_by_the_cells() -> None:
 def test_the_pole_invariant_holds_far_past_the_horizon() -> None:
     # The cells close after a few steps: the angle stays in their hull at every
     # horizon, here checked for 3,000 steps of 2,000 random starts.
-    bounds = pole_cells(SYNTH, (-0.05, 0.05), (-0.05, 0.05), horizon=25, resolution=9)
+    bounds = pole_cells(SYNTH, (-0.05, 0.05), (-0.05, 0.05), horizon=100, resolution=9)
     assert bounds.closed_at is not None and bounds.invariant is not None
     (th_lo, th_hi), (w_lo, w_hi) = bounds.invariant
     assert -P.theta_threshold_radians < th_lo and th_hi < P.theta_threshold_radians
@@ -390,3 +391,26 @@ def test_a_pendulum_that_falls_is_refuted_not_proved() -> None:
     assert report.share("proved") < 1.0
     refuted = [box for box in report.boxes if box.verdict == "refuted"]
     assert refuted and all("gymnasium" in box.reason for box in refuted)
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.floats(-0.5, 0.5), st.floats(0.0, 0.2), st.floats(0.0, 1.0))
+def test_the_taylor_trig_encloses_libm_over_the_interval(lo: float, width: float, u: float) -> None:
+    hi = min(lo + width, 0.5)
+    x = min(max(lo + u * (hi - lo), lo), hi)
+    cos, sin = _trig(_array(lo), _array(hi))
+    for value in (math.cos(x), float(np.cos(x))):
+        assert cos[0][0] <= value <= cos[1][0]
+    for value in (math.sin(x), float(np.sin(x))):
+        assert sin[0][0] <= value <= sin[1][0]
+    # Tight: beyond the ends' own values by the remainders only (1e-7 at 0.5) and the
+    # roundings' few dozen ulps.
+    if not lo <= 0.0 <= hi:
+        assert (
+            cos[1][0] - cos[0][0]
+            <= abs(math.cos(lo) - math.cos(hi)) + 3 * max(-lo, hi) ** 8 / 40320 + 1e-13
+        )
+    assert (
+        sin[1][0] - sin[0][0]
+        <= math.sin(hi) - math.sin(lo) + 3 * max(-lo, hi) ** 9 / 362880 + 1e-13
+    )
