@@ -12,7 +12,7 @@ The rows, each a tree, an environment, a start set and a property:
   and ``exp3`` (cheap trees), the same property over [-0.6, -0.4];
 - ``cartpole-gym``: CartPoleContinuous-v1 over gymnasium's whole start box,
   all four state variables in [-0.05, 0.05], no termination for 500 steps,
-  and ``cartpole-gym-300`` the same for 300 steps (the horizon the pole's
+  and ``cartpole-gym-400`` the same for 400 steps (the horizon the pole's
   cells prove over the whole box; see :mod:`romanesco.verify.reach_cells`);
 - ``cartpole-veritree-a`` and ``-b``: VeriTree's union of boxes for 25
   steps, (all four in [-0.05, 0.05]) and (x, x_dot in [-0.05, 0.05], theta
@@ -116,17 +116,17 @@ ROWS = (
         CP_SAFE,
         500,
         None,
-        120.0,
+        600.0,
     ),
     Row(
-        "cartpole-gym-300",
+        "cartpole-gym-400",
         "CartPoleContinuous-v1",
         "synth",
         (-0.05,) * 4,
         (0.05,) * 4,
         False,
         CP_SAFE,
-        300,
+        400,
         None,
         120.0,
     ),

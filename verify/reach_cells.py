@@ -11,17 +11,21 @@ states pushed through it forks at every step and grows; no set pushed for
 
 1. **The pole's cells.** The plane of ``(theta, theta_dot)`` is cut into a
    grid of cells (``2**-resolution`` wide in the angle, eight times that
-   in the angular velocity, their edges exact floats). For every cell and
-   every leaf its float32 observations may reach, the step's image of the
-   cell is enclosed with interval arithmetic, every ``+ - * /`` rounded
-   outward (which also encloses the kernel's own rounded operation, as
-   rounding to nearest is monotone) and libm's ``cos``/``sin`` enclosed as
-   :mod:`romanesco.verify._interval` does; the cells the image meets are
-   the cell's successors. The cells reached from the start cells after
-   ``t`` steps hold every state the pole can be in at step ``t``. Once the
-   cells reached so far are closed under the successor relation they are
-   an inductive invariant: the angle stays in their hull at *every*
-   horizon.
+   in the angular velocity, their edges exact floats). Every cell is
+   pushed ``span`` steps (10) as one box, forking where the box's float32
+   observations may reach several leaves, with interval arithmetic: every
+   ``+ - * /`` rounded outward (which also encloses the kernel's own
+   rounded operation, as rounding to nearest is monotone) and libm's
+   ``cos``/``sin`` enclosed by Taylor polynomials with their remainders,
+   widened by libm's error as :mod:`romanesco.verify._interval` assumes;
+   the cells the final boxes meet are the cell's successors (cutting the
+   boxes into cells only every ``span`` steps lets the bound below jump a
+   cell ten times less often). The cells reached from the start cells after
+   ``t`` steps (``t`` a multiple of ``span``; the boxes in between hold
+   the others) hold every state the pole can be in. Once the cells
+   reached so far are closed under the successor relation they are an
+   inductive invariant: the angle stays in their hull (and the boxes'
+   in between) at *every* horizon.
 2. **The cart.** ``x`` and ``x_dot`` only integrate. With ``k = fl(2/3)``
    and ``P = x_dot + k theta_dot``, the kernel's formulas give ``P' - P =
    tau (xacc + k thetaacc)`` up to the step's roundings, and the force
@@ -41,10 +45,16 @@ states pushed through it forks at every step and grows; no set pushed for
    start box's ``(x, x_dot)`` part is decided afterwards, sub-box by
    sub-box, by the half-planes ``x0 + tau t x_dot0 <= limit - U(t)``.
 
-The cells over-approximate, and every step the bound's path may pick any
-cell the image meets (an adversary with one cell of freedom a step), so
-the cart's bound grows faster than any true rollout's and a long horizon
-needs fine cells; a proof that fails is ``unknown``, never a refutation.
+The cells over-approximate, and at every cut the bound's path may pick
+any cell the boxes meet (an adversary with a cell of freedom), so the
+cart's bound grows faster than any true rollout's: for the tree ``synth``
+finds, ``|x - x0 - tau t x_dot0|`` is bounded by 2.27 after 500 steps at
+resolution 12 where 50,000 sampled rollouts reach 1.72. A proof that
+fails is ``unknown``, never a refutation.
+
+The pendulum (:func:`pendulum_cells`) uses the same grid over its whole
+state ``(theta, theta_dot)``, one step at a time, for ``--safe``
+properties.
 
 Examples
 --------
@@ -93,7 +103,7 @@ __all__ = [
 # is the one that cancels the force.
 _K = 2.0 / 3.0
 # Every magnitude the roundings act on while a rollout survives: |x| <= 2.4
-# + tau |x_dot|, |x_dot| (checked <= _SPEED), |theta|, |theta_dot| (the grid),
+# + tau |x_dot|, |x_dot| (checked <= _SPEED), |theta| and |theta_dot| (checked <= 4),
 # |tau xacc|, |tau thetaacc| (checked <= 1): all at most 4.
 _SPEED = 3.5
 _ROUNDING = 2.0 * math.ulp(4.0)
@@ -347,10 +357,10 @@ def pole_cells(
 
     ``root`` must split on the pole's features only (see :func:`applies`).
     The bounds reach ``steps`` steps; where they stop short of the horizon
-    ``reason`` says why (the cells left the grid, reached the angle limit,
-    the cart's speed bound broke, the deadline passed). The grid grows
-    (its half-widths doubled) when the cells leave it, up to
-    ``6,000,000`` cells.
+    ``reason`` says why (the cells reached the angle limit or left
+    ``|theta| <= 0.5``, the deadline passed). The grid grows (its
+    half-widths doubled) when the cells leave it, up to ``6,000,000``
+    cells. ``span`` steps go by between two cuts into cells.
     """
     p = CartPoleContinuous.params if params is None else params
     started = time.monotonic()
