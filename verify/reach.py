@@ -37,8 +37,8 @@ a box is cut into 16 parts at once). Larger boxes go first, so the map is
 refined evenly while the budget lasts.
 
 A CartPoleContinuous-v1 tree that splits on the pole only (the bang-bang
-trees ``synth`` finds) is proved over cells of the pole's plane instead
-(:mod:`romanesco.verify.reach_cells`): an invariant of the pole and a
+trees ``synth`` finds) is proved over cells of the pole's plane instead,
+where the box spans a cell (:mod:`romanesco.verify.reach_cells`): an invariant of the pole and a
 bound on the cart for every start of the box's ``(x, x_dot)`` part, the
 method ``cells``; so is a ``--safe`` property of a Pendulum-v1 tree (the
 cells each step's rollouts are in). A box they do not prove is searched
@@ -489,7 +489,8 @@ class _Search:
             if self.max_boxes is not None and self.attempts >= self.max_boxes:
                 return [ReachBox(lo, hi, "unknown", None, "box limit reached", share)], []
             self.attempts += 1
-            if self.cells:
+            by_cells = bool(self.cells) and self._coarse(lo, hi)
+            if by_cells:
                 reason, snapshot = self._by_cells(lo, hi), None
                 if reason is None:
                     return [ReachBox(lo, hi, "proved", None, "", share, "cells")], []
@@ -497,7 +498,7 @@ class _Search:
                 reason, snapshot = _prove(problem, lo, hi, self.deadline, self.exhaust)
             if reason is None:
                 return [ReachBox(lo, hi, "proved", None, "", share, "affine")], []
-            if reason != "budget ran out" and self.exhaust and not self.cells:
+            if reason != "budget ran out" and self.exhaust and not by_cells:
                 outcome = _exhaust(problem, lo, hi, snapshot, self.exhaust, self.deadline)
                 if isinstance(outcome, str):
                     return [ReachBox(lo, hi, "proved", None, outcome, share, "exhaustive")], []
@@ -529,6 +530,12 @@ class _Search:
             self.confirmed[known] = _confirm(problem, known)
         why = self.confirmed[known]
         return [ReachBox(lo, hi, "refuted", known, why, share, self.found_by[known])], []
+
+    def _coarse(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> bool:
+        """Whether the box spans a cell in the angle and its speed; smaller ones go affine."""
+        angle = 0 if self.problem.env.spec.id == "Pendulum-v1" else 2
+        width = 2.0**-self.cells
+        return hi[angle] - lo[angle] >= width and hi[angle + 1] - lo[angle + 1] >= 8.0 * width
 
     def _by_cells(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> str | None:
         """Why the pole's cells do not prove the box (None: proved)."""
