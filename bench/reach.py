@@ -128,7 +128,7 @@ ROWS = (
         CP_SAFE,
         400,
         None,
-        120.0,
+        600.0,
     ),
     Row(
         "cartpole-veritree-a",
@@ -140,7 +140,7 @@ ROWS = (
         CP_SAFE,
         25,
         None,
-        150.0,
+        600.0,
     ),
     Row(
         "cartpole-veritree-b",
