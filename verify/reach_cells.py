@@ -1,0 +1,973 @@
+"""Cart-pole proofs over a grid of angle cells: an invariant of the pole, a bound on the cart.
+
+A cart-pole tree that reads only the pole's angle and angular velocity
+closes a loop in which ``(theta, theta_dot)`` evolves on its own: the
+step's ``thetaacc`` and ``xacc`` depend on the angle, the angular velocity
+and the force, never on ``x`` or ``x_dot``. Bang-bang trees chatter on
+their thresholds at every step, and this loop is chaotic (two starts
+``1e-6`` apart are ``0.02`` apart in angle after 100 steps), so a set of
+states pushed through it forks at every step and grows; no set pushed for
+500 steps stays narrow. The argument here does not follow sets:
+
+1. **The pole's cells.** The plane of ``(theta, theta_dot)`` is cut into a
+   grid of cells (``2**-resolution`` wide in the angle, eight times that
+   in the angular velocity, their edges exact floats). Every cell is
+   pushed ``span`` steps (10) as one box, forking where the box's float32
+   observations may reach several leaves, with interval arithmetic: every
+   ``+ - * /`` rounded outward (which also encloses the kernel's own
+   rounded operation, as rounding to nearest is monotone) and libm's
+   ``cos``/``sin`` enclosed by Taylor polynomials with their remainders,
+   widened by libm's error as :mod:`romanesco.verify._interval` assumes;
+   the cells the final boxes meet are the cell's successors (cutting the
+   boxes into cells only every ``span`` steps lets the bound below jump a
+   cell ten times less often). The cells reached from the start cells after
+   ``t`` steps (``t`` a multiple of ``span``; the boxes in between hold
+   the others) hold every state the pole can be in. Once the cells
+   reached so far are closed under the successor relation they are an
+   inductive invariant: the angle stays in their hull (and the boxes'
+   in between) at *every* horizon.
+2. **The cart.** ``x`` and ``x_dot`` only integrate. With ``k = fl(2/3)``
+   and ``P = x_dot + k theta_dot``, the kernel's formulas give ``P' - P =
+   tau (xacc + k thetaacc)`` up to the step's roundings, and the force
+   cancels from ``xacc + (2/3) thetaacc`` (it is ``g tan(theta)`` plus a
+   term of order ``theta**2``): ``P`` is the loop's slow variable. With
+   ``y = x + k theta``, ``y' - y = tau P`` up to roundings. So ``x(t) =
+   x0 + tau t x_dot0 + Y(t) - k theta(t)``, where ``Y`` and ``Q = P -
+   x_dot0`` start at ``k theta0`` and ``k theta_dot0`` and add up per
+   step ``tau Q`` and ``tau (xacc + k thetaacc)``, enclosed per cell.
+   Each step's float roundings (of ``x``, ``x_dot``, ``theta`` and
+   ``theta_dot``, at most ``2 ulp(4)`` for the magnitudes a surviving
+   state has, which the proof checks) are added outward. A forward
+   dynamic programme over the cells carries the largest and the least
+   ``Y`` and ``Q`` reaching each cell at each step (a maximum of sums is
+   at most the sum of the maxima, so the decoupling is sound), which
+   bounds ``x`` for every initial ``x0`` and ``x_dot0`` at once: the
+   start box's ``(x, x_dot)`` part is decided afterwards, sub-box by
+   sub-box, by the half-planes ``x0 + tau t x_dot0 <= limit - U(t)``.
+
+The cells over-approximate, and at every cut the bound's path may pick
+any cell the boxes meet (an adversary with a cell of freedom), so the
+cart's bound grows faster than any true rollout's: for the tree ``synth``
+finds, ``|x - x0 - tau t x_dot0|`` is bounded by 2.27 after 500 steps at
+resolution 12 where 50,000 sampled rollouts reach 1.72. A proof that
+fails is ``unknown``, never a refutation.
+
+The pendulum (:func:`pendulum_cells`) uses the same grid over its whole
+state ``(theta, theta_dot)``, one step at a time, for ``--safe``
+properties.
+
+Examples
+--------
+>>> from romanesco.tree import Leaf, Split
+>>> tree = Split(2, 0.0, Split(3, 0.0, Leaf(-1.0), Leaf(0.0)),
+...              Split(3, -0.2, Leaf(-1.0), Leaf(1.0)))
+>>> bounds = pole_cells(tree, (-0.05, 0.05), (-0.05, 0.05), horizon=25, resolution=9)
+>>> bounds.reason is None, bounds.closed_at is not None
+(True, True)
+>>> decide_cart(bounds, (-0.05, 0.05), (-0.05, 0.05)) is None
+True
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numba
+import numpy as np
+
+from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
+from romanesco.envs.pendulum import Pendulum, PendulumParams
+from romanesco.tree import Leaf, Node, Split
+
+from ._interval import LIBM_ULPS, cos_bounds, sin_bounds
+from .property import Formula
+from .reach_safe import safe_over
+
+__all__ = [
+    "CellBounds",
+    "PendulumCells",
+    "applies",
+    "decide_cart",
+    "decide_pendulum",
+    "pendulum_cells",
+    "pole_cells",
+    "x_within",
+]
+
+# k in P = x_dot + k theta_dot: any constant keeps the identities exact; 2/3
+# is the one that cancels the force.
+_K = 2.0 / 3.0
+# Every magnitude the roundings act on while a rollout survives: |x| <= 2.4
+# + tau |x_dot|, |x_dot| (checked <= _SPEED), |theta| and |theta_dot| (checked <= 4),
+# |tau xacc|, |tau thetaacc| (checked <= 1): all at most 4.
+_SPEED = 3.5
+_ROUNDING = 2.0 * math.ulp(4.0)
+_MAX_CELLS = 6_000_000
+_GRID_SLACK = 1.25  # the grid's half-widths over the start's, before any doubling
+_ASPECT = 8.0  # a cell is this many times taller (theta_dot) than wide (theta)
+
+
+@dataclass(frozen=True, slots=True)
+class CellBounds:
+    """What the cells prove about every rollout from a ``(theta, theta_dot)`` start box.
+
+    Arrays are indexed by the step ``t = 0 .. horizon`` (those past
+    ``steps`` are unset). With ``x0`` and ``x_dot0`` the start's cart
+    state, ``x(t) - x0 - tau t x_dot0`` lies in ``[lower[t], upper[t]]``,
+    ``x_dot(t) - x_dot0`` in ``[speed_lo[t], speed_hi[t]]``, the angle in
+    ``theta[t]`` and the angular velocity in ``theta_dot[t]`` (rows of
+    ``(lo, hi)``). ``steps`` is how far the bounds reach (``horizon`` when
+    ``reason`` is None); ``closed_at`` the step after which the reached
+    cells were closed under the step (an invariant of the pole for every
+    horizon), or None; ``cells`` how many cells that invariant (or the
+    cells reached) has, ``invariant`` their hull ``((theta_lo, theta_hi),
+    (theta_dot_lo, theta_dot_hi))`` when closed; ``resolution`` the grid's.
+    """
+
+    horizon: int
+    steps: int
+    upper: np.ndarray
+    lower: np.ndarray
+    speed_lo: np.ndarray
+    speed_hi: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    tau: float
+    cells: int
+    closed_at: int | None
+    resolution: int
+    reason: str | None
+    seconds: float
+    invariant: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+
+def applies(root: Node, env_id: str) -> bool:
+    """Whether the cells can prove this tree: Pendulum-v1, or CartPoleContinuous-v1 on the pole."""
+    if env_id == Pendulum.spec.id:
+        return True
+    if env_id != CartPoleContinuous.spec.id:
+        return False
+    return all(node.feature in (2, 3) for node in root.nodes() if isinstance(node, Split))
+
+
+# --- interval arithmetic over arrays, every bound rounded outward -------------------
+
+
+def _down(a: np.ndarray) -> np.ndarray:
+    return np.nextafter(a, -np.inf)
+
+
+def _up(a: np.ndarray) -> np.ndarray:
+    return np.nextafter(a, np.inf)
+
+
+_Pair = tuple[np.ndarray, np.ndarray]
+
+
+def _add(a: _Pair, b: _Pair) -> _Pair:
+    return _down(a[0] + b[0]), _up(a[1] + b[1])
+
+
+def _sub(a: _Pair, b: _Pair) -> _Pair:
+    return _down(a[0] - b[1]), _up(a[1] - b[0])
+
+
+def _mul(a: _Pair, b: _Pair) -> _Pair:
+    corners = (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1])
+    return _down(np.minimum.reduce(corners)), _up(np.maximum.reduce(corners))
+
+
+def _div(a: _Pair, b: _Pair) -> _Pair:
+    if not np.all(b[0] > 0.0):
+        raise ZeroDivisionError("a divisor's range reaches 0")
+    corners = (a[0] / b[0], a[0] / b[1], a[1] / b[0], a[1] / b[1])
+    return _down(np.minimum.reduce(corners)), _up(np.maximum.reduce(corners))
+
+
+def _scale(k: float, a: _Pair) -> _Pair:
+    """``k * a`` for a constant ``k``."""
+    if k >= 0.0:
+        return _down(k * a[0]), _up(k * a[1])
+    return _down(k * a[1]), _up(k * a[0])
+
+
+def _shift(k: float, a: _Pair) -> _Pair:
+    """``k + a`` (or ``a + k``) for a constant ``k``."""
+    return _down(k + a[0]), _up(k + a[1])
+
+
+def _divide(a: _Pair, k: float) -> _Pair:
+    """``a / k`` for a constant ``k > 0``."""
+    return _down(a[0] / k), _up(a[1] / k)
+
+
+def _square(a: _Pair) -> _Pair:
+    """``a * a``, as the kernel squares: monotone in ``|a|``, never negative."""
+    low = np.where((a[0] <= 0.0) & (a[1] >= 0.0), 0.0, np.minimum(a[0] * a[0], a[1] * a[1]))
+    return np.maximum(_down(low), 0.0), _up(np.maximum(a[0] * a[0], a[1] * a[1]))
+
+
+def _pole_step(
+    theta: _Pair, theta_dot: _Pair, cos: _Pair, sin: _Pair, force: float, p: CartPoleParams
+) -> tuple[_Pair, _Pair, _Pair, _Pair]:
+    """The kernel's step of the pole over cells, operation for operation.
+
+    Returns the enclosures of the stored ``theta'`` and ``theta_dot'``, of
+    ``xacc + k thetaacc`` (real, for ``P``) and of ``|tau xacc|``'s and
+    ``|tau thetaacc|``'s operands (xacc, thetaacc), as in
+    :func:`romanesco.envs.cartpole.cartpole_dynamics`.
+    """
+    n = theta[0].shape[0]
+    total_mass = p.masspole + p.masscart
+    polemass_length = p.masspole * p.length
+    constant = (np.full(n, 4.0 / 3.0), np.full(n, 4.0 / 3.0))
+    push = _mul(_scale(polemass_length, _square(theta_dot)), sin)
+    temp = _divide(_shift(force, push), total_mass)
+    numerator = _sub(_scale(p.gravity, sin), _mul(cos, temp))
+    squared = _divide(_scale(p.masspole, _square(cos)), total_mass)
+    denominator = _scale(p.length, _sub(constant, squared))
+    thetaacc = _div(numerator, denominator)
+    xacc = _sub(temp, _divide(_mul(_scale(polemass_length, thetaacc), cos), total_mass))
+    theta_next = _add(theta, _scale(p.tau, theta_dot))
+    theta_dot_next = _add(theta_dot, _scale(p.tau, thetaacc))
+    slow = _add(xacc, _scale(_K, thetaacc))
+    return theta_next, theta_dot_next, slow, _pair_max(xacc, thetaacc)
+
+
+def _pair_max(a: _Pair, b: _Pair) -> _Pair:
+    """The largest magnitudes of ``a`` and of ``b``, per row."""
+    return np.maximum(np.abs(a[0]), np.abs(a[1])), np.maximum(np.abs(b[0]), np.abs(b[1]))
+
+
+def _leaves(node: Node, path: tuple[tuple[int, float, bool], ...] = ()) -> Iterator[tuple]:
+    """Each leaf's action and the ``(feature, threshold, goes_le)`` splits leading to it."""
+    if isinstance(node, Leaf):
+        yield node.action, path
+        return
+    yield from _leaves(node.le, (*path, (node.feature, node.threshold, True)))
+    yield from _leaves(node.gt, (*path, (node.feature, node.threshold, False)))
+
+
+# --- the dynamic programme ------------------------------------------------------------
+
+
+@numba.njit(cache=False)
+def _propagate(
+    alive: np.ndarray,
+    y_hi: np.ndarray,
+    y_lo: np.ndarray,
+    q_hi: np.ndarray,
+    q_lo: np.ndarray,
+    source: np.ndarray,
+    i0: np.ndarray,
+    i1: np.ndarray,
+    j0: np.ndarray,
+    j1: np.ndarray,
+    slow_lo: np.ndarray,
+    slow_hi: np.ndarray,
+    rows: int,
+    tau: float,
+    rounding: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One step: every alive cell's bounds pushed to the cells its images meet."""
+    n = alive.shape[0]
+    out_alive = np.zeros(n, np.bool_)
+    out_y_hi = np.full(n, -np.inf)
+    out_y_lo = np.full(n, np.inf)
+    out_q_hi = np.full(n, -np.inf)
+    out_q_lo = np.full(n, np.inf)
+    for k in range(source.shape[0]):
+        c = source[k]
+        if not alive[c]:
+            continue
+        yh = np.nextafter(
+            np.nextafter(y_hi[c] + np.nextafter(tau * q_hi[c], np.inf), np.inf) + rounding, np.inf
+        )
+        yl = np.nextafter(
+            np.nextafter(y_lo[c] + np.nextafter(tau * q_lo[c], -np.inf), -np.inf) - rounding,
+            -np.inf,
+        )
+        qh = np.nextafter(np.nextafter(q_hi[c] + slow_hi[k], np.inf) + rounding, np.inf)
+        ql = np.nextafter(np.nextafter(q_lo[c] + slow_lo[k], -np.inf) - rounding, -np.inf)
+        for i in range(i0[k], i1[k] + 1):
+            for j in range(j0[k], j1[k] + 1):
+                d = i * rows + j
+                out_alive[d] = True
+                out_y_hi[d] = max(out_y_hi[d], yh)
+                out_y_lo[d] = min(out_y_lo[d], yl)
+                out_q_hi[d] = max(out_q_hi[d], qh)
+                out_q_lo[d] = min(out_q_lo[d], ql)
+    return out_alive, out_y_hi, out_y_lo, out_q_hi, out_q_lo
+
+
+class _Grid:
+    """Cells ``[theta_i, theta_i+1] x [w_j, w_j+1]`` with exact float edges."""
+
+    def __init__(self, half_theta: float, half_w: float, resolution: int) -> None:
+        self.d_theta = 2.0**-resolution
+        self.d_w = _ASPECT * self.d_theta
+        # Half-widths that are whole multiples of the cell sizes keep every edge exact.
+        self.columns = 2 * math.ceil(half_theta / self.d_theta)
+        self.rows = 2 * math.ceil(half_w / self.d_w)
+        self.theta0 = -(self.columns // 2) * self.d_theta
+        self.w0 = -(self.rows // 2) * self.d_w
+        column, row = np.meshgrid(np.arange(self.columns), np.arange(self.rows), indexing="ij")
+        self.column, self.row = column.ravel(), row.ravel()
+        self.theta_lo = self.theta0 + self.column * self.d_theta
+        self.theta_hi = self.theta_lo + self.d_theta
+        self.w_lo = self.w0 + self.row * self.d_w
+        self.w_hi = self.w_lo + self.d_w
+
+    @property
+    def size(self) -> int:
+        return self.columns * self.rows
+
+    def index(
+        self, lo: np.ndarray, hi: np.ndarray, start: float, width: float, count: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The first and last cell along one axis that ``[lo, hi]`` meets (-1/count: outside)."""
+        first = np.floor((lo - start) / width).astype(np.int64)
+        last = np.floor((hi - start) / width).astype(np.int64)
+        # The subtraction rounds (by far less than a cell): one step back or on
+        # makes the edges, exact floats, enclose [lo, hi] and no more cells.
+        first = np.where(start + first * width > lo, first - 1, first)
+        first = np.where(start + (first + 1) * width <= lo, first + 1, first)
+        last = np.where(start + (last + 1) * width < hi, last + 1, last)
+        last = np.where((start + last * width >= hi) & (last > first), last - 1, last)
+        return np.clip(first, -1, count), np.clip(last, -1, count)
+
+
+def pole_cells(
+    root: Node,
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    *,
+    horizon: int,
+    resolution: int = 12,
+    deadline: float = math.inf,
+    params: CartPoleParams | None = None,
+    span: int = 10,
+) -> CellBounds:
+    """Bound every rollout of the tree from the start box ``theta x theta_dot`` over the cells.
+
+    ``root`` must split on the pole's features only (see :func:`applies`).
+    The bounds reach ``steps`` steps; where they stop short of the horizon
+    ``reason`` says why (the cells reached the angle limit or left
+    ``|theta| <= 0.5``, the deadline passed). The grid grows (its
+    half-widths doubled) when the cells leave it, up to ``6,000,000``
+    cells. ``span`` steps go by between two cuts into cells.
+    """
+    p = CartPoleContinuous.params if params is None else params
+    started = time.monotonic()
+    half_theta = _GRID_SLACK * max(abs(theta[0]), abs(theta[1]), 2.0**-resolution)
+    half_w = _GRID_SLACK * max(abs(theta_dot[0]), abs(theta_dot[1]), 0.5)
+    while True:
+        grid = _Grid(half_theta, half_w, resolution)
+        if grid.size > _MAX_CELLS:
+            return _failed(horizon, resolution, p, "the cells left a grid of 6,000,000", started)
+        result = _run(root, grid, theta, theta_dot, horizon, resolution, deadline, p, started, span)
+        if result is not None:
+            return result
+        half_theta, half_w = 2.0 * half_theta, 2.0 * half_w
+
+
+def _failed(
+    horizon: int, resolution: int, p: CartPoleParams, reason: str, started: float
+) -> CellBounds:
+    empty = np.full(horizon + 1, np.nan)
+    pairs = np.full((horizon + 1, 2), np.nan)
+    return CellBounds(
+        horizon,
+        0,
+        empty,
+        empty,
+        empty,
+        empty,
+        pairs,
+        pairs,
+        p.tau,
+        0,
+        None,
+        resolution,
+        reason,
+        time.monotonic() - started,
+    )
+
+
+def _trig(lo: np.ndarray, hi: np.ndarray) -> tuple[_Pair, _Pair]:
+    """cos and sin over ``[lo, hi]`` (``|x| <= 0.5``), as libm computes them, rounded outward.
+
+    Taylor's theorem with the Lagrange remainder, to the eighth power:
+    ``cos x = 1 - x**2/2 + x**4/24 - x**6/720 + r`` with ``|r| <=
+    x**8/40320`` and ``sin x = x - x**3/6 + x**5/120 - x**7/5040 + r`` with
+    ``|r| <= |x|**9/362880``, each term in outward interval arithmetic. cos
+    falls with ``|x|`` and sin rises with ``x`` on ``[-pi/2, pi/2]``, so the
+    ends bound them; libm's own error (``LIBM_ULPS`` each, as
+    :mod:`romanesco.verify._interval` assumes) widens the result.
+    """
+    if np.any(np.abs(lo) > 0.5) or np.any(np.abs(hi) > 0.5):
+        raise OverflowError("an angle left the range of the Taylor enclosure")
+    inner = np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+    outer = np.maximum(np.abs(lo), np.abs(hi))
+
+    def series(x: np.ndarray, powers: tuple[int, ...], last: int) -> _Pair:
+        point = (x, x)
+        power: _Pair = (np.ones_like(x), np.ones_like(x))
+        total: _Pair = (np.zeros_like(x), np.zeros_like(x))
+        sign = 1.0
+        for k in range(last + 1):
+            if k in powers:
+                term = _divide(power, float(math.factorial(k)))
+                total = _add(total, term) if sign > 0 else _sub(total, term)
+                sign = -sign
+            if k < last:
+                power = _mul(power, point)
+        # power is x**last: the remainder's bound, either way.
+        slack = _divide((np.abs(power[0]), np.abs(power[1])), float(math.factorial(last)))
+        return _down(total[0] - slack[1]), _up(total[1] + slack[1])
+
+    cos_outer = series(outer, (0, 2, 4, 6), 8)
+    cos_inner = series(inner, (0, 2, 4, 6), 8)
+    cos = (cos_outer[0], np.minimum(cos_inner[1], 1.0))
+    sin = (series(lo, (1, 3, 5, 7), 9)[0], series(hi, (1, 3, 5, 7), 9)[1])
+    for _ in range(2 * LIBM_ULPS):
+        cos = (_down(cos[0]), _up(cos[1]))
+        sin = (_down(sin[0]), _up(sin[1]))
+    return cos, sin
+
+
+def _run(
+    root: Node,
+    grid: _Grid,
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    horizon: int,
+    resolution: int,
+    deadline: float,
+    p: CartPoleParams,
+    started: float,
+    span: int,
+) -> CellBounds | None:
+    """The bounds on this grid, or None when the cells leave it (a larger grid is needed).
+
+    Each cell is pushed ``span`` steps as one box (forking where the box's
+    observations reach several leaves) before its image is cut into cells
+    again: a cut lets the bound's path jump a cell, so fewer cuts leave the
+    bound tighter.
+    """
+    limit = p.theta_threshold_radians
+    source = np.arange(grid.size)
+    th: _Pair = (grid.theta_lo.copy(), grid.theta_hi.copy())
+    w: _Pair = (grid.w_lo.copy(), grid.w_hi.copy())
+    zeros = np.zeros(grid.size)
+    gain: _Pair = (zeros, zeros)  # Q(t + s) - Q(t)
+    rise: _Pair = (zeros, zeros)  # Y(t + s) - Y(t) - s tau Q(t)
+    bad = np.zeros(grid.size, dtype=np.bool_)
+    # Per row and sub-step: x's and x_dot's parts, the angle and its speed.
+    columns: list[list[np.ndarray]] = [[] for _ in range(8)]
+    for _ in range(span):
+        try:
+            cos, sin = _trig(*th)
+        except OverflowError:
+            return _failed(horizon, resolution, p, "the angle left |theta| <= 0.5", started)
+        observed = [(_f32(th[0]), _f32(th[1])), (_f32(w[0]), _f32(w[1]))]
+        parts = []
+        for action, path in _leaves(root):
+            reach = np.ones(source.shape[0], dtype=np.bool_)
+            for feature, threshold, goes_le in path:
+                low, high = observed[feature - 2]
+                reach &= (low <= threshold) if goes_le else (high > threshold)
+            rows = np.flatnonzero(reach)
+            if rows.size == 0:
+                continue
+            force = p.force_mag * min(max(float(np.float32(action)), -1.0), 1.0)
+
+            def pick(pair: _Pair, rows: np.ndarray = rows) -> _Pair:
+                return pair[0][rows], pair[1][rows]
+
+            th_next, w_next, slow, (xacc, thetaacc) = _pole_step(
+                pick(th), pick(w), pick(cos), pick(sin), force, p
+            )
+            step = _scale(p.tau, slow)
+            before = pick(gain)
+            old = pick(rise)
+            rise_next = (
+                _down(_down(old[0] + _down(p.tau * before[0])) - _ROUNDING),
+                _up(_up(old[1] + _up(p.tau * before[1])) + _ROUNDING),
+            )
+            gain_next = (
+                _down(_down(before[0] + step[0]) - _ROUNDING),
+                _up(_up(before[1] + step[1]) + _ROUNDING),
+            )
+            # The premises of the rounding bound and the angle limit, per row.
+            fails = (th_next[0] < -limit) | (th_next[1] > limit)
+            fails |= np.maximum(np.abs(w_next[0]), np.abs(w_next[1])) > 4.0
+            fails |= (p.tau * np.maximum(xacc, thetaacc)) > 1.0
+            bad[source[rows[fails]]] = True
+            parts.append((rows, th_next, w_next, gain_next, rise_next))
+        keep = np.concatenate([part[0] for part in parts])
+        source = source[keep]
+        columns = [[column[keep] for column in kept] for kept in columns]
+        th = (np.concatenate([q[1][0] for q in parts]), np.concatenate([q[1][1] for q in parts]))
+        w = (np.concatenate([q[2][0] for q in parts]), np.concatenate([q[2][1] for q in parts]))
+        gain = (np.concatenate([q[3][0] for q in parts]), np.concatenate([q[3][1] for q in parts]))
+        rise = (np.concatenate([q[4][0] for q in parts]), np.concatenate([q[4][1] for q in parts]))
+        for kept, value in zip(
+            columns,
+            (
+                _down(rise[0] - _up(_K * th[1])),
+                _up(rise[1] - _down(_K * th[0])),
+                _down(gain[0] - _up(_K * w[1])),
+                _up(gain[1] - _down(_K * w[0])),
+                th[0],
+                th[1],
+                w[0],
+                w[1],
+            ),
+            strict=True,
+        ):
+            kept.append(value)
+    table = np.stack([np.stack(kept, axis=1) for kept in columns])  # (8, rows, span)
+    i0, i1 = grid.index(th[0], th[1], grid.theta0, grid.d_theta, grid.columns)
+    j0, j1 = grid.index(w[0], w[1], grid.w0, grid.d_w, grid.rows)
+    outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
+
+    start = (
+        (grid.theta_lo <= theta[1])
+        & (grid.theta_hi >= theta[0])
+        & (grid.w_lo <= theta_dot[1])
+        & (grid.w_hi >= theta_dot[0])
+    )
+    alive = start.copy()
+    clipped_th = (np.maximum(grid.theta_lo, theta[0]), np.minimum(grid.theta_hi, theta[1]))
+    clipped_w = (np.maximum(grid.w_lo, theta_dot[0]), np.minimum(grid.w_hi, theta_dot[1]))
+    y_lo, y_hi = _scale(_K, clipped_th)
+    q_lo, q_hi = _scale(_K, clipped_w)
+    y_lo, y_hi = np.where(start, y_lo, np.inf), np.where(start, y_hi, -np.inf)
+    q_lo, q_hi = np.where(start, q_lo, np.inf), np.where(start, q_hi, -np.inf)
+
+    size = horizon + 1
+    # Rows: x's lower and upper part, x_dot's, the angle's, its speed's.
+    found = np.full((8, size), np.nan)
+    found[:, 0] = (0.0, 0.0, 0.0, 0.0, *theta, *theta_dot)
+    seen = alive.copy()
+    closed_at: int | None = None
+    reason = None
+    steps = 0
+    spans = np.arange(1, span + 1, dtype=np.float64)
+    scale = (_down(p.tau * spans), _up(p.tau * spans))
+    for t in range(0, horizon, span):
+        if time.monotonic() > deadline:
+            reason = f"the budget ran out at step {t + 1}"
+            break
+        if np.any(bad & alive):
+            reason = f"a cell's rollout may reach the angle limit after step {t}"
+            break
+        ahead = min(span, horizon - t)
+        if ahead == span and np.any(outside & alive[source]):
+            return None
+        bounds, alive, y_hi, y_lo, q_hi, q_lo = _propagate_span(
+            alive,
+            y_hi,
+            y_lo,
+            q_hi,
+            q_lo,
+            source,
+            i0,
+            i1,
+            j0,
+            j1,
+            table,
+            gain[0],
+            gain[1],
+            rise[0],
+            rise[1],
+            scale[0],
+            scale[1],
+            grid.rows,
+            ahead,
+            span,
+            p.tau,
+        )
+        found[:, t + 1 : t + 1 + ahead] = bounds[:, :ahead]
+        steps = t + ahead
+        if closed_at is None and ahead == span:
+            if not np.any(alive & ~seen):
+                # post(union of the cells so far) = the union of their posts, inside it.
+                closed_at = t
+            seen |= alive
+    invariant = None
+    if closed_at is not None:
+        # The cells hold the states every span steps; the rows' boxes those in between.
+        inside = seen[source]
+        invariant = (
+            (
+                float(min(grid.theta_lo[seen].min(), table[4][inside].min())),
+                float(max(grid.theta_hi[seen].max(), table[5][inside].max())),
+            ),
+            (
+                float(min(grid.w_lo[seen].min(), table[6][inside].min())),
+                float(max(grid.w_hi[seen].max(), table[7][inside].max())),
+            ),
+        )
+    return CellBounds(
+        horizon,
+        steps,
+        found[1],
+        found[0],
+        found[2],
+        found[3],
+        found[4:6].T.copy(),
+        found[6:8].T.copy(),
+        p.tau,
+        int(seen.sum()),
+        closed_at,
+        resolution,
+        reason,
+        time.monotonic() - started,
+        invariant,
+    )
+
+
+def _f32(values: np.ndarray) -> np.ndarray:
+    """The float32 roundings (monotone) of float64 values, as float64."""
+    return values.astype(np.float32).astype(np.float64)
+
+
+@numba.njit(cache=False)
+def _propagate_span(
+    alive: np.ndarray,
+    y_hi: np.ndarray,
+    y_lo: np.ndarray,
+    q_hi: np.ndarray,
+    q_lo: np.ndarray,
+    source: np.ndarray,
+    i0: np.ndarray,
+    i1: np.ndarray,
+    j0: np.ndarray,
+    j1: np.ndarray,
+    table: np.ndarray,
+    gain_lo: np.ndarray,
+    gain_hi: np.ndarray,
+    rise_lo: np.ndarray,
+    rise_hi: np.ndarray,
+    scale_lo: np.ndarray,
+    scale_hi: np.ndarray,
+    rows: int,
+    ahead: int,
+    span: int,
+    tau: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``span`` steps at once: the bounds of steps ``t+1 .. t+ahead`` and the cells after."""
+    n = alive.shape[0]
+    bounds = np.empty((8, span))
+    for s in range(span):
+        for r in range(4):
+            bounds[2 * r, s] = np.inf
+            bounds[2 * r + 1, s] = -np.inf
+    out_alive = np.zeros(n, np.bool_)
+    out_y_hi = np.full(n, -np.inf)
+    out_y_lo = np.full(n, np.inf)
+    out_q_hi = np.full(n, -np.inf)
+    out_q_lo = np.full(n, np.inf)
+    for k in range(source.shape[0]):
+        c = source[k]
+        if not alive[c]:
+            continue
+        for s in range(ahead):
+            # Y(t+s) = Y(t) + s tau Q(t) + rise(s); Q(t+s) = Q(t) + gain(s).
+            drift_hi = np.nextafter(max(scale_lo[s] * q_hi[c], scale_hi[s] * q_hi[c]), np.inf)
+            drift_lo = np.nextafter(min(scale_lo[s] * q_lo[c], scale_hi[s] * q_lo[c]), -np.inf)
+            low = np.nextafter(np.nextafter(y_lo[c] + drift_lo, -np.inf) + table[0, k, s], -np.inf)
+            high = np.nextafter(np.nextafter(y_hi[c] + drift_hi, np.inf) + table[1, k, s], np.inf)
+            bounds[0, s] = min(bounds[0, s], low)
+            bounds[1, s] = max(bounds[1, s], high)
+            bounds[2, s] = min(bounds[2, s], np.nextafter(q_lo[c] + table[2, k, s], -np.inf))
+            bounds[3, s] = max(bounds[3, s], np.nextafter(q_hi[c] + table[3, k, s], np.inf))
+            bounds[4, s] = min(bounds[4, s], table[4, k, s])
+            bounds[5, s] = max(bounds[5, s], table[5, k, s])
+            bounds[6, s] = min(bounds[6, s], table[6, k, s])
+            bounds[7, s] = max(bounds[7, s], table[7, k, s])
+        if ahead < span:
+            continue
+        last = span - 1
+        drift_hi = np.nextafter(max(scale_lo[last] * q_hi[c], scale_hi[last] * q_hi[c]), np.inf)
+        drift_lo = np.nextafter(min(scale_lo[last] * q_lo[c], scale_hi[last] * q_lo[c]), -np.inf)
+        yh = np.nextafter(np.nextafter(y_hi[c] + drift_hi, np.inf) + rise_hi[k], np.inf)
+        yl = np.nextafter(np.nextafter(y_lo[c] + drift_lo, -np.inf) + rise_lo[k], -np.inf)
+        qh = np.nextafter(q_hi[c] + gain_hi[k], np.inf)
+        ql = np.nextafter(q_lo[c] + gain_lo[k], -np.inf)
+        for i in range(i0[k], i1[k] + 1):
+            for j in range(j0[k], j1[k] + 1):
+                d = i * rows + j
+                out_alive[d] = True
+                out_y_hi[d] = max(out_y_hi[d], yh)
+                out_y_lo[d] = min(out_y_lo[d], yl)
+                out_q_hi[d] = max(out_q_hi[d], qh)
+                out_q_lo[d] = min(out_q_lo[d], ql)
+    return bounds, out_alive, out_y_hi, out_y_lo, out_q_hi, out_q_lo
+
+
+def x_within(
+    bounds: CellBounds, x0: tuple[float, float], x_dot0: tuple[float, float], t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The enclosure ``(lo, hi)`` of ``x(t)`` for the starts with ``x0``, ``x_dot0`` in range."""
+    # tau t in reals: between the float products rounded down and up.
+    ct_lo, ct_hi = _down(bounds.tau * t), _up(bounds.tau * t)
+    drift = (ct_lo * x_dot0[0], ct_lo * x_dot0[1], ct_hi * x_dot0[0], ct_hi * x_dot0[1])
+    drift_lo, drift_hi = _down(np.minimum.reduce(drift)), _up(np.maximum.reduce(drift))
+    lo = _down(_down(x0[0] + drift_lo) + bounds.lower[t])
+    hi = _up(_up(x0[1] + drift_hi) + bounds.upper[t])
+    return lo, hi
+
+
+def _exactly_within(
+    bounds: CellBounds, x0: tuple[float, float], x_dot0: tuple[float, float], t: int, limit: float
+) -> bool:
+    """``-limit <= x(t) <= limit`` for every start, from the bounds in exact rationals."""
+    ct = Fraction(bounds.tau) * t
+    drift = [ct * Fraction(v) for v in x_dot0]
+    high = Fraction(x0[1]) + max(drift) + Fraction(float(bounds.upper[t]))
+    low = Fraction(x0[0]) + min(drift) + Fraction(float(bounds.lower[t]))
+    return -Fraction(limit) <= low and high <= Fraction(limit)
+
+
+def decide_cart(
+    bounds: CellBounds,
+    x0: tuple[float, float],
+    x_dot0: tuple[float, float],
+    formula: Formula | None = None,
+    params: CartPoleParams | None = None,
+) -> str | None:
+    """None when every rollout from the box survives the horizon (and keeps ``formula``), else why.
+
+    ``formula`` is over ``x, x_dot, theta, theta_dot`` and the float32
+    features (:func:`romanesco.verify.reach.reach_names`); the start
+    itself (step 0) is checked by the caller. Termination (``|x| > 2.4``
+    or the angle past its limit) fails.
+    """
+    p = CartPoleContinuous.params if params is None else params
+    if bounds.steps < bounds.horizon:
+        return bounds.reason or "the cells stopped short of the horizon"
+    if bounds.horizon == 0:
+        return None
+    t = np.arange(1, bounds.horizon + 1)
+    lo, hi = x_within(bounds, x0, x_dot0, t)
+    speed_lo = _down(x_dot0[0] + bounds.speed_lo[t])
+    speed_hi = _up(x_dot0[1] + bounds.speed_hi[t])
+    if np.any(np.maximum(np.abs(speed_lo), np.abs(speed_hi)) > _SPEED):
+        return "the cart's speed may exceed the rounding bound"
+    bad = np.flatnonzero((lo < -p.x_threshold) | (hi > p.x_threshold))
+    # The float enclosure is outward by an ulp or so: where it fails, the
+    # exact bound decides (a bound of exactly the limit survives).
+    bad = np.array(
+        [
+            step
+            for step in bad.tolist()
+            if not _exactly_within(bounds, x0, x_dot0, t[step], p.x_threshold)
+        ],
+        dtype=np.int64,
+    )
+    if bad.size:
+        return (
+            f"the cart's bound leaves [-{p.x_threshold!r}, {p.x_threshold!r}] at step {t[bad[0]]}"
+        )
+    if formula is not None:
+        for k, step in enumerate(t.tolist()):
+            state = [
+                (float(lo[k]), float(hi[k])),
+                (float(speed_lo[k]), float(speed_hi[k])),
+                (float(bounds.theta[step, 0]), float(bounds.theta[step, 1])),
+                (float(bounds.theta_dot[step, 0]), float(bounds.theta_dot[step, 1])),
+            ]
+            # The features are the float32 values of the state: rounding is monotone.
+            state += [(float(np.float32(a)), float(np.float32(b))) for a, b in state]
+            if safe_over(formula, state) is not True:
+                return f"may leave the safe set at step {step}"
+    return None
+
+
+# --- the pendulum: the same cells, its whole state ------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class PendulumCells:
+    """The cells reached by Pendulum-v1 rollouts of a tree: the hull of each step's cells.
+
+    ``theta[t]`` and ``theta_dot[t]`` are ``(lo, hi)`` of the cells reached
+    after ``t`` steps (``t <= steps``); ``reason`` says why they stop
+    short of the horizon (None when they reach it).
+    """
+
+    horizon: int
+    steps: int
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    cells: int
+    resolution: int
+    reason: str | None
+    seconds: float
+
+
+def _pendulum_step(
+    theta: _Pair, theta_dot: _Pair, sin: _Pair, action: float, p: PendulumParams
+) -> tuple[_Pair, _Pair]:
+    """:func:`romanesco.envs.pendulum.step_one` over cells, operation for operation."""
+    u = min(max(float(np.float32(action)), -p.max_torque), p.max_torque)
+    gravity = 3 * p.g / (2 * p.l)
+    torque = float(np.float32(3.0 / (p.m * p.l**2) * u))
+    acceleration = _shift(torque, _scale(gravity, sin))
+    speed = _add(theta_dot, _scale(p.dt, acceleration))
+    # min(max(v, -max_speed), max_speed) is monotone in v: exact on the bounds.
+    speed = (
+        np.clip(speed[0], -p.max_speed, p.max_speed),
+        np.clip(speed[1], -p.max_speed, p.max_speed),
+    )
+    return _add(theta, _scale(p.dt, speed)), speed
+
+
+def pendulum_cells(
+    root: Node,
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    *,
+    horizon: int,
+    resolution: int = 12,
+    deadline: float = math.inf,
+    params: PendulumParams | None = None,
+) -> PendulumCells:
+    """The cells every Pendulum-v1 rollout of the tree from the box is in, step by step.
+
+    A grid over ``(theta, theta_dot)`` (cells ``2**-resolution`` wide in
+    the angle, eight times that in the speed, doubled when the cells leave
+    it); each cell's image under each leaf its float32 observations of
+    ``cos``, ``sin`` and the speed may reach is enclosed outward, as for
+    the cart-pole. The pendulum never terminates, so a property is a
+    ``--safe`` expression checked on each step's hull (:func:`decide_pendulum`).
+    """
+    p = Pendulum.params if params is None else params
+    started = time.monotonic()
+    half_theta = _GRID_SLACK * max(abs(theta[0]), abs(theta[1]), 2.0**-resolution)
+    half_w = _GRID_SLACK * max(abs(theta_dot[0]), abs(theta_dot[1]), 8.0 * 2.0**-resolution)
+    while True:
+        grid = _Grid(half_theta, half_w, resolution)
+        if grid.size > _MAX_CELLS or half_theta > 4.0:
+            return PendulumCells(
+                horizon,
+                0,
+                np.zeros((0, 2)),
+                np.zeros((0, 2)),
+                0,
+                resolution,
+                "the cells left a grid of 6,000,000 (or |theta| <= 4)",
+                time.monotonic() - started,
+            )
+        found = _run_pendulum(
+            root, grid, theta, theta_dot, horizon, resolution, deadline, p, started
+        )
+        if found is not None:
+            return found
+        half_theta, half_w = 2.0 * half_theta, 2.0 * half_w
+
+
+def _run_pendulum(
+    root: Node,
+    grid: _Grid,
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    horizon: int,
+    resolution: int,
+    deadline: float,
+    p: PendulumParams,
+    started: float,
+) -> PendulumCells | None:
+    edges = grid.theta0 + np.arange(grid.columns + 1) * grid.d_theta
+    trig = np.array([cos_bounds(a, b) + sin_bounds(a, b) for a, b in itertools.pairwise(edges)])
+    f32 = lambda v: v.astype(np.float32).astype(np.float64)  # noqa: E731  (monotone rounding)
+    column = grid.column
+    observed = [
+        (f32(trig[column, 0]), f32(trig[column, 1])),
+        (f32(trig[column, 2]), f32(trig[column, 3])),
+        (f32(grid.w_lo), f32(grid.w_hi)),
+    ]
+    tables = []
+    for action, path in _leaves(root):
+        reach = np.ones(grid.size, dtype=np.bool_)
+        for feature, threshold, goes_le in path:
+            low, high = observed[feature]
+            reach &= (low <= threshold) if goes_le else (high > threshold)
+        cells = np.flatnonzero(reach)
+        if cells.size == 0:
+            continue
+        sin = (trig[column[cells], 2], trig[column[cells], 3])
+        th = (grid.theta_lo[cells], grid.theta_hi[cells])
+        w = (grid.w_lo[cells], grid.w_hi[cells])
+        th_next, w_next = _pendulum_step(th, w, sin, action, p)
+        i0, i1 = grid.index(th_next[0], th_next[1], grid.theta0, grid.d_theta, grid.columns)
+        j0, j1 = grid.index(w_next[0], w_next[1], grid.w0, grid.d_w, grid.rows)
+        tables.append((cells, i0, i1, j0, j1))
+    source, i0, i1, j0, j1 = (np.concatenate(part) for part in zip(*tables, strict=True))
+    outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
+    zeros = np.zeros(source.shape[0])
+    alive = (
+        (grid.theta_lo <= theta[1])
+        & (grid.theta_hi >= theta[0])
+        & (grid.w_lo <= theta_dot[1])
+        & (grid.w_hi >= theta_dot[0])
+    )
+    # The reachability only: the programme's values are carried and ignored.
+    y_hi, y_lo, q_hi, q_lo = (np.zeros(grid.size) for _ in range(4))
+    theta_b, theta_dot_b = np.full((horizon + 1, 2), np.nan), np.full((horizon + 1, 2), np.nan)
+    theta_b[0], theta_dot_b[0] = theta, theta_dot
+    reason, steps, seen = None, 0, alive.copy()
+    for t in range(1, horizon + 1):
+        if time.monotonic() > deadline:
+            reason = f"the budget ran out at step {t}"
+            break
+        if np.any(outside & alive[source]):
+            return None
+        alive, y_hi, y_lo, q_hi, q_lo = _propagate(
+            alive, y_hi, y_lo, q_hi, q_lo, source, i0, i1, j0, j1, zeros, zeros, grid.rows, 0.0, 0.0
+        )
+        seen |= alive
+        theta_b[t] = grid.theta_lo[alive].min(), grid.theta_hi[alive].max()
+        theta_dot_b[t] = grid.w_lo[alive].min(), grid.w_hi[alive].max()
+        steps = t
+    return PendulumCells(
+        horizon,
+        steps,
+        theta_b,
+        theta_dot_b,
+        int(seen.sum()),
+        resolution,
+        reason,
+        time.monotonic() - started,
+    )
+
+
+def decide_pendulum(cells: PendulumCells, formula: Formula) -> str | None:
+    """None when every step's cells satisfy ``formula`` (over theta, theta_dot, cos, sin), else why.
+
+    The features are the float32 cos and sin of the angle: their bounds
+    are those of the hull, rounded (monotone) to float32. Step 0, the
+    start box itself, is the caller's.
+    """
+    if cells.steps < cells.horizon:
+        return cells.reason or "the cells stopped short of the horizon"
+    for t in range(1, cells.horizon + 1):
+        th = (float(cells.theta[t, 0]), float(cells.theta[t, 1]))
+        cos, sin = cos_bounds(*th), sin_bounds(*th)
+        values = [
+            th,
+            (float(cells.theta_dot[t, 0]), float(cells.theta_dot[t, 1])),
+            (float(np.float32(cos[0])), float(np.float32(cos[1]))),
+            (float(np.float32(sin[0])), float(np.float32(sin[1]))),
+        ]
+        if safe_over(formula, values) is not True:
+            return f"may leave the safe set at step {t}"
+    return None
