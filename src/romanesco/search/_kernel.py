@@ -11,7 +11,8 @@ The loop (:func:`search_block`) only walks the enumeration; each job is a
 compiled helper of its own: decoding an action code (:func:`_decode`),
 walking the tree (:func:`_leaf`), replaying a stored prefix
 (:func:`_replay_prefix`), a live rollout (:func:`_rollout`), the bound
-tests (:func:`_hopeless_mid_rollout`, :func:`_hopeless_after_rollout`), the
+tests (:func:`_hopeless_mid_rollout`, :func:`_hopeless_after_rollout`,
+:func:`_cannot_win`, :func:`_ties_earlier`, :func:`reaches_best`), the
 memo (:func:`_memo_repeats`, :func:`_memo_store`), the incumbent
 (:func:`_improve`) and the threshold odometer (:func:`_advance`). Which
 rules apply is the bit set ``rules`` (:mod:`romanesco.search._rules`), part
@@ -36,7 +37,7 @@ acts everywhere as that leaf alone; the tree without the split has fewer
 predicates, so it ranks above and comes before in canonical order. With
 pruning on, such action assignments are skipped.
 
-Return bounds (new). ``bound`` holds ``(have, goal, score)``, the result of
+Return bounds. ``bound`` holds ``(have, goal, score)``, the result of
 some tree (from this process or another, possibly later in canonical
 order); the kernel compares against the better of it and its own
 incumbent. A tree may only be abandoned when its result is provably
@@ -58,7 +59,11 @@ argument, so
 - if ``R > 0``: with ``G_0 = ret``, ``G_j = fl(G_{j-1} + R)`` (increasing),
   at most ``G_m`` or ``fl(G_{m-1} + T)``, bounded above in closed form with
   a relative slack of ``2^-50`` per step (:func:`_sum_bound`); an infinite
-  ``ret`` is not bounded.
+  ``ret`` is not bounded. When ``ret``, ``R`` and ``T`` are integers and
+  ``|ret| + m R + |T| < 2^53`` (cart-pole's rewards) every ``G_j`` is an
+  integer below ``2^53``, so each addition is exact and the bounds are
+  exactly ``ret + m R`` and ``ret + (m - 1) R + T``: a tree that can at
+  best reach the best result then ties it instead of seeming to beat it.
 
 A NaN reward makes the return NaN for good, the worst score. The tree's
 result is then at most ``(goal still possible, ub_term)`` or
@@ -72,7 +77,7 @@ actions; where that tree was abandoned, the skipped one reaches the same
 step with the same return and steps left, and the bound only ever rises,
 so it is abandoned by the same argument.
 
-Unvisited leaves (new). Within a block the trees differ in their action code
+Unvisited leaves. Within a block the trees differ in their action code
 (the more significant part of the canonical order) and their thresholds.
 The memo keeps, per threshold combination ``T``, the code ``c0`` of the last
 tree rolled out at ``T``, the set of leaves its rollouts visited (as far as
@@ -91,7 +96,7 @@ the threshold walk is exactly the one rolling it out would give. The
 memo lives as long as the block (:func:`new_memo`), not one kernel call, so
 how the driver cuts the codes into calls does not change what is skipped.
 
-Shared prefixes (new; no tree is skipped, only environment steps). Per
+Shared prefixes (no tree is skipped, only environment steps). Per
 initial state the cache keeps every step of the last rollout made from it:
 the state and return before the step, its observation and its action (as an
 index into the action set, so that ``-0.0`` and ``0.0`` never pass as one). A new
@@ -107,6 +112,36 @@ split and the leaves visited exactly as a live rollout would, so the other
 rules see the same trace; return-bound checks are only made on live steps,
 which may abandon a tree later than possible but never wrongly. Like the
 memo the cache lives as long as the block.
+
+Later ties. The answer is the first tree, in canonical order, of the best
+result (goal, then score; the canonical order puts fewer splits first). A
+tree whose result is at most one that a tree *before it* already reaches
+can therefore never be returned, even where it ties. The bound in force
+carries a flag (:data:`EARLIER`): set when it is the incumbent's result
+(the incumbent is always a tree before every tree still to come), or when
+``bound`` says so (its fourth slot: the driver sets it only when the tree
+reaching the bound is known to come before the call's first tree; a bound
+from another shard may come from a later tree, and a tie with that may
+still win); on a tie of the two the flag is set if either sets it. With
+the rule on, a tree is abandoned when an upper bound on its result (the
+return bounds' outcomes above, mid-rollout or after a rollout) exactly ties
+a flagged bound (:func:`_ties_earlier`): its result is then at most that
+of a tree before it. Alone, the rule cuts only such ties; with return
+bounds also what is strictly worse. The flagged bound only ever rises (the
+incumbent only improves, and carries the flag), so the arguments above for
+trace jumps and the memo carry over: a skipped tree reaches the point where
+the tree it repeats was abandoned with the same return and steps left, so
+its result too is at most that of a tree before it.
+
+Best possible. ``inputs.best_possible`` is a result no tree of the search
+beats (:func:`best_possible`, from the start returns and the reward bounds
+with the whole horizon to go; exact for integer rewards, so cart-pole's
+"survive every step" is exactly its bound). Once a flagged bound reaches it
+(:func:`reaches_best`), every tree still to come comes after the tree that
+reaches it and can at best tie it: none can be returned, and the call
+returns at once; the driver (:meth:`romanesco.search._problem.Problem.decided`)
+enumerates no further code, block or size, and the search still ends
+proven optimal, for every tree it did not roll out ranks below that tree.
 """
 
 from __future__ import annotations
@@ -120,6 +155,8 @@ from numba.extending import register_jitable
 
 from romanesco.search._rules import (
     ALL_RULES,
+    BEST_POSSIBLE,
+    LATER_TIES,
     REDUNDANT_LEAVES,
     RETURN_BOUNDS,
     SHARED_PREFIXES,
@@ -134,6 +171,7 @@ __all__ = [
     "Outputs",
     "PrefixCache",
     "Tree",
+    "best_possible",
     "better",
     "new_memo",
     "new_prefix_cache",
@@ -144,6 +182,9 @@ __all__ = [
 
 # incumbent[] slots, and those of a bound
 HAVE_BEST, BEST_GOAL, BEST_SCORE = 0, 1, 2
+# A bound's optional fourth slot: 1.0 if the tree that reaches it comes before
+# every tree of the call in canonical order (a tie with it then cannot win).
+EARLIER = 3
 # stats[] slots
 TREES, ROLLOUTS, STEPS = 0, 1, 2
 # An optional fourth stats[] slot counts the trees the unvisited-leaves memo skipped.
@@ -165,7 +206,8 @@ class Inputs(NamedTuple):
     """What every block of one search reads: initial states, horizon, grid, actions.
 
     ``reward_bounds`` is the declared ``(R, T)`` of the module docstring
-    (:func:`reward_bounds`; ``inf`` for none).
+    (:func:`reward_bounds`; ``inf`` for none), ``best_possible`` the
+    ``(have, goal, score)`` no tree beats (:func:`best_possible`).
     """
 
     initial_states: np.ndarray
@@ -176,6 +218,7 @@ class Inputs(NamedTuple):
     grid_sizes: np.ndarray
     action_values: np.ndarray
     reward_bounds: np.ndarray
+    best_possible: np.ndarray
 
 
 class Tree(NamedTuple):
@@ -192,8 +235,9 @@ class Tree(NamedTuple):
 class Outputs(NamedTuple):
     """Where a kernel call writes: incumbent, its codes, stats, per-tree outcomes.
 
-    ``incumbent`` holds ``(have_best, best_goal, best_score)``; on
-    improvement ``best_codes`` gets ``(code, threshold index per split)``.
+    ``incumbent`` holds ``(have_best, best_goal, best_score)`` of a tree
+    before every tree of the call (the first best so far); on improvement
+    ``best_codes`` gets ``(code, threshold index per split)``.
     ``stats`` accumulates trees rolled out (abandoned ones included),
     rollouts started and environment steps, and if it has a fourth slot the
     trees the unvisited-leaves memo skipped. If ``recorded`` has rows, row
@@ -266,6 +310,14 @@ def _nonterm_term_bounds(
         return ret, ret + r_term
     if not math.isfinite(ret):
         return np.inf, np.inf
+    if (
+        r_step == math.floor(r_step)
+        and ret == math.floor(ret)
+        and r_term == math.floor(r_term)
+        and abs(ret) + left * r_step + abs(r_term) < _EXACT
+    ):
+        # Integer rewards (cart-pole's): every sum below is exact.
+        return ret + left * r_step, ret + (left - 1) * r_step + r_term
     before = _sum_bound(ret, left - 1, r_step)
     if r_term == -np.inf:
         return _sum_bound(ret, left, r_step), -np.inf
@@ -277,6 +329,8 @@ def _nonterm_term_bounds(
 
 # 2^-50: eight times the unit roundoff, room for the roundings of the bounds themselves.
 _SLACK = 2.0**-50
+# Integers up to this size are floats, and so are their sums.
+_EXACT = 2.0**53
 
 
 @register_jitable
@@ -294,39 +348,81 @@ def _sum_bound(ret: float, n: int, r_step: float) -> float:
 
 
 @register_jitable
-def _beats_both(
-    b_goal: bool, b_score: float, goal_possible: bool, ub_term: float, ub_nonterm: float
-) -> bool:
-    """Whether the bound is strictly better than both outcomes a rollout can still reach."""
-    return better(b_goal, b_score, goal_possible, ub_term) and better(
-        b_goal, b_score, False, ub_nonterm
+def _cannot_win(b: np.ndarray, bounded: bool, ties: bool, goal: bool, score: float) -> bool:
+    """Whether a tree whose result is at most ``(goal, score)`` cannot beat the bound ``b``.
+
+    Return bounds: ``b`` is strictly better. Later ties: it ties ``b`` exactly
+    (:func:`_ties_earlier`).
+    """
+    if bounded and better(b[BEST_GOAL] != 0.0, b[BEST_SCORE], goal, score):
+        return True
+    return ties and _ties_earlier(b, goal, score)
+
+
+@register_jitable
+def _ties_earlier(b: np.ndarray, goal: bool, score: float) -> bool:
+    """Later ties: ``(goal, score)`` ties ``b``, whose tree comes first in canonical order."""
+    b_goal = b[BEST_GOAL] != 0.0
+    b_score = b[BEST_SCORE]
+    return (
+        b[EARLIER] != 0.0
+        and not better(goal, score, b_goal, b_score)
+        and not better(b_goal, b_score, goal, score)
     )
 
 
 @register_jitable
 def _hopeless_mid_rollout(
-    b: np.ndarray, goal_possible: bool, ret: float, left: int, reward_bounds: np.ndarray
+    b: np.ndarray,
+    bounded: bool,
+    ties: bool,
+    goal_possible: bool,
+    ret: float,
+    left: int,
+    reward_bounds: np.ndarray,
 ) -> bool:
-    """Return bounds, mid-rollout: the bound ``b`` beats all this rollout can still reach."""
+    """Mid-rollout: the tree cannot beat ``b`` with any outcome this rollout can still reach."""
     ub_nonterm, ub_term = _nonterm_term_bounds(ret, left, reward_bounds[0], reward_bounds[1])
-    return _beats_both(b[BEST_GOAL] != 0.0, b[BEST_SCORE], goal_possible, ub_term, ub_nonterm)
-
-
-@register_jitable
-def _hopeless_after_rollout(b: np.ndarray, goal: bool, mean: bool, ret: float) -> bool:
-    """Return bounds, after a rollout: it alone bounds the tree strictly below ``b``."""
-    return b[HAVE_BEST] != 0.0 and better(
-        b[BEST_GOAL] != 0.0, b[BEST_SCORE], goal, np.inf if mean else ret
+    return _cannot_win(b, bounded, ties, goal_possible, ub_term) and _cannot_win(
+        b, bounded, ties, False, ub_nonterm
     )
 
 
 @register_jitable
-def _raise_bound(b: np.ndarray, have: bool, goal: bool, score: float) -> None:
-    """Raise the bound in force ``b`` to ``(goal, score)`` if that is better."""
-    if have and (b[HAVE_BEST] == 0.0 or better(goal, score, b[BEST_GOAL] != 0.0, b[BEST_SCORE])):
+def _hopeless_after_rollout(
+    b: np.ndarray, bounded: bool, ties: bool, goal: bool, mean: bool, ret: float
+) -> bool:
+    """After a rollout: it alone bounds the tree to a result that cannot beat ``b``."""
+    return b[HAVE_BEST] != 0.0 and _cannot_win(b, bounded, ties, goal, np.inf if mean else ret)
+
+
+@register_jitable
+def _raise_bound(b: np.ndarray, have: bool, goal: bool, score: float, earlier: bool) -> None:
+    """Raise the bound in force ``b`` to ``(goal, score)`` if that is better.
+
+    ``earlier``: the tree reaching ``(goal, score)`` comes before every tree
+    still to come; on a tie with ``b`` it makes ``b`` so too.
+    """
+    if not have:
+        return
+    if b[HAVE_BEST] == 0.0 or better(goal, score, b[BEST_GOAL] != 0.0, b[BEST_SCORE]):
         b[HAVE_BEST] = 1.0
         b[BEST_GOAL] = 1.0 if goal else 0.0
         b[BEST_SCORE] = score
+        b[EARLIER] = 1.0 if earlier else 0.0
+    elif earlier and not better(b[BEST_GOAL] != 0.0, b[BEST_SCORE], goal, score):
+        b[EARLIER] = 1.0
+
+
+@register_jitable
+def reaches_best(b: np.ndarray, best: np.ndarray) -> bool:
+    """Best possible: ``b`` comes first and no tree beats it (:func:`best_possible`'s ``best``)."""
+    return (
+        b[HAVE_BEST] != 0.0
+        and b[EARLIER] != 0.0
+        and best[HAVE_BEST] != 0.0
+        and not better(best[BEST_GOAL] != 0.0, best[BEST_SCORE], b[BEST_GOAL] != 0.0, b[BEST_SCORE])
+    )
 
 
 @register_jitable
@@ -471,6 +567,8 @@ def _rollout(
     prefix: PrefixCache,
     prefix_on: bool,
     b: np.ndarray,
+    bounded: bool,
+    ties: bool,
     checking: bool,
     goal_possible: bool,
     scratch: tuple[np.ndarray, np.ndarray, np.ndarray],
@@ -479,7 +577,8 @@ def _rollout(
 
     Returns the return, whether it terminated, the live steps taken, the
     leaves visited (a bit mask) and whether the return bound abandoned it
-    (``checking``: mid-rollout checks against the bound ``b``). ``scratch``
+    (``checking``: mid-rollout checks against the bound ``b``, by the
+    rules ``bounded`` and ``ties``). ``scratch``
     is room for two states and an observation.
     """
     horizon = inputs.horizon
@@ -508,7 +607,7 @@ def _rollout(
     abandoned = False
     while not done and steps < horizon:
         if checking and _hopeless_mid_rollout(
-            b, goal_possible, ret, horizon - steps, inputs.reward_bounds
+            b, bounded, ties, goal_possible, ret, horizon - steps, inputs.reward_bounds
         ):
             abandoned = True
             break
@@ -549,6 +648,7 @@ def _roll_out_tree(
     prefix_on: bool,
     b: np.ndarray,
     bounded: bool,
+    ties: bool,
     mid_checks: bool,
     scratch: tuple[np.ndarray, np.ndarray, np.ndarray],
 ) -> tuple[bool, float, int, bool]:
@@ -565,7 +665,8 @@ def _roll_out_tree(
     for i in range(n_initial):
         ret, done, steps, seen_leaves, abandoned = _rollout(
             step_one, observe_one, start_one, params, inputs, i, tree, thresholds, digits,
-            leaf_actions, tree_seen, prefix, prefix_on, b, checking, all_goal and goal_env,
+            leaf_actions, tree_seen, prefix, prefix_on, b, bounded, ties, checking,
+            all_goal and goal_env,
             scratch,
         )  # fmt: skip
         visited |= seen_leaves
@@ -579,9 +680,9 @@ def _roll_out_tree(
         if not math.isnan(worst) and (math.isnan(ret) or ret < worst):
             worst = ret
         if (
-            bounded
+            (bounded or ties)
             and i < n_initial - 1
-            and _hopeless_after_rollout(b, all_goal and goal_env, mean, ret)
+            and _hopeless_after_rollout(b, bounded, ties, all_goal and goal_env, mean, ret)
         ):
             return False, np.nan, visited, True
     return all_goal and goal_env, total / n_initial if mean else worst, visited, False
@@ -638,13 +739,17 @@ def search_block(
     digit, each with every threshold combination of ``tree``'s splits.
     ``outputs`` receives the incumbent, stats and outcomes (:class:`Outputs`).
     ``bound`` is ``(have, goal, score)`` of a result some tree achieves (it
-    may be the incumbent itself). ``rules`` is the bit set of pruning rules
+    may be the incumbent itself), and optionally a fourth slot
+    (:data:`EARLIER`), 1.0 if that tree comes before every tree of the call
+    in canonical order. ``rules`` is the bit set of pruning rules
     applied (:mod:`romanesco.search._rules`; 0: the naive search).
     ``memo`` and ``prefix``, from :func:`new_memo` and
     :func:`new_prefix_cache`, are carried over from call to call over the
     block's codes (in ascending order) so that the trees skipped do not
     depend on how the codes are cut into calls.
-    Returns whether the incumbent improved.
+    Returns whether the incumbent improved. With the best-possible rule the
+    call returns as soon as the bound in force comes first and reaches
+    ``inputs.best_possible`` (:func:`reaches_best`): no later tree can win.
     """
     k = tree.le.shape[0]
     n_leaves = k + 1
@@ -656,6 +761,8 @@ def search_block(
     jumps = (rules & TRACE_JUMPS) != 0
     redundant = (rules & REDUNDANT_LEAVES) != 0
     bounded = (rules & RETURN_BOUNDS) != 0
+    ties = (rules & LATER_TIES) != 0
+    stop_at_best = (rules & BEST_POSSIBLE) != 0
     combos = 1
     for j in range(k):
         combos *= grid_sizes[features[j]]
@@ -667,19 +774,23 @@ def search_block(
     )
     # Mid-rollout checks need a finite reward bound and the worst-case aggregation.
     mid_checks = (
-        bounded
+        (bounded or ties)
         and not inputs.mean
         and inputs.reward_bounds[0] < np.inf
         and inputs.reward_bounds[1] < np.inf
     )
-    # The bound in force: the better of ``bound`` and the incumbent.
-    b = np.zeros(3)
-    if bounded:
-        incumbent = outputs.incumbent
-        _raise_bound(b, bound[HAVE_BEST] != 0.0, bound[BEST_GOAL] != 0.0, bound[BEST_SCORE])
-        _raise_bound(
-            b, incumbent[HAVE_BEST] != 0.0, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE]
-        )
+    # The bound in force: the better of ``bound`` and the incumbent (which comes first).
+    b = np.zeros(4)
+    incumbent = outputs.incumbent
+    _raise_bound(
+        b, bound[HAVE_BEST] != 0.0, bound[BEST_GOAL] != 0.0, bound[BEST_SCORE],
+        bound.shape[0] > EARLIER and bound[EARLIER] != 0.0,
+    )  # fmt: skip
+    _raise_bound(
+        b, incumbent[HAVE_BEST] != 0.0, incumbent[BEST_GOAL] != 0.0, incumbent[BEST_SCORE], True
+    )
+    if stop_at_best and reaches_best(b, inputs.best_possible):
+        return False
     stride = np.ones(k, dtype=np.int64)
     for j in range(k - 2, -1, -1):
         stride[j] = stride[j + 1] * grid_sizes[features[j + 1]]
@@ -716,14 +827,15 @@ def search_block(
                 break
             goal, score, visited, abandoned = _roll_out_tree(
                 step_one, observe_one, start_one, params, inputs, tree, thresholds, digits,
-                leaf_actions, tree_seen, stats, prefix, prefix_on, b, bounded, mid_checks,
-                scratch,
+                leaf_actions, tree_seen, stats, prefix, prefix_on, b, bounded, ties,
+                mid_checks, scratch,
             )  # fmt: skip
             _record(outputs, goal, score, abandoned)
             if not abandoned and _improve(outputs, goal, score, code, index):
                 improved = True
-                if bounded:
-                    _raise_bound(b, True, goal, score)
+                _raise_bound(b, True, goal, score, True)
+                if stop_at_best and reaches_best(b, inputs.best_possible):
+                    return True
             for j in range(k):
                 seen[j] = min(seen[j], tree_seen[j])
             if memo_on:
@@ -760,6 +872,53 @@ def new_prefix_cache(initial_states: np.ndarray, n_obs: int, horizon: int) -> Pr
         np.empty((rows, depth, n_state)), np.empty((rows, depth, n_obs)),
         np.empty((rows, 2, depth)), meta,
     )  # fmt: skip
+
+
+def best_possible(
+    start_returns: np.ndarray,
+    start_over: np.ndarray,
+    horizon: int,
+    goal_env: bool,
+    mean: bool,
+    reward_bounds: np.ndarray,
+) -> np.ndarray:
+    """``(have, goal, score)``: a result no tree of the search beats (``have`` 0: none known).
+
+    From the initial states' start returns and "over" flags, the horizon
+    and the reward bounds ``(R, T)``: per initial state the most a rollout
+    that terminates and one that does not can end with (the return-bound
+    rule's bounds, exact for integer rewards; an episode over at the start
+    ends with its start return, terminated). The score of a tree reaching
+    the goal is at most the worst case (or the mean, added in the same order
+    as the kernel adds) of the terminating bounds, that of any other tree
+    the same over the larger bound of each state.
+
+    >>> best_possible(np.zeros(1), np.zeros(1, bool), 500, False, False, np.array([1.0, 0.0]))
+    array([  1.,   0., 500.])
+    """
+    r_step, r_term = float(reward_bounds[0]), float(reward_bounds[1])
+    if not (r_step < np.inf and r_term < np.inf) or np.isnan(start_returns).any():
+        return np.zeros(3)
+    goal_total = total = 0.0
+    goal_worst = worst = np.inf
+    # No step to take, no terminating step: a rollout then cannot reach the goal.
+    goal_possible = goal_env and (horizon > 0 or bool(start_over.all()))
+    for ret, over in zip(start_returns.tolist(), start_over.tolist(), strict=True):
+        if over:
+            term, nonterm = ret, -np.inf
+        elif horizon == 0:
+            term, nonterm = -np.inf, ret
+        else:
+            nonterm, term = _nonterm_term_bounds(ret, horizon, r_step, r_term)
+        goal_total += term
+        goal_worst = min(goal_worst, term)
+        total += max(term, nonterm)
+        worst = min(worst, max(term, nonterm))
+    n = len(start_returns)
+    goal_score = goal_total / n if mean else goal_worst
+    if goal_possible:
+        return np.array([1.0, 1.0, goal_score])
+    return np.array([1.0, 0.0, total / n if mean else worst])
 
 
 def reward_bounds(env: Any, action_values: np.ndarray) -> np.ndarray:

@@ -11,10 +11,11 @@ the units'; they equal the sequential search's while no pruning rule reads
 the bound or carries state from one code of a block to the next
 (:meth:`Problem.new_block_state`), and may differ from them otherwise.
 
-The workers share a *bound*, ``(have, goal, score)``: the best score any
-unit has found so far. A pruning rule may skip trees that cannot reach it
-(``>= bound``: a tree that ties it may still come first in canonical
-order); it never stands in for a unit's incumbent.
+The workers share a *bound*, ``(have, goal, score, block, code)``: the best
+score any unit has found so far, and where the first tree found with it
+is. A pruning rule may skip trees that cannot reach it (``>= bound``), and
+trees that can at best tie it only where that tree comes first in
+canonical order; it never stands in for a unit's incumbent.
 
 ``executor="process"``: this process works too, on units of its own
 between looking after the others, so ``workers=N`` starts ``N - 1``
@@ -45,7 +46,6 @@ import numpy as np
 
 from romanesco.envs import ENVIRONMENTS, Environment, make
 from romanesco.errors import SpecError
-from romanesco.search import _kernel
 from romanesco.search._checkpoint import config_digest
 from romanesco.search._ctrl_c import deferring_ctrl_c
 from romanesco.search._problem import (
@@ -54,6 +54,8 @@ from romanesco.search._problem import (
     Problem,
     Unit,
     UnitResult,
+    bound_of,
+    earliest,
     found_from,
     merge,
 )
@@ -235,25 +237,31 @@ class Merger:
         return Outcome(True, found, stats)
 
 
-# The shared bound: a shared array (search, have, goal, score) with its lock. ``search``
-# numbers the searches of a pool, so that a unit still running from an interrupted
+# The shared bound: a shared array (search, have, goal, score, block, code) with its
+# lock. ``search`` numbers the searches of a pool, so that a unit still running from an interrupted
 # search cannot raise the bound of the next.
 _Bound = Any
 
 
 def _offer(bound: _Bound, search: int, found: Found | None) -> None:
-    """Raise the shared bound of search ``search`` to ``found`` if it is better."""
+    """Raise the shared bound of search ``search`` to ``found`` if it is better.
+
+    Of two trees that tie, the bound keeps the one that comes first.
+    """
     if found is None:
         return
     with bound.get_lock():
         if bound[0] != search:
             return
-        if bound[1] == 0.0 or _kernel.better(found.goal, found.score, bound[2] != 0.0, bound[3]):
-            bound[1], bound[2], bound[3] = 1.0, float(found.goal), found.score
+        held = None
+        if bound[1] != 0.0:
+            held = Found(bound[2] != 0.0, bound[3], int(bound[4]), (int(bound[5]),))
+        if earliest(held, found) is not held:
+            bound[1:] = bound_of(found).tolist()
 
 
 def _snapshot(bound: _Bound) -> np.ndarray:
-    """A private ``(have, goal, score)`` copy of the bound for one kernel call (no torn reads)."""
+    """A private copy of the bound, ``(have, goal, score, block, code)``, for one kernel call."""
     with bound.get_lock():
         return np.array(bound[1:], dtype=np.float64)
 
@@ -281,7 +289,7 @@ class ShardPool:
         self.search_here = search_here
         self.processes = workers - 1 if search_here else workers
         context = _context()
-        self.bound = context.Array("d", 4)
+        self.bound = context.Array("d", 6)
         self.searches = 0
         self.executor = ProcessPoolExecutor(
             self.processes, mp_context=context, initializer=_start_worker,
@@ -292,7 +300,7 @@ class ShardPool:
         """Number a new search and set the bound to its prefix's best tree."""
         self.searches += 1
         with self.bound.get_lock():
-            self.bound[:] = [float(self.searches), 0.0, 0.0, 0.0]
+            self.bound[:] = [float(self.searches), 0.0, 0.0, 0.0, 0.0, 0.0]
         _offer(self.bound, self.searches, found)
         return self.searches
 

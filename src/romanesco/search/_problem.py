@@ -35,6 +35,8 @@ __all__ = [
     "Unit",
     "UnitResult",
     "black_box_kernels",
+    "bound_of",
+    "earliest",
     "merge",
 ]
 
@@ -142,11 +144,14 @@ class Problem:
         self.grid_values, self.grid_sizes = config.grid.padded()
         self.action_values = np.array(config.actions.values, dtype=np.float64)
         self.mean = config.aggregate == "mean"
+        # The return-bound rule's (R, T): the most one step, or a terminating step, earns.
+        rewards = _kernel.reward_bounds(env, self.action_values)
         self.inputs = _kernel.Inputs(
             self.initial, config.horizon, env.spec.goal, self.mean, self.grid_values,
-            self.grid_sizes, self.action_values,
-            # The return-bound rule's (R, T): the most one step, or a terminating step, earns.
-            _kernel.reward_bounds(env, self.action_values),
+            self.grid_sizes, self.action_values, rewards,
+            _kernel.best_possible(
+                *env.start(self.initial), config.horizon, env.spec.goal, self.mean, rewards
+            ),
         )  # fmt: skip
         # The kernel's rule bits: none for the naive search.
         self.rules = config.rules if config.prune else 0
@@ -176,6 +181,23 @@ class Problem:
         """Trees in the space, before any pruning."""
         return sum(block.trees for block in self.blocks)
 
+    @property
+    def end(self) -> Position:
+        """The position after the last tree of the space."""
+        return Position(len(self.blocks), 0)
+
+    def decided(self, incumbent: np.ndarray) -> bool:
+        """Best possible: whether no tree after the first best so far, ``incumbent``, can win.
+
+        True when the rule is on and the incumbent reaches the result no
+        tree beats (:func:`_kernel.best_possible`): every later tree can at
+        best tie it, and a tie goes to the tree that comes first.
+        """
+        if not self.rules & _rules.BEST_POSSIBLE:
+            return False
+        b = np.array([*incumbent[:3], 1.0])
+        return bool(_kernel.reaches_best(b, self.inputs.best_possible))
+
     def trees_from(self, position: Position) -> int:
         """Trees from ``position`` to the end, before any pruning."""
         if position.block >= len(self.blocks):
@@ -204,30 +226,41 @@ class Problem:
         ``(have, goal, score)`` is a score some tree of the space reaches
         (possibly in another shard, possibly later in canonical order): a
         pruning rule may skip trees that cannot reach ``>= bound``, never
-        replace the incumbent with it. ``stats`` accumulates trees, rollouts
+        replace the incumbent with it. A bound of five slots, ``(have, goal,
+        score, block, code)`` (:func:`bound_of`), also says where that tree
+        is: if before ``(block, start)``, a tree that can at best tie the
+        bound may be skipped too. ``stats`` accumulates trees, rollouts
         and steps; ``recorded`` the outcomes (see :func:`_kernel.search_block`).
         ``state`` is :meth:`new_block_state`'s, carried over the calls of one
         run of consecutive codes of the block.
         """
         kernel = self.kernel if self.kernel is not None else self.compile()
-        bound = self._with_known(bound)
+        bound = self._kernel_bound(bound, Position(block.index, start))
         improved = kernel(
             self.params, self.inputs, self.trees[block.index], start, stop,
             _kernel.Outputs(incumbent, best_codes, stats, recorded), bound, *state,
         )  # fmt: skip
         return bool(improved)
 
-    def _with_known(self, bound: np.ndarray) -> np.ndarray:
-        """``bound``, or a copy raised to :attr:`known`'s result where that is better."""
+    def _kernel_bound(self, bound: np.ndarray, first: Position) -> np.ndarray:
+        """The kernel's ``(have, goal, score, earlier)`` of ``bound`` and :attr:`known`.
+
+        ``earlier``: the tree reaching it comes before ``first``, the call's first tree.
+        """
+        out = np.zeros(4)
+        positioned = bound.shape[0] >= 5 and bound[_kernel.HAVE_BEST] != 0.0
+        _kernel._raise_bound(
+            out, bound[_kernel.HAVE_BEST] != 0.0, bound[_kernel.BEST_GOAL] != 0.0,
+            float(bound[_kernel.BEST_SCORE]),
+            positioned and (int(bound[3]), int(bound[4])) < (first.block, first.code),
+        )  # fmt: skip
         known = self.known
-        if known is None or (
-            bound[_kernel.HAVE_BEST] != 0.0
-            and not _kernel.better(
-                known.goal, known.score, bound[_kernel.BEST_GOAL] != 0.0, bound[_kernel.BEST_SCORE]
-            )
-        ):
-            return bound
-        return np.array([1.0, float(known.goal), known.score])
+        if known is not None:
+            _kernel._raise_bound(
+                out, True, known.goal, known.score,
+                (known.block, known.codes[0]) < (first.block, first.code),
+            )  # fmt: skip
+        return out
 
     def compile(self) -> Callable[..., bool]:
         """The kernel for this environment and rule set, loaded from the disk cache.
@@ -265,7 +298,16 @@ class Problem:
         )
 
     def run_unit(self, unit: Unit, bound: np.ndarray) -> UnitResult:
-        """Search one unit from scratch: its own incumbent, so ties go to its first tree."""
+        """Search one unit from scratch: its own incumbent, so ties go to its first tree.
+
+        Nothing is searched (or allocated) when a bound before the unit
+        already decides it (best possible: :meth:`decided`).
+        """
+        if self.rules & _rules.BEST_POSSIBLE and _kernel.reaches_best(
+            self._kernel_bound(bound, Position(unit.block.index, unit.start)),
+            self.inputs.best_possible,
+        ):
+            return UnitResult(unit.index, None, 0, 0, 0)
         incumbent = np.zeros(3)
         best_codes = np.zeros(1 + unit.block.shape.size, dtype=np.int64)
         stats = np.zeros(3, dtype=np.int64)
@@ -309,6 +351,24 @@ class Problem:
             for f, i in zip(block.features, found.codes[1:], strict=True)
         )
         return block.shape.build(block.features, thresholds, actions)
+
+
+def bound_of(found: Found | None) -> np.ndarray:
+    """A bound with its position, ``(have, goal, score, block, code)``, of ``found``."""
+    if found is None:
+        return np.zeros(5)
+    return np.array([1.0, float(found.goal), found.score, found.block, found.codes[0]])
+
+
+def earliest(a: Found | None, b: Found | None) -> Found | None:
+    """The better of two trees; of two that tie, the one that comes first in canonical order."""
+    if a is None or b is None:
+        return b if a is None else a
+    if _kernel.better(b.goal, b.score, a.goal, a.score):
+        return b
+    if _kernel.better(a.goal, a.score, b.goal, b.score):
+        return a
+    return a if (a.block, a.codes) <= (b.block, b.codes) else b
 
 
 def found_from(incumbent: np.ndarray, block: Block, best_codes: np.ndarray) -> Found:

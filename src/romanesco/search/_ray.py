@@ -23,7 +23,7 @@ from romanesco.search._parallel import (
     plan_units,
     problem_for,
 )
-from romanesco.search._problem import Found, Problem, Unit, UnitResult, merge
+from romanesco.search._problem import Found, Problem, Unit, UnitResult, bound_of, earliest
 from romanesco.search._result import SearchConfig
 from romanesco.search._tracker import Tracker
 
@@ -58,22 +58,22 @@ def search_ray(problem: Problem, tracker: Tracker, workers: int, unit_trees: int
         merger = Merger(tracker, plan_units(problem, tracker, workers, unit_trees))
         task = ray.remote(num_cpus=1)(_ray_unit)
         config = ray.put(problem.config)
-        known: Found | None = merge(tracker.prefix.found, problem.known)  # only the bound
+        known: Found | None = earliest(tracker.prefix.found, problem.known)  # only the bound
         running: dict[Any, Unit] = {}
         try:
             while not merger.finished:
                 while merger.queue and len(running) < QUEUED_PER_WORKER * workers:
                     unit = merger.queue.popleft()
-                    bound = (0.0, 0.0, 0.0) if known is None else (1.0, known.goal, known.score)
                     ref = task.remote(
-                        problem.env.spec.id, compiled_kernels(problem.env), config, unit, bound
-                    )
+                        problem.env.spec.id, compiled_kernels(problem.env), config, unit,
+                        tuple(bound_of(known).tolist()),
+                    )  # fmt: skip
                     running[ref] = unit
                 ready, _ = ray.wait(list(running), num_returns=1, timeout=POLL_SECONDS)
                 for ref in ready:
                     del running[ref]
                     result = ray.get(ref)
-                    known = merge(known, result.found)
+                    known = earliest(known, result.found)
                     merger.add(result)
                 merger.tick()
         except KeyboardInterrupt:

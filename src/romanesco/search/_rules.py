@@ -23,6 +23,8 @@ from romanesco.errors import SpecError
 
 __all__ = [
     "ALL_RULES",
+    "BEST_POSSIBLE",
+    "LATER_TIES",
     "REDUNDANT_LEAVES",
     "RETURN_BOUNDS",
     "RULES",
@@ -39,6 +41,8 @@ REDUNDANT_LEAVES = 2
 RETURN_BOUNDS = 4
 UNVISITED_LEAVES = 8
 SHARED_PREFIXES = 16
+LATER_TIES = 32
+BEST_POSSIBLE = 64
 
 #: Every rule by name, in the order of its bit (the names of a config's JSON).
 RULES: dict[str, int] = {
@@ -47,6 +51,8 @@ RULES: dict[str, int] = {
     "return-bounds": RETURN_BOUNDS,
     "unvisited-leaves": UNVISITED_LEAVES,
     "shared-prefixes": SHARED_PREFIXES,
+    "later-ties": LATER_TIES,
+    "best-possible": BEST_POSSIBLE,
 }
 ALL_RULES = sum(RULES.values())
 

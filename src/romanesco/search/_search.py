@@ -306,6 +306,11 @@ def _search_here(
                 )
                 if improved:
                     found = found_from(incumbent, block, best_codes)
+                if problem.decided(incumbent):
+                    # Best possible: every later tree can at best tie the first best so far.
+                    tracker.advance(Prefix(problem.end, found, *(int(v) for v in stats)))
+                    tracker.tick()
+                    return Outcome(False)
                 code = stop
                 chunk = _parallel.next_chunk(chunk, time.perf_counter() - began)
                 tracker.advance(

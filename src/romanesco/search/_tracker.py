@@ -78,7 +78,9 @@ class Tracker:
     def advance(self, prefix: Prefix) -> None:
         """The finished prefix is now ``prefix`` (one assignment: Ctrl-C cannot split it)."""
         self.prefix = prefix
-        if prefix.position.code == self.problem.blocks[prefix.position.block].n_codes:
+        position = prefix.position
+        blocks = self.problem.blocks
+        if position.block == len(blocks) or position.code == blocks[position.block].n_codes:
             self.whole_blocks = prefix
 
     def add(self, unit_end: Position, result: UnitResult) -> None:
