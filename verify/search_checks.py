@@ -296,6 +296,8 @@ RULE_SETS: dict[str, int] = {
     "unvisited leaves": _rules.UNVISITED_LEAVES,
     "unvisited leaves with trace jumps": _rules.UNVISITED_LEAVES | _rules.TRACE_JUMPS,
     "shared prefixes": _rules.SHARED_PREFIXES,
+    "later ties": _rules.LATER_TIES,
+    "best possible": _rules.BEST_POSSIBLE,
     "all rules": _rules.ALL_RULES,
 }
 
@@ -347,11 +349,12 @@ def _check_rules(
     return pruned
 
 
-#: The lazy search's rule sets (:mod:`romanesco.search._lazy`): none, bounds, bounds and ties.
+#: The lazy search's rule sets (config rules, :func:`romanesco.search._lazy.lazy_bits`):
+#: none, bounds, bounds and ties.
 LAZY_RULE_SETS: dict[str, int] = {
     "lazy, no rules": 0,
-    "lazy, return bounds": _lazy.BOUNDS,
-    "lazy, all rules": _lazy.ALL_RULES,
+    "lazy, return bounds": _rules.RETURN_BOUNDS,
+    "lazy, all rules": _rules.ALL_RULES,
 }
 
 
@@ -368,11 +371,11 @@ def check_lazy_equals_naive(instance: Instance) -> Result:
     optimum = outcomes([(naive.goal, naive.score)])
     result = naive
     for label, rules in LAZY_RULE_SETS.items():
-        with _lazy.lazy_rules(rules):
-            result = search_pruned(instance.env, instance.config, strategy="lazy")
+        config = dataclasses.replace(instance.config, rules=rules)
+        result = search_pruned(instance.env, config, strategy="lazy")
         check_same_result(result, naive, label)
         rows = np.full((naive.stats.trees_considered + 1, 2), np.nan)
-        found = _lazy.search(instance.env, instance.config, rules=rules, seed=False, recorded=rows)
+        found = _lazy.search(instance.env, config, seed=False, recorded=rows)
         _require(
             found.trees <= naive.stats.trees_considered,
             f"{label}: {found.trees} leaves, more than the naive search's "

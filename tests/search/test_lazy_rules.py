@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from romanesco.search import (
     Progress,
     SearchInterrupted,
-    _lazy,
+    _kernel,
+    _rules,
     resolve_config,
     search_naive,
     search_pruned,
@@ -19,7 +22,7 @@ from romanesco.verify.search_checks import Instance, check_lazy_equals_naive, ch
 def test_integer_rewards_have_an_exact_bound() -> None:
     # Cart-pole: 1 per surviving step, 0 for the step that leaves; from return 1
     # with 5 steps left the best is exactly 6 (and 5 if the last step leaves).
-    assert _lazy._bounds(1.0, 5, 1.0, 0.0) == (6.0, 5.0)
+    assert _kernel._nonterm_term_bounds(1.0, 5, 1.0, 0.0) == (6.0, 5.0)
     # Every return the rewards allow stays within it: the bound is an upper bound.
     rng = np.random.default_rng(0)
     for _ in range(200):
@@ -27,7 +30,7 @@ def test_integer_rewards_have_an_exact_bound() -> None:
         total = 3.0
         for reward in rewards:
             total += reward
-        assert total <= _lazy._bounds(3.0, 7, 1.0, 0.0)[0]
+        assert total <= _kernel._nonterm_term_bounds(3.0, 7, 1.0, 0.0)[0]
 
 
 @pytest.mark.parametrize("horizon", [3, 10, 40])
@@ -40,9 +43,9 @@ def test_ties_at_the_best_possible_result_go_to_the_first_tree(horizon: int, sta
         initial_states=states, horizon=horizon,
     )  # fmt: skip
     naive = search_naive(env, config)
-    for rules in (_lazy.BOUNDS, _lazy.ALL_RULES):
-        with _lazy.lazy_rules(rules):
-            check_same_result(search_pruned(env, config, strategy="lazy"), naive)
+    for rules in (_rules.RETURN_BOUNDS, _rules.ALL_RULES):
+        lazy = search_pruned(env, dataclasses.replace(config, rules=rules), strategy="lazy")
+        check_same_result(lazy, naive)
 
 
 def test_a_tie_cut_saves_the_rollouts() -> None:
@@ -51,8 +54,9 @@ def test_a_tie_cut_saves_the_rollouts() -> None:
         "broccoli/cpc", depth=2, actions="uniform:5", grid="count:3",
         initial_states="list:0,0,0,0", horizon=2000,
     )  # fmt: skip
-    with _lazy.lazy_rules(_lazy.BOUNDS):
-        bounds_only = search_pruned(env, config, strategy="lazy")
+    bounds_only = search_pruned(
+        env, dataclasses.replace(config, rules=_rules.RETURN_BOUNDS), strategy="lazy"
+    )
     with_ties = search_pruned(env, config, strategy="lazy")
     assert with_ties.tree == bounds_only.tree
     assert with_ties.stats.env_steps < 2100 < bounds_only.stats.env_steps

@@ -47,10 +47,11 @@ and, among equal results, whose representative key is least: the first best
 tree in canonical order, the naive search's. The order the leaves are met in
 does not matter.
 
-Return bounds (``BOUNDS``). Mid-rollout, with the worst-case aggregation and
-finite declared reward bounds ``(R, T)``, the kernel's closed-form bounds
-(:func:`romanesco.search._kernel._nonterm_term_bounds`) bound the rollout's
-return, so the tree's score (the least return) by the least of them and
+Return bounds (``BOUNDS``, the config's ``return-bounds``). Mid-rollout,
+with the worst-case aggregation and finite declared reward bounds
+``(R, T)``, the kernel's closed-form bounds
+(:func:`romanesco.search._kernel._nonterm_term_bounds`, exact for integer
+rewards) bound the rollout's return, so the tree's score (the least return) by the least of them and
 the returns already made: a pair of outcomes ``(goal still possible,
 terminating bound)`` and ``(False, non-terminating bound)``, valid for every
 completion, as they share the rollout. After a rollout that is not the last
@@ -58,17 +59,17 @@ its return and goal flag bound every completion too (worst case: the score;
 mean: the goal only). A branch is cut when the incumbent is strictly better
 than each outcome it can reach: no completion can be the answer.
 
-Ties (``TIES``). An outcome that can at best tie the incumbent cannot win
-either when every completion comes after the incumbent in canonical order:
-the representative's key is the least of the completions', so if it is
+Ties (``TIES``, the config's ``later-ties``). An outcome that can at best
+tie the incumbent cannot win either when every completion comes after the
+incumbent in canonical order: the representative's key is the least of the completions', so if it is
 greater than the incumbent's, the branch is cut when every outcome it can
 reach is strictly worse or a tie. If it equals the incumbent's, the
 incumbent is a completion of the branch (the branches' sets of completions
 are disjoint, and each holds its representative) and is already held,
 while every other completion comes after it: the branch is cut the same
 way. In particular once the incumbent reaches the best possible result
-(exactly: :func:`_bounds`), everything after it in canonical order is cut
-at its first step, without a rollout.
+(exactly, for integer rewards), everything after it in canonical order is
+cut at its first step, without a rollout.
 
 Seeding. :func:`search` may start from an incumbent: a tree of the space
 with its exact result (the optimum of one level less, found by this search),
@@ -88,8 +89,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -99,7 +99,7 @@ from numba.extending import register_jitable
 
 from romanesco.envs import Environment, KernelEnvironment
 from romanesco.errors import SpecError
-from romanesco.search import _kernel
+from romanesco.search import _kernel, _rules
 from romanesco.search._ctrl_c import raise_if_pressed
 from romanesco.search._result import SearchConfig
 from romanesco.search._space import SearchSpace, Shape
@@ -114,7 +114,7 @@ __all__ = [
     "LazyOutcome",
     "LazyProblem",
     "heap_mask",
-    "lazy_rules",
+    "lazy_bits",
     "search",
     "search_lazy",
     "search_lazy_compiled",
@@ -126,8 +126,6 @@ KIND, FEAT, LO, HI, ACT = 0, 1, 2, 3, 4
 # rules bits.
 BOUNDS, TIES = 1, 2
 ALL_RULES = BOUNDS | TIES
-#: The rules :func:`search` applies (:func:`lazy_rules` changes it for checks).
-RULES = ALL_RULES
 # Split positions are bits of an int64 mask: depth <= 5 (63 positions).
 MAX_LAZY_DEPTH = 5
 # ctl[] slots: the kernel's state between calls.
@@ -138,7 +136,8 @@ START, STEP, BACKTRACK, FINISHED = 0, 1, 2, 3
 # fl[] slots
 F_RET, F_TOTAL, F_WORST = 0, 1, 2
 # frame_int[] slots
-FR_NODE, FR_NEXT, FR_ALTS, FR_I, FR_STEPS, FR_ALL_GOAL, FR_SPLITS = range(7)
+FR_NEXT, FR_ALTS, FR_I, FR_STEPS, FR_ALL_GOAL, FR_SPLITS = range(6)
+N_FRAME_INT = 6
 # incumbent[] slots, as the block kernel's
 HAVE_BEST, BEST_GOAL, BEST_SCORE = _kernel.HAVE_BEST, _kernel.BEST_GOAL, _kernel.BEST_SCORE
 # stats[] slots: leaves (trees decided), rollouts, steps, leaves cut
@@ -220,34 +219,6 @@ def _cannot_win(b_goal: bool, b_score: float, later: bool, goal: bool, score: fl
     if _kernel.better(b_goal, b_score, goal, score):
         return True
     return later and not _kernel.better(goal, score, b_goal, b_score)
-
-
-# Integers up to this size are floats, and so are their sums.
-_EXACT = 2.0**53
-
-
-@register_jitable
-def _bounds(ret: float, left: int, r_step: float, r_term: float) -> tuple[float, float]:
-    """Bounds on the final return with ``left >= 1`` steps to go: (not terminating, terminating).
-
-    The block kernel's (:func:`romanesco.search._kernel._nonterm_term_bounds`),
-    made exact when ``ret``, ``R`` and ``T`` are integers and
-    ``|ret| + left R + |T| < 2^53`` (cart-pole's rewards): every partial sum
-    is then an integer below ``2^53``, so each rounded addition is exact, and
-    the largest return the rewards allow is ``ret + left R`` (``+ T`` for a
-    last terminating step). Float addition is monotone in each argument, so
-    no rollout ends above it; being exact, it lets a tree that can at best
-    reach the best result tie it rather than seem to beat it.
-    """
-    if (
-        r_step > 0.0
-        and r_step == math.floor(r_step)
-        and ret == math.floor(ret)
-        and r_term == math.floor(r_term)
-        and abs(ret) + left * r_step + abs(r_term) < _EXACT
-    ):
-        return ret + left * r_step, ret + (left - 1) * r_step + r_term
-    return _kernel._nonterm_term_bounds(ret, left, r_step, r_term)
 
 
 @register_jitable
@@ -426,7 +397,7 @@ def search_lazy(
         checking = mid_checks and have
         ub_term = ub_nonterm = np.inf
         if checking:
-            ub_nonterm, ub_term = _bounds(ret, horizon - steps, r_step, r_term)
+            ub_nonterm, ub_term = _kernel._nonterm_term_bounds(ret, horizon - steps, r_step, r_term)
             ub_term = _least(fl[F_WORST], ub_term)
             ub_nonterm = _least(fl[F_WORST], ub_nonterm)
             goal_possible = all_goal and goal_env
@@ -460,7 +431,7 @@ def search_lazy(
                 if d < depth and ctl[C_SPLITS] < max_splits:
                     n_alts += n_usable
                 alt = _choose(ctl, frame_tree, frame_int, frame_fl, frame_state, tree, fl, state,
-                              p, n_alts)  # fmt: skip
+                              n_alts)  # fmt: skip
                 if alt < n_actions:
                     tree[KIND, p] = LEAF
                     tree[ACT, p] = alt
@@ -483,7 +454,7 @@ def search_lazy(
                 p = 2 * p + 2
             else:
                 alt = _choose(ctl, frame_tree, frame_int, frame_fl, frame_state, tree, fl, state,
-                              p, 2)  # fmt: skip
+                              2)  # fmt: skip
                 dirty = True
                 if alt == 0:
                     tree[HI, p] = c
@@ -525,14 +496,14 @@ def _choose(
     tree: np.ndarray,
     fl: np.ndarray,
     state: np.ndarray,
-    node: int,
     n_alts: int,
 ) -> int:
-    """The choice to take at ``node``: the one a backtrack forced, or the first (saving a frame).
+    """The choice to take at the node the walk is at, out of ``n_alts``.
 
-    A frame saves the partial tree and the rollout as they are before the
-    step's walk met ``node``; backtracking restores it and walks again,
-    meeting ``node`` first, and takes its next choice.
+    The one a backtrack forced, or the first (saving a frame). A frame saves
+    the partial tree and the rollout as they are before the step's walk met
+    the node; backtracking restores it and walks again, meeting the node
+    first, and takes its next choice.
     """
     forced = ctl[C_FORCED]
     if forced >= 0:
@@ -543,7 +514,6 @@ def _choose(
         for r in range(5):
             for p in range(tree.shape[1]):
                 frame_tree[f, r, p] = tree[r, p]
-        frame_int[f, FR_NODE] = node
         frame_int[f, FR_NEXT] = 1
         frame_int[f, FR_ALTS] = n_alts
         frame_int[f, FR_I] = ctl[C_I]
@@ -562,20 +532,20 @@ def _choose(
 search_lazy_compiled = njit(search_lazy)
 
 
-@contextmanager
-def lazy_rules(rules: int) -> Iterator[None]:
-    """Within the block, lazy searches apply only ``rules`` (for checks of single rules).
+def lazy_bits(rules: int) -> int:
+    """The lazy kernel's rules for a config's ``rules`` (:mod:`romanesco.search._rules`).
 
-    ``TIES`` refines ``BOUNDS`` (a tie is judged on the same bounds), so it
-    acts only with it. Not thread-safe: it sets the module-level :data:`RULES`.
+    ``BOUNDS`` is the return-bound rule, ``TIES`` the later-ties rule (which
+    here also covers the best possible result: everything after a tree that
+    reaches it is cut at its first step). ``TIES`` refines ``BOUNDS`` (a tie
+    is judged on the same bounds), so it acts only with it.
+
+    >>> from romanesco.search import _rules
+    >>> lazy_bits(_rules.ALL_RULES) == ALL_RULES, lazy_bits(_rules.RETURN_BOUNDS) == BOUNDS
+    (True, True)
     """
-    global RULES
-    saved = RULES
-    RULES = rules
-    try:
-        yield
-    finally:
-        RULES = saved
+    bits = BOUNDS if rules & _rules.RETURN_BOUNDS else 0
+    return bits | (TIES if rules & _rules.LATER_TIES else 0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -658,7 +628,7 @@ class LazyProblem:
             np.empty(n_state),
             tree,
             np.zeros((frames, 5, self.n_positions), dtype=np.int64),
-            np.zeros((frames, 7), dtype=np.int64),
+            np.zeros((frames, N_FRAME_INT), dtype=np.int64),
             np.zeros((frames, 3)),
             np.zeros((frames, n_state)),
         )
@@ -734,19 +704,19 @@ def search(
     config: SearchConfig,
     *,
     progress: ProgressCallback | None = None,
-    rules: int | None = None,
     seed: bool = True,
     recorded: np.ndarray | None = None,
 ) -> LazyOutcome:
     """The lazy search of ``config``'s space, seeded with the optimum of one level less.
 
-    ``rules`` defaults to :data:`RULES`. With ``seed`` (and depth >= 2) the
-    best tree of depth ``depth - 1`` (and at most ``max_nodes`` splits),
-    found by this search first, is the starting incumbent. ``recorded``, if
+    It applies those of ``config.rules`` it has (:func:`lazy_bits`). With
+    ``seed`` (and depth >= 2) the best tree of depth ``depth - 1`` (and at
+    most ``max_nodes`` splits), found by this search first, is the starting
+    incumbent. ``recorded``, if
     given, receives the outcomes of the leaves rolled out to the end (see
     :func:`search_lazy`). Ctrl-C returns what was found, ``finished`` False.
     """
-    rules = RULES if rules is None else rules
+    rules = lazy_bits(config.rules)
     problem = LazyProblem(env, config)
     start = time.perf_counter()
     incumbent = np.zeros(3)
@@ -761,7 +731,7 @@ def search(
                 depth=config.depth - 1,
                 max_nodes=min(config.max_nodes, 2 ** (config.depth - 1) - 1),
             )
-            sub = search(env, smaller, rules=rules, seed=True)
+            sub = search(env, smaller, seed=True)
             stats[:] = (sub.trees, sub.rollouts, sub.steps, sub.cut)
             if sub.key is not None:
                 sub_problem = LazyProblem(env, smaller)
