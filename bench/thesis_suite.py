@@ -80,6 +80,12 @@ CONFIGURATIONS: dict[str, tuple[Setting, str, bool, str | None]] = {
         "--env cpc -d 2 -n 3 -i 100000 -x -0.05 0.05 0.05 0.05 -p 0.1 0.1 0.05 0.1 "
         "--actions -1 -0.5 0 0.5 1",
     ),
+    # From rest the single leaf "0" survives every step: the best possible result.
+    "cpc-uniform-5-rest": (
+        CPC.replace(initial_states="list:0,0,0,0"), "uniform:5", False,
+        "--env cpc -d 2 -n 3 -i 100000 -x 0 0 0 0 -p 0.1 0.1 0.05 0.1 "
+        "--actions -1 -0.5 0 0.5 1",
+    ),
     # Issue 7's targets beyond the paper's table: penc with 9 actions (the paper's run
     # took 1.1e9 trees and 82 minutes) and depth 3 on mcc, which the paper never tried.
     "penc-uniform-9": (PENC, "uniform:9", False, None),
