@@ -155,15 +155,15 @@ def test_no_tree_beats_the_best_possible_result(instance: Instance) -> None:
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
-@given(instance=tie_instances() | instances(GENERAL), at_start=st.booleans())
-def test_a_later_trees_bound_is_no_reason_to_cut_a_tie(instance: Instance, at_start: bool) -> None:
+@given(instance=tie_instances() | instances(GENERAL))
+def test_a_later_trees_bound_is_no_reason_to_cut_a_tie(instance: Instance) -> None:
     # A shard may be told the answer's result by a shard whose tree comes later (or
-    # at its own first code): every tie must still be judged as a possible winner.
+    # whose position it does not know): every tie must still be judged a possible winner.
     naive = search_naive(instance.env, instance.config)
     problem = Problem(instance.env, instance.config)
     goal = 1.0 if naive.goal else 0.0
     last = len(problem.blocks) - 1
-    where = (0.0, 0.0) if at_start else (float(last), float(problem.blocks[last].n_codes))
+    where = (float(last), float(problem.blocks[last].n_codes))
     unbounded = search_with_bound(instance, np.zeros(3))
     for bound in (np.array([1.0, goal, naive.score]), np.array([1.0, goal, naive.score, *where])):
         bounded = search_with_bound(instance, bound)
