@@ -222,3 +222,24 @@ def test_the_sharded_search_stops_at_the_best_possible_result() -> None:
     assert str(sharded.tree.root) == "action 0.0"
     # Units after the one holding the leaf "0" are decided without a rollout.
     assert sharded.stats.env_steps < 3 * 3000
+
+
+def test_a_tie_is_exact_and_the_best_possible_result_is_exact() -> None:
+    # Cart-pole from rest over 500 steps: the best possible result is surviving them all.
+    env, config = resolve_config(
+        "broccoli/cpc", depth=1, actions="uniform:3", grid="count:1",
+        initial_states="list:0,0,0,0", horizon=500,
+    )  # fmt: skip
+    best = Problem(env, config).inputs.best_possible
+    top = search_naive(env, config).score
+    assert best.tolist() == [1.0, 0.0, top]
+    earlier = np.array([1.0, 0.0, top, 1.0])
+    assert _kernel.reaches_best(earlier, best)
+    assert not _kernel.reaches_best(np.array([1.0, 0.0, top - 1.0, 1.0]), best)
+    assert not _kernel.reaches_best(np.array([1.0, 0.0, top, 0.0]), best)
+    # A tie is the same result exactly, and only a bound that comes first cuts it.
+    assert _kernel._ties_earlier(earlier, False, top)
+    assert not _kernel._ties_earlier(earlier, False, top + 1.0)
+    assert not _kernel._ties_earlier(earlier, False, top - 1.0)
+    assert not _kernel._ties_earlier(earlier, True, top)
+    assert not _kernel._ties_earlier(np.array([1.0, 0.0, top, 0.0]), False, top)
