@@ -51,7 +51,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 import romanesco
 from romanesco._atomic import write_text_atomic
 from romanesco.distil import distil
-from romanesco.envs import GYMNASIUM_IDS, make
+from romanesco.envs import gymnasium_id_of, make
 from romanesco.experiments._machine import machine
 from romanesco.policy import TreePolicy
 from romanesco.search import ActionSet, PredicateGrid, Result
@@ -73,7 +73,7 @@ def load() -> float:
 
 def evaluate(model: Any, env_id: str, episodes: int) -> dict[str, Any]:
     """``evaluate_policy`` over ``episodes`` envs seeded FIRST_SEED.., one episode each."""
-    gym_id = GYMNASIUM_IDS.get(env_id, env_id)
+    gym_id = gymnasium_id_of(env_id)
     venv = make_vec_env(gym_id, n_envs=episodes, seed=FIRST_SEED)
     started = time.perf_counter()
     returns, lengths = evaluate_policy(

@@ -65,14 +65,14 @@ from typing import Any
 
 import numpy as np
 
-from romanesco.envs import Environment, make
+from romanesco.envs import ENVIRONMENTS, Environment, StepResult, make, roll_out
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.tree import Leaf, Node, Split, TreeDocument
 
 from ._interval_affine import Affine, join, renormalise
 from .property import Formula
 from .reach_exhaust import below32, codes32, float_count, lattice, lattice_size, values32
-from .reach_models import MODELS, Bounds, ReachModel, State
+from .reach_models import Bounds, ReachModel, State, reach_model
 from .reach_safe import parse_safe, safe_holds, safe_over
 
 __all__ = [
@@ -84,14 +84,11 @@ __all__ = [
     "check_start_box",
     "reach_names",
     "start_box_warnings",
-    "state_ranges",
 ]
 
 #: The format tag of ``reach.json``.
 REACH_FORMAT = "romanesco.reach/1"
 VERDICTS = ("proved", "refuted", "unknown")
-# Faithful environments whose counterexamples gymnasium itself replays.
-_GYMNASIUM_REPLAY = ("MountainCarContinuous-v0", "Pendulum-v1", "CartPoleContinuous-v1")
 _MAX_SETS = 32  # forks alive at once before the proof gives up on a box
 _SYMBOLS = 24  # error symbols kept per set beyond the initial box's own
 _TOO_WIDE = 0.25  # a set wider than this share of a variable's scale is hopeless
@@ -330,7 +327,8 @@ def check_reach(
     document : TreeDocument
         The tree; its features must be the environment's.
     env : str
-        An environment ID of :data:`~romanesco.verify.reach_models.MODELS`.
+        The ID of a built-in environment that declares a reach model
+        (:func:`~romanesco.verify.reach_models.reach_model`).
     lo, hi : sequence of float
         The initial box over the environment's state variables; ``lo == hi``
         fixes a variable.
@@ -495,8 +493,9 @@ def _problem(
     budget: float,
     min_return: float | None,
 ) -> _Problem:
-    if env_id not in MODELS:
-        raise SpecError(f"--env: verify reach supports {', '.join(MODELS)}, got {env_id!r}")
+    if env_id not in ENVIRONMENTS or ENVIRONMENTS[env_id].reach_model is None:
+        known = ", ".join(k for k, cls in ENVIRONMENTS.items() if cls.reach_model is not None)
+        raise SpecError(f"--env: verify reach supports {known}, got {env_id!r}")
     env = make(env_id)
     spec = env.spec
     names = spec.state_variables
@@ -535,7 +534,7 @@ def _problem(
         raise SpecError(f"--min-return must be a finite number, got {min_return!r}")
     return _Problem(
         env=env,
-        model=MODELS[env_id],
+        model=reach_model(env),
         root=document.root,
         document=document,
         lo=lows,
@@ -551,11 +550,12 @@ def _problem(
 def check_start_box(env: Environment, lo: Sequence[float], hi: Sequence[float]) -> None:
     """Refuse an initial box outside the range the environment keeps its state in.
 
-    MountainCar clips the position to ``[min_position, max_position]`` and
-    the speed to ``max_speed``; a start state beyond them is not one the
-    environment can be in. The other environments accept any finite state.
+    The environment's ``state_bounds`` (MountainCar clips the position to
+    ``[min_position, max_position]`` and the speed to ``max_speed``): a start
+    state beyond them is not one the environment can be in. Unbounded
+    variables accept any finite value.
     """
-    ranges = state_ranges(env)
+    ranges = env.state_bounds
     for name, a, b, limits in zip(env.spec.state_variables, lo, hi, ranges, strict=False):
         if limits is None:
             continue
@@ -565,17 +565,6 @@ def check_start_box(env: Environment, lo: Sequence[float], hi: Sequence[float]) 
                 f"--box: {name} must lie in [{low!r}, {high!r}] for {env.spec.id} "
                 f"(its state range), got {a!r}:{b!r}"
             )
-
-
-def state_ranges(env: Environment) -> list[tuple[float, float] | None]:
-    """The range each state variable is kept in (None where any finite value is allowed)."""
-    params = env.params if hasattr(env, "params") else None
-    if env.spec.id in ("MountainCarContinuous-v0", "broccoli/mcc") and params is not None:
-        return [
-            (params.min_position, params.max_position),
-            (-params.max_speed, params.max_speed),
-        ]
-    return [None] * len(env.spec.state_variables)
 
 
 def _splittable(lo: tuple[float, ...], hi: tuple[float, ...], dims: list[int]) -> bool:
@@ -990,20 +979,32 @@ def _failures(
         check(np.arange(n), done, first)
     if problem.fails_on_termination:
         done = np.array([w is not None for w in why], dtype=np.bool_)
-    for step in range(first + 1, problem.horizon + 1):
-        active = np.flatnonzero(~done)
-        if active.size == 0:
-            break
-        if time.monotonic() > deadline:
-            return None
-        actions = problem.root.act_batch(env.observe(states[active]))
-        stepped = env.step(states[active], actions)
-        states[active] = stepped.states
-        ret[active] += stepped.rewards
-        check(active, stepped.terminated, step)
-        done[active] = stepped.terminated
+    late = False
+
+    def after_step(
+        step: int,
+        rows: np.ndarray,
+        observations: np.ndarray,
+        actions: np.ndarray,
+        stepped: StepResult,
+    ) -> bool:
+        nonlocal late
+        check(rows, stepped.terminated, first + step)
         if problem.formula is not None:
-            done |= np.array([w is not None for w in why], dtype=np.bool_)
+            done[:] |= np.array([w is not None for w in why], dtype=np.bool_)
+        # As before each step: an unfinished rollout past the deadline is given up.
+        late = step < problem.horizon - first and bool(np.any(~done))
+        late = late and time.monotonic() > deadline
+        return late
+
+    def decide(rows: np.ndarray, observations: np.ndarray) -> np.ndarray:
+        return problem.root.act_batch(observations)
+
+    if np.any(~done) and problem.horizon > first and time.monotonic() > deadline:
+        return None
+    roll_out(env, decide, states, ret, done, problem.horizon - first, after_step=after_step)
+    if late:
+        return None
     for row in range(n):
         if why[row] is None and not done[row]:
             if problem.goal:
@@ -1053,7 +1054,7 @@ def _confirm(problem: _Problem, point: tuple[float, ...]) -> str:
             f"internal error: the counterexample {point!r} satisfies the property when replayed"
         )
     implementations = ["ir"]
-    if problem.env.spec.id in _GYMNASIUM_REPLAY:
+    if getattr(problem.env, "gymnasium_replay", None) is not None:
         implementations.append("gymnasium")
     for result in replay_trace(trace, implementations):
         if result.status not in ("ok", "not applicable"):
@@ -1088,7 +1089,7 @@ def start_box_warnings(env: Environment, lo: Sequence[float], hi: Sequence[float
     spec = env.spec
     warnings = []
     same = len(spec.features) == len(spec.state_variables)
-    ranges = zip(spec.state_variables, lo, hi, state_ranges(env), strict=False)
+    ranges = zip(spec.state_variables, lo, hi, env.state_bounds, strict=False)
     for i, (name, a, b, limits) in enumerate(ranges):
         # The feature observing the variable: of its name, or at its place (cart-pole).
         feature = spec.features.index(name) if name in spec.features else i if same else None

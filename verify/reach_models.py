@@ -16,29 +16,38 @@ states and actions per environment, clipping, walls and wrapping included.
 The reward of a step is enclosed as well (:attr:`ReachModel.reward`), for
 the return properties.
 
-``MODELS`` maps an environment ID to its :class:`ReachModel`.
+An environment declares its model by name (``reach_model = "module:function"``
+on its class); :func:`reach_model` builds it from the environment, whose
+params give every constant.
 
 Examples
 --------
+>>> from romanesco.envs import make
 >>> from romanesco.verify._interval_affine import Affine
->>> model = MODELS["broccoli/mcc"]
+>>> env = make("broccoli/mcc")
+>>> model = reach_model(env)
 >>> state = [Affine.constant(-0.5), Affine.constant(0.0)]
 >>> after, done = model.step(state, 1.0)
->>> after[0].bounds()[0] <= -0.5 + 0.001 - 0.0025 * math.cos(-1.5) <= after[0].bounds()[1]
+>>> exact = env.step(env.initial_states("list:-0.5,0"), np.array([1.0])).states[0, 0]
+>>> bool(after[0].bounds()[0] <= exact <= after[0].bounds()[1])
 True
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
-from romanesco.envs._kernel import BROCCOLI_TOLERANCE, pow32, pow64
-from romanesco.envs.broccoli import BroccoliCartPole, BroccoliMountainCar, BroccoliPendulum
-from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
-from romanesco.envs.mountain_car import MountainCarContinuous
-from romanesco.envs.pendulum import Pendulum, angle_normalize
+from romanesco.envs import ENVIRONMENTS, Environment, KernelEnvironment
+from romanesco.envs.broccoli import BroccoliMountainCarParams, BroccoliPendulumParams
+from romanesco.envs.cartpole import CartPoleParams
+from romanesco.envs.kernel import BROCCOLI_TOLERANCE, pow32, pow64
+from romanesco.envs.mountain_car import MountainCarParams
+from romanesco.envs.pendulum import PendulumParams, angle_normalize
+from romanesco.errors import SpecError
 
 from ._interval import cos_bounds, f32, f32_bounds, sin_bounds
 from ._interval_affine import (
@@ -58,7 +67,23 @@ from ._interval_affine import (
     sub_const,
 )
 
-__all__ = ["MODELS", "Bounds", "ReachModel", "State", "Tri", "at_least", "below", "both", "either"]
+__all__ = [
+    "Bounds",
+    "ReachModel",
+    "State",
+    "Tri",
+    "at_least",
+    "below",
+    "both",
+    "broccoli_cartpole",
+    "broccoli_mountain_car",
+    "broccoli_pendulum",
+    "cartpole_continuous",
+    "either",
+    "mountain_car_continuous",
+    "pendulum",
+    "reach_model",
+]
 
 State = list[Affine]
 #: ``(lo, hi)`` of one value over a set.
@@ -165,11 +190,8 @@ def _rounded(state: State) -> list[Bounds]:
 
 # --- MountainCarContinuous-v0 -------------------------------------------------
 
-_MC = MountainCarContinuous.params
 
-
-def _mc_step(state: State, action: float) -> tuple[State, Tri]:
-    p = _MC
+def _mc_step(p: MountainCarParams, state: State, action: float) -> tuple[State, Tri]:
     position, velocity, flag = state
     stored32 = flag.center != 0.0
     a = f32(action)
@@ -212,9 +234,10 @@ def _mc_observe(state: State) -> list[Bounds]:
     return [f32_bounds(*state[0].bounds()), f32_bounds(*state[1].bounds())]
 
 
-def _mc_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+def _mc_reward(
+    p: MountainCarParams, state: State, action: float, after: State
+) -> tuple[Bounds, Bounds]:
     # The kernel's own expression: it depends on the action and the goal flag only.
-    p = _MC
     cost = pow64(f32(action), p.pow_two) * p.action_cost
     moving, reached = 0.0 - cost, p.goal_reward - cost
     return (moving, moving), (reached, reached)
@@ -222,11 +245,8 @@ def _mc_reward(state: State, action: float, after: State) -> tuple[Bounds, Bound
 
 # --- broccoli/mcc -------------------------------------------------------------
 
-_BMC = BroccoliMountainCar.params
 
-
-def _bmc_step(state: State, action: float) -> tuple[State, Tri]:
-    p = _BMC
+def _bmc_step(p: BroccoliMountainCarParams, state: State, action: float) -> tuple[State, Tri]:
     x, v = state
     v = sub(add_const(v, p.power * action), mul_const(cos(mul_const(x, 3.0)), p.gravity))
     v = clip(v, -p.max_speed, p.max_speed)
@@ -239,12 +259,13 @@ def _bmc_step(state: State, action: float) -> tuple[State, Tri]:
     return [x, v], at_least(x, p.goal_position)
 
 
-def _bmc_start(state: State) -> Tri:
-    return at_least(state[0], _BMC.goal_position)
+def _bmc_start(p: BroccoliMountainCarParams, state: State) -> Tri:
+    return at_least(state[0], p.goal_position)
 
 
-def _bmc_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
-    p = _BMC
+def _bmc_reward(
+    p: BroccoliMountainCarParams, state: State, action: float, after: State
+) -> tuple[Bounds, Bounds]:
     moving = -p.action_cost * (action * action)
     reached = moving + p.goal_reward
     return (moving, moving), (reached, reached)
@@ -252,11 +273,8 @@ def _bmc_reward(state: State, action: float, after: State) -> tuple[Bounds, Boun
 
 # --- Pendulum-v1 --------------------------------------------------------------
 
-_PEN = Pendulum.params
 
-
-def _pen_step(state: State, action: float) -> tuple[State, Tri]:
-    p = _PEN
+def _pen_step(p: PendulumParams, state: State, action: float) -> tuple[State, Tri]:
     th, thdot = state
     u = min(max(f32(action), -p.max_torque), p.max_torque)
     gravity = 3 * p.g / (2 * p.l)
@@ -273,11 +291,12 @@ def _square_bounds(lo: float, hi: float, square: Callable[[float], float]) -> Bo
     return square(least), square(max(abs(lo), abs(hi)))
 
 
-def _pen_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+def _pen_reward(
+    p: PendulumParams, state: State, action: float, after: State
+) -> tuple[Bounds, Bounds]:
     # costs = n^2 + c thdot^2 + torque, each step rounded and monotone in its
     # operands: the kernel's own expression on the least and the greatest
     # operands bounds its value on every state of the set.
-    p = _PEN
     lo, hi = state[0].bounds()
     if -math.pi <= lo and hi < math.pi:
         # No wrap: angle_normalize is fl(fl(th + pi) - pi), monotone in th.
@@ -303,8 +322,6 @@ def _pen_observe(state: State) -> list[Bounds]:
 
 
 # --- broccoli/penc ------------------------------------------------------------
-
-_BPEN = BroccoliPendulum.params
 
 
 def _within(x: Affine, low: float, high: float) -> Tri:
@@ -345,33 +362,32 @@ def _fmod(x: Affine, divisor: float) -> Affine:
     raise OverflowError("an angle left the range the model wraps (|x| < 4 pi)")
 
 
-def _bpen_at_goal(theta: Affine, w: Affine) -> Tri:
-    p = _BPEN
+def _bpen_at_goal(p: BroccoliPendulumParams, theta: Affine, w: Affine) -> Tri:
     return both(
         _within(theta, -p.goal_angle, p.goal_angle), _within(w, -p.goal_speed, p.goal_speed)
     )
 
 
-def _bpen_step(state: State, action: float) -> tuple[State, Tri]:
-    p = _BPEN
+def _bpen_step(p: BroccoliPendulumParams, state: State, action: float) -> tuple[State, Tri]:
     theta, w = state
     push = add_const(mul_const(sin(theta), p.gravity_term), p.torque_term * action)
     w_next = add(w, mul_const(push, p.dt))
     w = clip(w_next, -p.max_speed, p.max_speed)
     theta_next = add(theta, mul_const(w_next, p.dt))
     theta_next = add_const(_fmod(add_const(theta_next, math.pi), 2.0 * math.pi), -math.pi)
-    return [theta_next, w], _bpen_at_goal(theta_next, w)
+    return [theta_next, w], _bpen_at_goal(p, theta_next, w)
 
 
-def _bpen_start(state: State) -> Tri:
-    return _bpen_at_goal(state[0], state[1])
+def _bpen_start(p: BroccoliPendulumParams, state: State) -> Tri:
+    return _bpen_at_goal(p, state[0], state[1])
 
 
-def _bpen_reward(state: State, action: float, after: State) -> tuple[Bounds, Bounds]:
+def _bpen_reward(
+    p: BroccoliPendulumParams, state: State, action: float, after: State
+) -> tuple[Bounds, Bounds]:
     # cost = theta'^2 + c (theta' - theta)^2 + k u: monotone in the squares'
     # operands, so the kernel's expression at their extremes bounds it. The
     # change's form keeps the correlation of theta' and theta (same symbols).
-    p = _BPEN
     theta = after[0].bounds()
     change = sub(after[0], state[0]).bounds()
     t_lo, t_hi = _square_bounds(*theta, lambda x: x * x)
@@ -383,9 +399,6 @@ def _bpen_reward(state: State, action: float, after: State) -> tuple[Bounds, Bou
 
 
 # --- cart-pole ----------------------------------------------------------------
-
-_CP = CartPoleContinuous.params
-_BCP = BroccoliCartPole.params
 
 
 def _cartpole_dynamics(state: State, force: float, p: CartPoleParams) -> State:
@@ -417,8 +430,7 @@ def _cpc_reward(state: State, action: float, after: State) -> tuple[Bounds, Boun
     return (1.0, 1.0), (0.0, 0.0)
 
 
-def _cp_step(state: State, action: float) -> tuple[State, Tri]:
-    p = _CP
+def _cp_step(p: CartPoleParams, state: State, action: float) -> tuple[State, Tri]:
     force = p.force_mag * min(max(f32(action), -1.0), 1.0)
     out = _cartpole_dynamics(state, force, p)
     limit = p.theta_threshold_radians
@@ -429,8 +441,7 @@ def _cp_step(state: State, action: float) -> tuple[State, Tri]:
     return out, outside
 
 
-def _cpc_inside(state: State) -> Tri:
-    p = _BCP
+def _cpc_inside(p: CartPoleParams, state: State) -> Tri:
     limit = p.theta_threshold_radians
     return both(_within(state[0], -p.x_threshold, p.x_threshold), _within(state[2], -limit, limit))
 
@@ -439,42 +450,96 @@ def _not(value: Tri) -> Tri:
     return None if value is None else not value
 
 
-def _cpc_step(state: State, action: float) -> tuple[State, Tri]:
-    out = _cartpole_dynamics(state, _BCP.force_mag * action, _BCP)
-    return out, _not(_cpc_inside(out))
+def _cpc_step(p: CartPoleParams, state: State, action: float) -> tuple[State, Tri]:
+    out = _cartpole_dynamics(state, p.force_mag * action, p)
+    return out, _not(_cpc_inside(p, out))
 
 
-def _cpc_start(state: State) -> Tri:
-    return _not(_cpc_inside(state))
+def _cpc_start(p: CartPoleParams, state: State) -> Tri:
+    return _not(_cpc_inside(p, state))
 
 
 # How wide a set may grow before it is hopeless: the ranges the dynamics live in.
-_MC_SCALES = (*(hi - lo for lo, hi in MountainCarContinuous.spec.ranges), 1.0)
-_BMC_SCALES = tuple(hi - lo for lo, hi in BroccoliMountainCar.spec.ranges)
-_CARTPOLE_SCALES = (_CP.x_threshold, 1.0, _CP.theta_threshold_radians, 1.0)
+def _widths(env: KernelEnvironment) -> tuple[float, ...]:
+    return tuple(hi - lo for lo, hi in env.spec.ranges)
 
-MODELS: dict[str, ReachModel] = {
-    "MountainCarContinuous-v0": ReachModel(
-        _mc_step, _mc_observe, _never, _MC_SCALES, _mc_reward, (0.0, 0.0), True, 1
-    ),
-    "broccoli/mcc": ReachModel(
-        _bmc_step, _identity, _bmc_start, _BMC_SCALES, _bmc_reward, (0.0, _BMC.goal_reward)
-    ),
-    "Pendulum-v1": ReachModel(
-        _pen_step, _pen_observe, _never, (2 * math.pi, 2 * _PEN.max_speed), _pen_reward, (0.0, 0.0)
-    ),
-    "broccoli/penc": ReachModel(
-        _bpen_step,
-        _identity,
-        _bpen_start,
-        (2 * math.pi, 2 * _BPEN.max_speed),
-        _bpen_reward,
-        (_BPEN.initial_return, _BPEN.initial_return),
-    ),
-    "CartPoleContinuous-v1": ReachModel(
-        _cp_step, _rounded, _never, _CARTPOLE_SCALES, _cp_reward, (0.0, 0.0)
-    ),
-    "broccoli/cpc": ReachModel(
-        _cpc_step, _identity, _cpc_start, _CARTPOLE_SCALES, _cpc_reward, (1.0, 0.0)
-    ),
-}
+
+def mountain_car_continuous(env: KernelEnvironment) -> ReachModel:
+    """The model of ``MountainCarContinuous-v0`` (its float32 storage included)."""
+    p = env.params
+    return ReachModel(
+        partial(_mc_step, p), _mc_observe, _never, (*_widths(env), 1.0), partial(_mc_reward, p),
+        (0.0, 0.0), float32_after_step=True, runs=1,
+    )  # fmt: skip
+
+
+def broccoli_mountain_car(env: KernelEnvironment) -> ReachModel:
+    """The model of ``broccoli/mcc``."""
+    p = env.params
+    return ReachModel(
+        partial(_bmc_step, p), _identity, partial(_bmc_start, p), _widths(env),
+        partial(_bmc_reward, p), (0.0, p.goal_reward),
+    )  # fmt: skip
+
+
+def pendulum(env: KernelEnvironment) -> ReachModel:
+    """The model of ``Pendulum-v1``."""
+    p = env.params
+    return ReachModel(
+        partial(_pen_step, p), _pen_observe, _never, (2 * math.pi, 2 * p.max_speed),
+        partial(_pen_reward, p), (0.0, 0.0),
+    )  # fmt: skip
+
+
+def broccoli_pendulum(env: KernelEnvironment) -> ReachModel:
+    """The model of ``broccoli/penc``."""
+    p = env.params
+    return ReachModel(
+        partial(_bpen_step, p), _identity, partial(_bpen_start, p),
+        (2 * math.pi, 2 * p.max_speed), partial(_bpen_reward, p),
+        (p.initial_return, p.initial_return),
+    )  # fmt: skip
+
+
+def _cartpole_scales(p: CartPoleParams) -> tuple[float, ...]:
+    return (p.x_threshold, 1.0, p.theta_threshold_radians, 1.0)
+
+
+def cartpole_continuous(env: KernelEnvironment) -> ReachModel:
+    """The model of ``CartPoleContinuous-v1``."""
+    p = env.params
+    return ReachModel(
+        partial(_cp_step, p), _rounded, _never, _cartpole_scales(p), _cp_reward, (0.0, 0.0)
+    )
+
+
+def broccoli_cartpole(env: KernelEnvironment) -> ReachModel:
+    """The model of ``broccoli/cpc``."""
+    p = env.params
+    return ReachModel(
+        partial(_cpc_step, p), _identity, partial(_cpc_start, p), _cartpole_scales(p),
+        _cpc_reward, (1.0, 0.0),
+    )  # fmt: skip
+
+
+def reach_model(env: Environment) -> ReachModel:
+    """The model of ``env`` that its class declares (``reach_model = "module:function"``).
+
+    Raises
+    ------
+    SpecError
+        When ``env`` declares none.
+
+    Examples
+    --------
+    >>> from romanesco.envs import make
+    >>> reach_model(make("broccoli/mcc")).start_returns
+    (0.0, 100.0)
+    """
+    reference = getattr(env, "reach_model", None)
+    if not isinstance(reference, str):
+        known = ", ".join(env_id for env_id, cls in ENVIRONMENTS.items() if cls.reach_model)
+        raise SpecError(f"env: verify reach supports {known}, got {env.spec.id!r}")
+    module, _, name = reference.partition(":")
+    factory: Callable[[Environment], ReachModel] = getattr(importlib.import_module(module), name)
+    return factory(env)

@@ -52,16 +52,6 @@ __all__ = ["IMPLEMENTATIONS", "Divergence", "ReplayResult", "first_divergence", 
 #: Every replay implementation, in the order they run.
 IMPLEMENTATIONS = ("ir", "python", "c", "gymnasium")
 
-# romanesco ID -> the gymnasium ID it reproduces bit for bit.
-_GYMNASIUM = {
-    "MountainCarContinuous-v0": "MountainCarContinuous-v0",
-    "Pendulum-v1": "Pendulum-v1",
-    "CartPoleContinuous-v1": "CartPole-v1",
-}
-# Whether romanesco's state already ends with the column the adapter adds (1.0 when
-# gymnasium holds the state as float32); the others get it appended, then dropped.
-_FLAGGED = {"MountainCarContinuous-v0": True, "Pendulum-v1": False, "CartPoleContinuous-v1": False}
-
 
 @dataclass(frozen=True, slots=True)
 class Divergence:
@@ -183,29 +173,36 @@ def _replay_one(trace: Trace, name: str, compiler: str | None) -> ReplayResult:
 
 def _replay_gymnasium(trace: Trace, by_ir: Callable[[np.ndarray], list[float]]) -> ReplayResult:
     config = trace.config
-    gym_id = _GYMNASIUM.get(config.env)
-    if gym_id is None:
+    ours = make(config.env)
+    replay = ours.gymnasium_replay
+    if replay is None:
         return ReplayResult(
             "gymnasium", "not applicable", f"{config.env} has no gymnasium counterpart"
         )
+    gym_id = replay.id
     act = None
-    if gym_id == "CartPole-v1":
+    values = replay.discrete_actions
+    if values is not None:
         for episode in trace.episodes:
             for step in episode.steps:
-                if step.action not in (1.0, -1.0):
+                if step.action not in values:
                     return ReplayResult(
                         "gymnasium",
                         "not applicable",
-                        f"action {step.action!r} has no CartPole-v1 counterpart (only +1, -1)",
+                        f"action {step.action!r} has no {gym_id} counterpart "
+                        f"(only {', '.join(repr(v) for v in values)})",
                     )
+        table = np.array(values, dtype=np.float64)
 
         def act(actions: np.ndarray) -> np.ndarray:
-            # CartPole-v1's action 1 pushes with +10, action 0 with -10.
-            return np.where(actions > 0.0, 1.0, 0.0)
+            # The action's place in the declared values is gymnasium's action index.
+            return np.array([float(np.flatnonzero(table == a)[0]) for a in actions])
 
     with _quiet_gymnasium():
-        env = from_gymnasium(gym_id, goal=make(config.env).spec.goal)
-        flagged = _FLAGGED[config.env]
+        env = from_gymnasium(gym_id, goal=ours.spec.goal)
+        # Whether our state already ends with the column the adapter adds (1.0 when
+        # gymnasium holds the state as float32); otherwise it is appended, then dropped.
+        flagged = ours.state_size == env.state_size
         states = np.array(config.initial_states, dtype=np.float64)
         if not flagged:
             # The adapter's last column says gymnasium holds float64 (0), as after reset.

@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 
 from romanesco._atomic import write_text_atomic
-from romanesco.envs import Environment, make
+from romanesco.envs import Environment, StepResult, make
+from romanesco.envs import roll_out as roll_out_rows
 from romanesco.errors import RomanescoError, SpecError, TraceDigestError, TraceFormatError
 from romanesco.search import Result
 from romanesco.tree import TreeDocument
@@ -262,17 +263,15 @@ def roll_out(
     returns = np.array(start_returns, dtype=np.float64)
     done = np.array(start_done, dtype=np.bool_)
     steps: list[list[Step]] = [[] for _ in range(n)]
-    for _ in range(horizon):
-        active = np.flatnonzero(~done)
-        if active.size == 0:
-            break
-        observations = env.observe(states[active])
-        actions = np.array([float(a) for a in decide(observations)], dtype=np.float64)
-        stepped = env.step(states[active], actions if act is None else act(actions))
-        states[active] = stepped.states
-        returns[active] = returns[active] + stepped.rewards
-        done[active] = stepped.terminated
-        for k, row in enumerate(active.tolist()):
+
+    def record(
+        step: int,
+        rows: np.ndarray,
+        observations: np.ndarray,
+        actions: np.ndarray,
+        stepped: StepResult,
+    ) -> None:
+        for k, row in enumerate(rows.tolist()):
             steps[row].append(
                 Step(
                     observation=tuple(float(v) for v in observations[k]),
@@ -283,6 +282,11 @@ def roll_out(
                     terminated=bool(stepped.terminated[k]),
                 )
             )
+
+    def decide_rows(rows: np.ndarray, observations: np.ndarray) -> np.ndarray:
+        return np.array([float(a) for a in decide(observations)], dtype=np.float64)
+
+    roll_out_rows(env, decide_rows, states, returns, done, horizon, act=act, after_step=record)
     return tuple(
         Episode(
             initial_state=tuple(float(v) for v in initial_states[i]),

@@ -287,10 +287,10 @@ def _gymnasium_action_space(env_id: str) -> Any:
     """The action space of ``env_id`` under gymnasium (imported here, not by the module)."""
     import gymnasium
 
-    from romanesco.envs import GYMNASIUM_IDS, register_gymnasium
+    from romanesco.envs import gymnasium_id_of, register_gymnasium
 
     register_gymnasium()
-    gym_id = GYMNASIUM_IDS.get(env_id, env_id)
+    gym_id = gymnasium_id_of(env_id)
     try:
         env = gymnasium.make(gym_id)
     except gymnasium.error.Error as error:

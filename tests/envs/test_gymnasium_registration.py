@@ -20,7 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import romanesco  # noqa: F401  (registers the gymnasium IDs)
-from romanesco.envs import GYMNASIUM_IDS, Environment, from_gymnasium, make
+from romanesco.envs import ENVIRONMENTS, Environment, from_gymnasium, gymnasium_id_of, make
 from romanesco.errors import SpecError
 
 from .strategies import (
@@ -43,10 +43,25 @@ REGISTERED = {
 }
 
 
+def _registered_by_romanesco() -> dict[str, str]:
+    return {
+        env_id: cls.gymnasium_id
+        for env_id, cls in ENVIRONMENTS.items()
+        if cls.gymnasium_id is not None
+        and gymnasium.spec(cls.gymnasium_id).entry_point == "romanesco.envs:KernelGymEnv"
+    }
+
+
 def test_registered_ids() -> None:
-    assert GYMNASIUM_IDS == REGISTERED
-    for gym_id in REGISTERED.values():
-        assert gym_id in gymnasium.registry
+    assert _registered_by_romanesco() == REGISTERED
+    for env_id, gym_id in REGISTERED.items():
+        assert gymnasium_id_of(env_id) == gym_id
+
+
+def test_every_declared_gymnasium_id_is_known_to_gymnasium() -> None:
+    for cls in ENVIRONMENTS.values():
+        if cls.gymnasium_id is not None:
+            assert cls.gymnasium_id in gymnasium.registry
 
 
 def test_import_romanesco_registers_them_in_a_fresh_interpreter() -> None:

@@ -9,7 +9,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from numba import njit
 
-from romanesco.envs._kernel import fmod
+from romanesco.envs.kernel import fmod
 
 compiled_fmod = njit(fmod)
 TWO_PI = 2.0 * math.pi

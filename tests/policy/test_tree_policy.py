@@ -21,7 +21,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 import romanesco
 from romanesco import policy as policy_module
 from romanesco.cli import main
-from romanesco.envs import GYMNASIUM_IDS, make
+from romanesco.envs import gymnasium_id_of, make
 from romanesco.errors import SpecError, TreeFormatError
 from romanesco.policy import TreePolicy
 from romanesco.tree import Leaf, Split, TreeDocument, write_tree
@@ -180,7 +180,7 @@ def _reset_states(env_id: str, seed: int, episodes: int) -> np.ndarray:
     The first reset is seeded, later ones continue the env's generator, as DummyVecEnv does.
     """
     env = make(env_id)
-    gym_env = gymnasium.make(GYMNASIUM_IDS.get(env_id, env_id))
+    gym_env = gymnasium.make(gymnasium_id_of(env_id))
     try:
         rows = []
         for episode in range(episodes):
@@ -241,7 +241,7 @@ def test_each_faithful_env_in_gymnasium_equals_our_rollouts(env_id: str, tree: S
     """One seeded episode per env of a VecEnv of the real gymnasium environment."""
     env = make(env_id)
     document = TreeDocument(tree, env.spec.features)
-    gym_id = GYMNASIUM_IDS.get(env_id, env_id)
+    gym_id = gymnasium_id_of(env_id)
     policy = TreePolicy(document)
     returns, lengths = evaluate_policy(
         policy, make_vec_env(gym_id, n_envs=3, seed=20), n_eval_episodes=3,

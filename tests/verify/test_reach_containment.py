@@ -18,13 +18,16 @@ import math
 import numpy as np
 import pytest
 
-from romanesco.envs import make
+from romanesco.envs import ENVIRONMENTS, make
 from romanesco.verify._interval_affine import Affine
-from romanesco.verify.reach_models import MODELS, State
+from romanesco.verify.reach_models import State, reach_model
 
 CASES = 10_000
 POINTS = 3  # kernel points per box: its low corner, its high corner and a random one
 WIDTHS = (0.0, 1e-9, 1e-6, 1e-3)
+
+# Every registered environment that declares a reach model.
+REACH_ENVS = [env_id for env_id, cls in ENVIRONMENTS.items() if cls.reach_model is not None]
 
 
 def _mc_branch(rng: np.random.Generator, env_id: str) -> tuple[list[float], float]:
@@ -102,10 +105,10 @@ def _float32(value: float) -> float:
     return float(np.float32(value))
 
 
-@pytest.mark.parametrize("env_id", sorted(MODELS))
+@pytest.mark.parametrize("env_id", REACH_ENVS)
 def test_the_model_contains_the_kernel_on_10000_random_boxes(env_id: str) -> None:
     env = make(env_id)
-    model = MODELS[env_id]
+    model = reach_model(env)
     n = len(env.spec.state_variables)
     rng = np.random.default_rng(sum(map(ord, env_id)))
     rows, actions, expected = [], [], []
@@ -161,10 +164,10 @@ def test_the_model_contains_the_kernel_on_10000_random_boxes(env_id: str) -> Non
             assert low <= stepped.rewards[k] <= high, (env_id, case, "reward")
 
 
-@pytest.mark.parametrize("env_id", sorted(MODELS))
+@pytest.mark.parametrize("env_id", REACH_ENVS)
 def test_the_start_returns_and_flags_are_the_kernels(env_id: str) -> None:
     env = make(env_id)
-    model = MODELS[env_id]
+    model = reach_model(env)
     rng = np.random.default_rng(7)
     points = [GENERIC[env_id](rng)[0] for _ in range(200)] + [
         BRANCH[env_id](rng, env_id)[0] for _ in range(200)
@@ -187,7 +190,7 @@ def test_mountain_car_steps_monotone_in_the_velocity_at_a_fixed_position() -> No
     line included.
     """
     env = make("MountainCarContinuous-v0")
-    assert MODELS["MountainCarContinuous-v0"].runs == 1
+    assert reach_model(make("MountainCarContinuous-v0")).runs == 1
     p = env.params
     rng = np.random.default_rng(3)
     n = CASES

@@ -14,7 +14,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from romanesco.envs._kernel import f32 as kernel_f32
+from romanesco.envs.kernel import f32 as kernel_f32
 from romanesco.verify._interval import cos_bounds, f32_bounds, sin_bounds
 from romanesco.verify._interval_affine import (
     Affine,

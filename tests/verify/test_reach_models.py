@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from romanesco.envs import make
 from romanesco.verify._interval_affine import Affine, renormalise
-from romanesco.verify.reach_models import MODELS
+from romanesco.verify.reach_models import reach_model
 
 # (env, a small box of initial state variables) where the dynamics stay well inside the model.
 CASES = {
@@ -34,7 +34,7 @@ def test_every_sampled_rollout_stays_in_the_model_set(
     env_id: str, corner: list[float], size: float, actions: list[float], seed: int
 ) -> None:
     env = make(env_id)
-    model = MODELS[env_id]
+    model = reach_model(env)
     low, high = (np.array(bound) for bound in CASES[env_id])
     n = len(env.spec.state_variables)
     lo = low + np.array(corner[:n]) * (high - low)
@@ -61,7 +61,7 @@ def test_every_sampled_rollout_stays_in_the_model_set(
 
 
 def test_the_first_mountain_car_step_is_float64_then_float32() -> None:
-    model = MODELS["MountainCarContinuous-v0"]
+    model = reach_model(make("MountainCarContinuous-v0"))
     state = [Affine.constant(-0.5), Affine.constant(0.0), Affine.constant(0.0)]
     after, _ = model.step(state, 0.3)
     env = make("MountainCarContinuous-v0")

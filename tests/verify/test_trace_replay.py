@@ -311,7 +311,7 @@ def test_cartpole_with_other_forces_has_no_gymnasium_counterpart() -> None:
         "ir": "ok", "python": "ok", "c": "ok", "gymnasium": "not applicable"
     }  # fmt: skip
     assert results["gymnasium"].detail == (
-        "action -0.5 has no CartPole-v1 counterpart (only +1, -1)"
+        "action -0.5 has no CartPole-v1 counterpart (only -1.0, 1.0)"
     )
 
 

@@ -1,16 +1,15 @@
 """Initial states checked against the state space of their environment.
 
 A state variable whose kernel keeps it within bounds (mountain car's
-position and speed, the pendulum's angular speed: the ``min_*``/``max_*``
-constants of the environment's parameters) must start within them; any
-other value is refused, naming the variable and the range. A state that
-ends the episode before the first action (a cart pole past its angle
-limit) is allowed by its environment, so it is only warned about.
+position and speed, the pendulum's angular speed: the environment's
+``state_bounds``) must start within them; any other value is refused,
+naming the variable and the range. A state that ends the episode before the
+first action (a cart pole past its angle limit) is allowed by its
+environment, so it is only warned about.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 
 import numpy as np
@@ -20,35 +19,15 @@ from romanesco.errors import SpecError
 
 __all__ = ["check_initial_states"]
 
-# State variable -> the parameters bounding it (low, high); "-x" is the negated parameter x.
-_BOUNDS = {
-    "position": ("min_position", "max_position"),
-    "velocity": ("-max_speed", "max_speed"),
-    "theta_dot": ("-max_speed", "max_speed"),
-}
-
-
-def _bounds(environment: Environment, name: str) -> tuple[float, float] | None:
-    params = getattr(environment, "params", None)
-    names = _BOUNDS.get(name)
-    if params is None or names is None:
-        return None
-    values = []
-    for field in names:
-        value = getattr(params, field.removeprefix("-"), None)
-        if not isinstance(value, int | float) or not math.isfinite(value):
-            return None
-        values.append(-float(value) if field.startswith("-") else float(value))
-    return values[0], values[1]
-
 
 def check_initial_states(
     environment: Environment, states: np.ndarray, flag: str, command: str
 ) -> None:
     """Refuse a state outside the state space (naming ``flag``); warn of one that ends at once."""
     spec = environment.spec
-    for column, name in enumerate(spec.state_variables):
-        bounds = _bounds(environment, name)
+    for column, (name, bounds) in enumerate(
+        zip(spec.state_variables, environment.state_bounds, strict=True)
+    ):
         if bounds is None:
             continue
         low, high = bounds

@@ -198,6 +198,6 @@ def _run(args: argparse.Namespace, caught: list[int]) -> int:
 
 
 def _reach_envs() -> tuple[str, ...]:
-    from romanesco.verify.reach_models import MODELS
+    from romanesco.envs import ENVIRONMENTS
 
-    return tuple(MODELS)
+    return tuple(env_id for env_id, cls in ENVIRONMENTS.items() if cls.reach_model is not None)

@@ -25,26 +25,38 @@ Examples
 ((1, 2), False)
 """
 
-from romanesco.envs._base import Environment, EnvSpec, KernelEnvironment, Kernels, StepResult
+from romanesco.envs._base import (
+    Environment,
+    EnvSpec,
+    GymnasiumReplay,
+    KernelEnvironment,
+    Kernels,
+    StateBounds,
+    StepResult,
+)
 from romanesco.envs._gym_adapter import GymnasiumEnvironment, from_gymnasium
-from romanesco.envs._gym_register import GYMNASIUM_IDS, KernelGymEnv, register_gymnasium
+from romanesco.envs._gym_register import KernelGymEnv, gymnasium_id_of, register_gymnasium
 from romanesco.envs._initial import parse_initial_states
 from romanesco.envs._registry import ENVIRONMENTS, make
+from romanesco.envs._rollout import roll_out
 
 __all__ = [
     "ENVIRONMENTS",
-    "GYMNASIUM_IDS",
     "EnvSpec",
     "Environment",
     "GymnasiumEnvironment",
+    "GymnasiumReplay",
     "KernelEnvironment",
     "KernelGymEnv",
     "Kernels",
+    "StateBounds",
     "StepResult",
     "from_gymnasium",
+    "gymnasium_id_of",
     "make",
     "parse_initial_states",
     "register_gymnasium",
+    "roll_out",
 ]
 
 register_gymnasium()

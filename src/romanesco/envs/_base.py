@@ -25,11 +25,23 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from romanesco.envs import _kernel
+from romanesco.envs import kernel
 from romanesco.envs._initial import parse_initial_states
 from romanesco.errors import SpecError
 
-__all__ = ["EnvSpec", "Environment", "KernelEnvironment", "Kernels", "StepResult"]
+__all__ = [
+    "EnvSpec",
+    "Environment",
+    "GymnasiumReplay",
+    "KernelEnvironment",
+    "Kernels",
+    "StateBounds",
+    "StepResult",
+]
+
+#: Per state variable (``spec.state_variables``): the ``(low, high)`` range the
+#: environment keeps it in, or None where any finite value is a state.
+StateBounds = tuple[tuple[float, float] | None, ...]
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,6 +93,33 @@ class EnvSpec:
         }
 
 
+@dataclass(frozen=True, slots=True)
+class GymnasiumReplay:
+    """gymnasium's own environment that an environment reproduces bit for bit.
+
+    ``verify replay`` drives ``gymnasium.make(id)`` (through
+    :func:`~romanesco.envs.from_gymnasium`) with the recorded actions.
+
+    Attributes
+    ----------
+    id : str
+        The gymnasium ID, for example ``"CartPole-v1"``.
+    discrete_actions : tuple of float, optional
+        For a discrete gymnasium action space: the action values it has a
+        counterpart for, in the order of gymnasium's action indices
+        (CartPole-v1's 0 pushes with -10, that is ``a = -1``). None for a
+        continuous (``Box``) action space, which takes every action as is.
+
+    Examples
+    --------
+    >>> GymnasiumReplay("CartPole-v1", discrete_actions=(-1.0, 1.0)).discrete_actions
+    (-1.0, 1.0)
+    """
+
+    id: str
+    discrete_actions: tuple[float, ...] | None = None
+
+
 class StepResult(NamedTuple):
     """The outcome of one batched step."""
 
@@ -93,6 +132,16 @@ class Environment(abc.ABC):
     """A deterministic environment that can be stepped in batches."""
 
     spec: EnvSpec
+
+    @property
+    def state_bounds(self) -> StateBounds:
+        """Per state variable, the range the environment keeps it in (None: unbounded).
+
+        An initial state outside them is not a state of the environment; the
+        CLI refuses it (``--initial-states``, ``verify reach --box``). The
+        default bounds nothing.
+        """
+        return (None,) * len(self.spec.state_variables)
 
     @property
     @abc.abstractmethod
@@ -161,7 +210,7 @@ class Kernels:
     ``step_one(state, action, params, out_state) -> (reward, terminated)``,
     ``observe_one(state, params, out_obs)`` and
     ``start_one(state, params) -> (initial_return, terminated)``; the batch
-    drivers apply them to every row (:mod:`romanesco.envs._kernel`):
+    drivers apply them to every row (:mod:`romanesco.envs.kernel`):
     ``step_batch(states, actions, params, out_states, rewards, terminated)``,
     ``observe_batch(states, params, out)`` and
     ``start_batch(states, params, returns, terminated)``.
@@ -187,7 +236,7 @@ import importlib
 
 from numba import njit
 
-from romanesco.envs import _kernel
+from romanesco.envs import kernel
 
 {imports}
 
@@ -209,26 +258,50 @@ def start_one(state, params):
 
 @njit(cache=True)
 def step_batch(states, actions, params, out_states, rewards, terminated):
-    _kernel.step_batch(_step_one, states, actions, params, out_states, rewards, terminated)
+    kernel.step_batch(_step_one, states, actions, params, out_states, rewards, terminated)
 
 
 @njit(cache=True)
 def observe_batch(states, params, out):
-    _kernel.observe_batch(_observe_one, states, params, out)
+    kernel.observe_batch(_observe_one, states, params, out)
 
 
 @njit(cache=True)
 def start_batch(states, params, returns, terminated):
-    _kernel.start_batch(_start_one, states, params, returns, terminated)
+    kernel.start_batch(_start_one, states, params, returns, terminated)
 '''
 
 
 class KernelEnvironment(Environment):
     """An environment defined by scalar kernels and a params record.
 
-    Subclasses set ``spec``, ``params`` (a ``NamedTuple``, which numba
-    compiles attribute access on), ``state_columns`` and the three kernel
-    functions, and implement :meth:`make_state` and :meth:`sample_state`.
+    Everything the library knows about an environment is declared on its
+    class, next to each other, and read from there by the search, the
+    gymnasium registration, the CLI and the verifiers:
+
+    ================== ========================================================
+    ``spec``           the :class:`EnvSpec` (features, ranges, horizon, goal)
+    ``params``         a ``NamedTuple`` of constants (numba compiles attribute
+                       access on it); every other declaration derives from it
+    ``state_columns``  the names of the columns of one state row
+    ``step_one``,      the scalar kernels (:mod:`romanesco.envs.kernel`)
+    ``observe_one``,
+    ``start_one``
+    ``reward_bound``   the per-step reward bounds the search prunes with
+    ``state_bounds``   the range each state variable is kept in
+    ``observation_dtype`` what gymnasium's observation (and action) space holds
+    ``gymnasium_id``   the ID ``gymnasium.make`` builds it by: gymnasium's own,
+                       or one romanesco registers when gymnasium lacks it
+                       (None: it has no gymnasium version)
+    ``gymnasium_replay`` gymnasium's own environment that replays it bit for
+                       bit (:class:`GymnasiumReplay`), or None
+    ``reach_model``    ``"module:function"``, the function building the
+                       environment's model for ``verify reach`` from it
+                       (``function(env) -> ReachModel``), or None
+    ================== ========================================================
+
+    Subclasses implement :meth:`sample_state` (and :meth:`_complete_state`
+    when a state row has columns the user does not give).
 
     Parameters
     ----------
@@ -242,6 +315,10 @@ class KernelEnvironment(Environment):
     step_one: Callable[..., tuple[float, bool]]
     observe_one: Callable[..., None]
     start_one: Callable[..., tuple[float, bool]]
+    observation_dtype: type[np.floating[Any]] = np.float64
+    gymnasium_id: str | None = None
+    gymnasium_replay: GymnasiumReplay | None = None
+    reach_model: str | None = None
 
     def __init__(self, *, compiled: bool = True) -> None:
         self.compiled = compiled
@@ -260,9 +337,9 @@ class KernelEnvironment(Environment):
         if not (self.compiled if compiled is None else compiled):
             return Kernels(
                 cls.step_one, cls.observe_one, cls.start_one,
-                functools.partial(_kernel.step_batch, cls.step_one),
-                functools.partial(_kernel.observe_batch, cls.observe_one),
-                functools.partial(_kernel.start_batch, cls.start_one),
+                functools.partial(kernel.step_batch, cls.step_one),
+                functools.partial(kernel.observe_batch, cls.observe_one),
+                functools.partial(kernel.start_batch, cls.start_one),
                 compiled=False,
             )  # fmt: skip
         cached = _COMPILED.get(cls)
@@ -359,8 +436,8 @@ def _compile_here(cls: type[KernelEnvironment]) -> Kernels:
     start_one = njit(cls.start_one)
     return Kernels(
         step_one, observe_one, start_one,
-        functools.partial(njit(_kernel.step_batch), step_one),
-        functools.partial(njit(_kernel.observe_batch), observe_one),
-        functools.partial(njit(_kernel.start_batch), start_one),
+        functools.partial(njit(kernel.step_batch), step_one),
+        functools.partial(njit(kernel.observe_batch), observe_one),
+        functools.partial(njit(kernel.start_batch), start_one),
         compiled=True,
     )  # fmt: skip

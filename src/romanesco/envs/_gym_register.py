@@ -1,7 +1,8 @@
 """gymnasium versions of the environments gymnasium does not have.
 
-``romanesco/CartPoleContinuous-v1`` and the three paper variants
-(``romanesco/broccoli-mcc-v0``, ``-penc-v0``, ``-cpc-v0``) are registered on
+Every environment whose ``gymnasium_id`` gymnasium does not know
+(``romanesco/CartPoleContinuous-v1`` and the three paper variants,
+``romanesco/broccoli-mcc-v0``, ``-penc-v0``, ``-cpc-v0``) is registered on
 import of :mod:`romanesco`, built on the same kernels, so that teachers can be
 trained on them with stable-baselines3.
 """
@@ -14,25 +15,18 @@ import gymnasium
 import numpy as np
 
 from romanesco.envs._base import KernelEnvironment
-from romanesco.envs._registry import make
+from romanesco.envs._registry import ENVIRONMENTS, make
 
-__all__ = ["GYMNASIUM_IDS", "KernelGymEnv", "register_gymnasium"]
-
-# romanesco ID -> gymnasium ID, for the environments gymnasium lacks.
-GYMNASIUM_IDS = {
-    "CartPoleContinuous-v1": "romanesco/CartPoleContinuous-v1",
-    "broccoli/mcc": "romanesco/broccoli-mcc-v0",
-    "broccoli/penc": "romanesco/broccoli-penc-v0",
-    "broccoli/cpc": "romanesco/broccoli-cpc-v0",
-}
+__all__ = ["KernelGymEnv", "gymnasium_id_of", "register_gymnasium"]
 
 
 class KernelGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     """A :class:`KernelEnvironment` as a single-episode ``gymnasium.Env``.
 
-    Observations and actions use float32 for the gymnasium-faithful
-    environments and float64 for the paper variants, which compute in float64.
-    ``reset(seed=s)`` gives the state that ``gym-seeds:s`` names.
+    Observations and actions hold the environment's ``observation_dtype``:
+    float32 for the gymnasium-faithful environments and float64 for the
+    paper variants, which compute in float64. ``reset(seed=s)`` gives the
+    state that ``gym-seeds:s`` names.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012  (gymnasium's API)
@@ -41,7 +35,7 @@ class KernelGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.environment: KernelEnvironment = make(env_id)
         self.render_mode = render_mode
         spec = self.environment.spec
-        dtype = np.float64 if env_id.startswith("broccoli/") else np.float32
+        dtype = self.environment.observation_dtype
         d = len(spec.features)
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(d,), dtype=dtype)
         self.action_space = gymnasium.spaces.Box(
@@ -72,14 +66,29 @@ class KernelGymEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         return self._observation(), float(reward), bool(terminated), False, {}
 
 
+def gymnasium_id_of(env_id: str) -> str:
+    """The ID ``gymnasium.make`` builds ``env_id`` by (``env_id`` itself if not built in).
+
+    Examples
+    --------
+    >>> gymnasium_id_of("broccoli/mcc"), gymnasium_id_of("Acrobot-v1")
+    ('romanesco/broccoli-mcc-v0', 'Acrobot-v1')
+    """
+    cls = ENVIRONMENTS.get(env_id)
+    if cls is None or cls.gymnasium_id is None:
+        return env_id
+    return cls.gymnasium_id
+
+
 def register_gymnasium() -> None:
-    """Register the four gymnasium IDs (idempotent)."""
-    for env_id, gym_id in GYMNASIUM_IDS.items():
-        if gym_id in gymnasium.registry:
+    """Register every environment whose ``gymnasium_id`` gymnasium lacks (idempotent)."""
+    for env_id, cls in ENVIRONMENTS.items():
+        gym_id = cls.gymnasium_id
+        if gym_id is None or gym_id in gymnasium.registry:
             continue
         gymnasium.register(
             id=gym_id,
-            entry_point="romanesco.envs._gym_register:KernelGymEnv",
-            max_episode_steps=make(env_id).spec.horizon,
+            entry_point="romanesco.envs:KernelGymEnv",
+            max_episode_steps=cls.spec.horizon,
             kwargs={"env_id": env_id},
         )

@@ -14,8 +14,8 @@ import numpy as np
 from numba.extending import register_jitable
 
 from romanesco.envs._base import EnvSpec, KernelEnvironment
-from romanesco.envs._kernel import fmod, within
 from romanesco.envs.cartpole import CartPoleParams, cartpole_dynamics
+from romanesco.envs.kernel import fmod, within
 
 __all__ = [
     "BroccoliCartPole",
@@ -131,6 +131,13 @@ class BroccoliMountainCar(KernelEnvironment):
     step_one = staticmethod(mcc_step_one)
     observe_one = staticmethod(identity_observe_one)
     start_one = staticmethod(mcc_start_one)
+    state_bounds = (
+        (params.min_position, params.max_position),
+        (-params.max_speed, params.max_speed),
+    )
+    observation_dtype = np.float64
+    gymnasium_id = "romanesco/broccoli-mcc-v0"
+    reach_model = "romanesco.verify.reach_models:broccoli_mountain_car"
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """The rewards themselves: ``-0.1 a^2``, and ``-0.1 a^2 + 100`` on reaching the goal.
@@ -246,6 +253,10 @@ class BroccoliPendulum(KernelEnvironment):
     step_one = staticmethod(penc_step_one)
     observe_one = staticmethod(identity_observe_one)
     start_one = staticmethod(penc_start_one)
+    state_bounds = (None, (-params.max_speed, params.max_speed))
+    observation_dtype = np.float64
+    gymnasium_id = "romanesco/broccoli-penc-v0"
+    reach_model = "romanesco.verify.reach_models:broccoli_pendulum"
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """``-fl(0.01 u)`` for every step.
@@ -346,6 +357,10 @@ class BroccoliCartPole(KernelEnvironment):
     step_one = staticmethod(cpc_step_one)
     observe_one = staticmethod(identity_observe_one)
     start_one = staticmethod(cpc_start_one)
+    state_bounds = (None, None, None, None)
+    observation_dtype = np.float64
+    gymnasium_id = "romanesco/broccoli-cpc-v0"
+    reach_model = "romanesco.verify.reach_models:broccoli_cartpole"
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """1 for a step that stays inside, 0 for the step that leaves."""

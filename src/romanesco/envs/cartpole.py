@@ -8,8 +8,8 @@ from typing import NamedTuple
 import numpy as np
 from numba.extending import register_jitable
 
-from romanesco.envs._base import EnvSpec, KernelEnvironment
-from romanesco.envs._kernel import f32
+from romanesco.envs._base import EnvSpec, GymnasiumReplay, KernelEnvironment
+from romanesco.envs.kernel import f32
 
 __all__ = ["CartPoleContinuous", "CartPoleParams", "cartpole_dynamics"]
 
@@ -143,6 +143,12 @@ class CartPoleContinuous(KernelEnvironment):
     step_one = staticmethod(step_one)
     observe_one = staticmethod(observe_one)
     start_one = staticmethod(start_one)
+    state_bounds = (None, None, None, None)
+    observation_dtype = np.float32
+    gymnasium_id = "romanesco/CartPoleContinuous-v1"
+    # With a = +1 / -1 it is CartPole-v1's action 1 / 0.
+    gymnasium_replay = GymnasiumReplay("CartPole-v1", discrete_actions=(-1.0, 1.0))
+    reach_model = "romanesco.verify.reach_models:cartpole_continuous"
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """Every step returns 1."""

@@ -8,8 +8,8 @@ from typing import NamedTuple
 import numpy as np
 from numba.extending import register_jitable
 
-from romanesco.envs._base import EnvSpec, KernelEnvironment
-from romanesco.envs._kernel import POW_TWO, f32, pow64
+from romanesco.envs._base import EnvSpec, GymnasiumReplay, KernelEnvironment
+from romanesco.envs.kernel import POW_TWO, f32, pow64
 
 __all__ = ["MountainCarContinuous", "MountainCarParams"]
 
@@ -164,6 +164,14 @@ class MountainCarContinuous(KernelEnvironment):
     step_one = staticmethod(step_one)
     observe_one = staticmethod(observe_one)
     start_one = staticmethod(start_one)
+    state_bounds = (
+        (params.min_position, params.max_position),
+        (-params.max_speed, params.max_speed),
+    )
+    observation_dtype = np.float32
+    gymnasium_id = "MountainCarContinuous-v0"
+    gymnasium_replay = GymnasiumReplay("MountainCarContinuous-v0")
+    reach_model = "romanesco.verify.reach_models:mountain_car_continuous"
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """0, and 100 on the goal step.

@@ -8,8 +8,8 @@ from typing import NamedTuple
 import numpy as np
 from numba.extending import register_jitable
 
-from romanesco.envs._base import EnvSpec, KernelEnvironment
-from romanesco.envs._kernel import POW_TWO, f32, fmod, pow32, pow64
+from romanesco.envs._base import EnvSpec, GymnasiumReplay, KernelEnvironment
+from romanesco.envs.kernel import POW_TWO, f32, fmod, pow32, pow64
 
 __all__ = ["Pendulum", "PendulumParams"]
 
@@ -137,6 +137,11 @@ class Pendulum(KernelEnvironment):
     step_one = staticmethod(step_one)
     observe_one = staticmethod(observe_one)
     start_one = staticmethod(start_one)
+    state_bounds = (None, (-params.max_speed, params.max_speed))
+    observation_dtype = np.float32
+    gymnasium_id = "Pendulum-v1"
+    gymnasium_replay = GymnasiumReplay("Pendulum-v1")
+    reach_model = "romanesco.verify.reach_models:pendulum"
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """0: the cost is a rounded sum of rounded squares and a float32 square, all ``>= 0``.

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from romanesco.envs import Environment
+from romanesco.envs import Environment, roll_out
 from romanesco.search._kernel import better
 from romanesco.search._space import Shape
 from romanesco.tree import Node
@@ -85,16 +85,11 @@ def _roll_out(
     states = np.tile(initial_states, (n_trees, 1))
     returns, done = env.start(states)
     tree_of_row = np.repeat(np.arange(n_trees), n_initial)
-    steps = 0
-    for _ in range(horizon):
-        active = np.flatnonzero(~done)
-        if active.size == 0:
-            break
-        step = env.step(states[active], act(tree_of_row[active], env.observe(states[active])))
-        states[active] = step.states
-        returns[active] = returns[active] + step.rewards
-        done[active] = step.terminated
-        steps += active.size
+
+    def decide(rows: np.ndarray, observations: np.ndarray) -> np.ndarray:
+        return act(tree_of_row[rows], observations)
+
+    steps = roll_out(env, decide, states, returns, done, horizon)
     return Evaluation(returns.reshape(n_trees, n_initial), done.reshape(n_trees, n_initial), steps)
 
 

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from romanesco._atomic import write_bytes_atomic, write_text_atomic
-from romanesco.envs import GYMNASIUM_IDS, make
+from romanesco.envs import gymnasium_id_of, make
 from romanesco.errors import SpecError
 from romanesco.teacher._deps import one_torch_thread, require
 from romanesco.teacher._hyperparameters import hyperparameters_for
@@ -119,7 +119,7 @@ class Teacher:
 
 def _gym_id(env_id: str) -> str:
     make(env_id)  # SpecError naming env for an unknown ID
-    return GYMNASIUM_IDS.get(env_id, env_id)
+    return gymnasium_id_of(env_id)
 
 
 def _spaces(env_id: str) -> tuple[Any, Any]:

@@ -13,12 +13,12 @@ from __future__ import annotations
 import math
 import struct
 
+from romanesco._broccoli import TOLERANCE
 from romanesco.errors import SpecError
 from romanesco.tree._nodes import Node, Split, finite_float_or_none
 
 __all__ = ["broccoli_ge", "broccoli_split", "broccoli_threshold"]
 
-_TOLERANCE = 1e-6
 _MAGNITUDE = 0x7FFF_FFFF_FFFF_FFFF
 
 
@@ -31,7 +31,7 @@ def broccoli_ge(value: float, threshold: float) -> bool:
     (True, False)
     """
     value, threshold = float(value), float(threshold)
-    return value > threshold or abs(value - threshold) < _TOLERANCE
+    return value > threshold or abs(value - threshold) < TOLERANCE
 
 
 def broccoli_threshold(threshold: float) -> float:

@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 from numba.extending import register_jitable
 
+from romanesco._broccoli import TOLERANCE
+
 __all__ = [
     "BROCCOLI_TOLERANCE",
     "POW_TWO",
@@ -35,8 +37,8 @@ __all__ = [
     "within",
 ]
 
-# Broccoli compares with this absolute tolerance (x >= t passes if |x - t| < 1e-6).
-BROCCOLI_TOLERANCE = 1e-6
+#: Broccoli compares with this absolute tolerance (x >= t passes if |x - t| < 1e-6).
+BROCCOLI_TOLERANCE = TOLERANCE
 
 
 @register_jitable
