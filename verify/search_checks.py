@@ -44,12 +44,11 @@ from romanesco.search import (
     Result,
     SearchConfig,
     SearchSpace,
-    _lazy,
-    _rules,
+    better,
     search_naive,
     search_pruned,
 )
-from romanesco.search._kernel import better
+from romanesco.search import rules as search_rules
 
 __all__ = [
     "MAX_TREES",
@@ -290,13 +289,13 @@ def check_pruned_equals_naive(instance: Instance) -> Result:
 
 #: Each pruning rule alone, and all of them together (the kernel's rule bits).
 RULE_SETS: dict[str, int] = {
-    "trace jumps": _rules.TRACE_JUMPS,
-    "redundant leaves": _rules.REDUNDANT_LEAVES,
-    "return bounds": _rules.RETURN_BOUNDS,
-    "unvisited leaves": _rules.UNVISITED_LEAVES,
-    "unvisited leaves with trace jumps": _rules.UNVISITED_LEAVES | _rules.TRACE_JUMPS,
-    "shared prefixes": _rules.SHARED_PREFIXES,
-    "all rules": _rules.ALL_RULES,
+    "trace jumps": search_rules.TRACE_JUMPS,
+    "redundant leaves": search_rules.REDUNDANT_LEAVES,
+    "return bounds": search_rules.RETURN_BOUNDS,
+    "unvisited leaves": search_rules.UNVISITED_LEAVES,
+    "unvisited leaves with trace jumps": search_rules.UNVISITED_LEAVES | search_rules.TRACE_JUMPS,
+    "shared prefixes": search_rules.SHARED_PREFIXES,
+    "all rules": search_rules.ALL_RULES,
 }
 
 
@@ -347,11 +346,11 @@ def _check_rules(
     return pruned
 
 
-#: The lazy search's rule sets (:mod:`romanesco.search._lazy`): none, bounds, bounds and ties.
+#: The lazy search's rule sets (:mod:`romanesco.search.rules`): none, bounds, bounds and ties.
 LAZY_RULE_SETS: dict[str, int] = {
     "lazy, no rules": 0,
-    "lazy, return bounds": _lazy.BOUNDS,
-    "lazy, all rules": _lazy.ALL_RULES,
+    "lazy, return bounds": search_rules.LAZY_BOUNDS,
+    "lazy, all rules": search_rules.LAZY_ALL_RULES,
 }
 
 
@@ -368,11 +367,13 @@ def check_lazy_equals_naive(instance: Instance) -> Result:
     optimum = outcomes([(naive.goal, naive.score)])
     result = naive
     for label, rules in LAZY_RULE_SETS.items():
-        with _lazy.lazy_rules(rules):
+        with search_rules.lazy_rules(rules):
             result = search_pruned(instance.env, instance.config, strategy="lazy")
         check_same_result(result, naive, label)
         rows = np.full((naive.stats.trees_considered + 1, 2), np.nan)
-        found = _lazy.search(instance.env, instance.config, rules=rules, seed=False, recorded=rows)
+        found = search_rules.search_lazy(
+            instance.env, instance.config, rules=rules, seed=False, recorded=rows
+        )
         _require(
             found.trees <= naive.stats.trees_considered,
             f"{label}: {found.trees} leaves, more than the naive search's "
@@ -388,7 +389,7 @@ def check_lazy_equals_naive(instance: Instance) -> Result:
             rules != 0 or seen == outcomes(every),
             f"{label}: the leaves miss the outcomes {sorted(outcomes(every) - seen)}",
         )
-        unseeded = _lazy.LazyProblem(instance.env, instance.config).tree(found.key or ())
+        unseeded = search_rules.LazyProblem(instance.env, instance.config).tree(found.key or ())
         _require(
             unseeded == naive.tree.root,
             f"{label}, unseeded: tree {unseeded!r} != naive {naive.tree.root!r}",

@@ -33,9 +33,7 @@ from typing import Any
 
 from romanesco.envs import make
 from romanesco.errors import RomanescoError, SpecError
-from romanesco.search import Result, SearchConfig, evaluate
-from romanesco.search._kernel import better
-from romanesco.search._rollout import aggregate
+from romanesco.search import Result, SearchConfig, aggregate, better, evaluate
 from romanesco.tree import Leaf, Node, Split, TreeDocument
 
 __all__ = ["SampleCheck", "Theorem1Check", "check_theorem1", "read_theorem1"]

@@ -254,10 +254,35 @@ WIDE_ACTIONS: dict[str, st.SearchStrategy[float]] = {
 }
 
 
+def wide_states(env_id: str) -> st.SearchStrategy[np.ndarray]:
+    """States of ``env_id``: its entry of :data:`WIDE_STATES`, else around its spec's ranges.
+
+    The fallback serves an environment whose state row is its observation
+    (every feature a state column), as a newly added one usually is.
+    """
+    if env_id in WIDE_STATES:
+        return WIDE_STATES[env_id]
+    from romanesco.envs import make
+
+    env = make(env_id)
+    assert env.state_size == len(env.spec.ranges), f"{env_id} needs a WIDE_STATES entry"
+    return _ranged_state(env.spec.ranges)
+
+
+def wide_actions(env_id: str) -> st.SearchStrategy[float]:
+    """Actions of ``env_id``: its entry of :data:`WIDE_ACTIONS`, else around its action bounds."""
+    if env_id in WIDE_ACTIONS:
+        return WIDE_ACTIONS[env_id]
+    from romanesco.envs import make
+
+    spec = make(env_id).spec
+    return wide_floats(spec.action_low, spec.action_high)
+
+
 def batches(env_id: str, max_rows: int) -> st.SearchStrategy[tuple[np.ndarray, np.ndarray]]:
     """``(states[n, s], actions[n])`` for ``env_id``, ``1 <= n <= max_rows``."""
     pairs = st.lists(
-        st.tuples(WIDE_STATES[env_id], WIDE_ACTIONS[env_id]), min_size=1, max_size=max_rows
+        st.tuples(wide_states(env_id), wide_actions(env_id)), min_size=1, max_size=max_rows
     )
     return pairs.map(
         lambda rows: (

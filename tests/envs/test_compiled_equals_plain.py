@@ -13,11 +13,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from romanesco.envs import ENVIRONMENTS, KernelEnvironment, make
+from romanesco.envs import KernelEnvironment, make
 
-from .strategies import WIDE, WIDE_STATES, assert_bits_equal, batches
-
-ENV_IDS = list(ENVIRONMENTS)
+from .registry import ENV_IDS
+from .strategies import WIDE, assert_bits_equal, batches, wide_states
 
 
 def both(env_id: str) -> tuple[KernelEnvironment, KernelEnvironment]:
@@ -70,7 +69,7 @@ def test_rollout_compiled_equals_plain(env_id: str, data: st.DataObject) -> None
 @settings(max_examples=60, deadline=None)
 @given(data=st.data())
 def test_observe_and_start_compiled_equal_plain(env_id: str, data: st.DataObject) -> None:
-    rows = data.draw(st.lists(WIDE_STATES[env_id], min_size=1, max_size=6), label="states")
+    rows = data.draw(st.lists(wide_states(env_id), min_size=1, max_size=6), label="states")
     states = np.array(rows, dtype=np.float64)
     compiled, plain = both(env_id)
     with np.errstate(over="ignore"):

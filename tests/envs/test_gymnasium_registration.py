@@ -23,6 +23,7 @@ import romanesco  # noqa: F401  (registers the gymnasium IDs)
 from romanesco.envs import ENVIRONMENTS, Environment, from_gymnasium, gymnasium_id_of, make
 from romanesco.errors import SpecError
 
+from .registry import ADDED, REGISTERED_WITH_GYMNASIUM
 from .strategies import (
     BALANCE_WEIGHTS,
     PUMP_WEIGHTS,
@@ -43,17 +44,11 @@ REGISTERED = {
 }
 
 
-def _registered_by_romanesco() -> dict[str, str]:
-    return {
-        env_id: cls.gymnasium_id
-        for env_id, cls in ENVIRONMENTS.items()
-        if cls.gymnasium_id is not None
-        and gymnasium.spec(cls.gymnasium_id).entry_point == "romanesco.envs:KernelGymEnv"
-    }
-
-
 def test_registered_ids() -> None:
-    assert _registered_by_romanesco() == REGISTERED
+    built_in = {k: v for k, v in REGISTERED_WITH_GYMNASIUM if k not in ADDED}
+    assert built_in == REGISTERED
+    for _, gym_id in REGISTERED_WITH_GYMNASIUM:
+        assert gymnasium.spec(gym_id).entry_point == "romanesco.envs:KernelGymEnv"
     for env_id, gym_id in REGISTERED.items():
         assert gymnasium_id_of(env_id) == gym_id
 
@@ -77,7 +72,7 @@ def test_import_romanesco_registers_them_in_a_fresh_interpreter() -> None:
     assert done.stdout == "999\n"
 
 
-@pytest.mark.parametrize(("env_id", "gym_id"), list(REGISTERED.items()))
+@pytest.mark.parametrize(("env_id", "gym_id"), REGISTERED_WITH_GYMNASIUM)
 def test_registered_env_passes_gymnasiums_checker(env_id: str, gym_id: str) -> None:
     env = gymnasium.make(gym_id)
     assert env.spec.max_episode_steps == make(env_id).spec.horizon
@@ -88,7 +83,7 @@ def test_registered_env_passes_gymnasiums_checker(env_id: str, gym_id: str) -> N
         check_env(env.unwrapped)
 
 
-@pytest.mark.parametrize(("env_id", "gym_id"), list(REGISTERED.items()))
+@pytest.mark.parametrize(("env_id", "gym_id"), REGISTERED_WITH_GYMNASIUM)
 @settings(max_examples=10, deadline=None)
 @given(seed=seeds)
 def test_registered_reset_is_reset_state(env_id: str, gym_id: str, seed: int) -> None:
@@ -114,7 +109,7 @@ def _plans(env_id: str) -> st.SearchStrategy[ActionPlan]:
     return action_plans(values, weights.get(env_id, BALANCE_WEIGHTS))
 
 
-@pytest.mark.parametrize(("env_id", "gym_id"), list(REGISTERED.items()))
+@pytest.mark.parametrize(("env_id", "gym_id"), REGISTERED_WITH_GYMNASIUM)
 @settings(max_examples=15, deadline=None)
 @given(data=st.data())
 def test_registered_env_steps_like_the_kernel(

@@ -11,6 +11,7 @@ import pytest
 from romanesco.envs import ENVIRONMENTS, EnvSpec, KernelEnvironment, make, parse_initial_states
 from romanesco.errors import RomanescoError, SpecError
 
+from .registry import ADDED, ENV_IDS
 from .strategies import assert_bits_equal
 
 MCC_FEATURES = ("position", "velocity")
@@ -111,7 +112,7 @@ def exactly(message: str) -> str:
 
 
 def test_registry_has_exactly_the_six_environments() -> None:
-    assert list(ENVIRONMENTS) == list(SPECS)
+    assert [env_id for env_id in ENVIRONMENTS if env_id not in ADDED] == list(SPECS)
 
 
 @pytest.mark.parametrize("env_id", list(SPECS))
@@ -141,26 +142,26 @@ def test_spec_json(env_id: str) -> None:
     }
 
 
-@pytest.mark.parametrize("env_id", list(SPECS))
+@pytest.mark.parametrize("env_id", ENV_IDS)
 def test_docstring_is_the_specification(env_id: str) -> None:
     doc = ENVIRONMENTS[env_id].__doc__ or ""
     for section in DOCSTRING_SECTIONS:
         assert section in doc, f"{env_id} docstring lacks {section!r}"
-    for feature in SPECS[env_id].features:
+    for feature in make(env_id).spec.features:
         assert f"`{feature}`" in doc, f"{env_id} docstring does not name {feature!r}"
 
 
-@pytest.mark.parametrize("env_id", list(SPECS))
+@pytest.mark.parametrize("env_id", ENV_IDS)
 def test_make_compiled_flag(env_id: str) -> None:
     assert make(env_id).compiled is True
     assert make(env_id, compiled=False).compiled is False
 
 
-@pytest.mark.parametrize("env_id", list(SPECS))
+@pytest.mark.parametrize("env_id", ENV_IDS)
 def test_default_initial_states_parse(env_id: str) -> None:
     env = make(env_id)
     states = env.initial_states()
-    assert_bits_equal(states, env.initial_states(SPECS[env_id].default_initial_states), env_id)
+    assert_bits_equal(states, env.initial_states(env.spec.default_initial_states), env_id)
     assert states.dtype == np.float64 and states.shape[1] == env.state_size
 
 
@@ -195,7 +196,7 @@ def test_list_spec_through_parse_initial_states() -> None:
     assert_bits_equal(states, [[-0.05, 0.05, 0.05, 0.05], [1e-3, -0.0, 2.0, 3.0]], "cpc list")
 
 
-@pytest.mark.parametrize("env_id", list(SPECS))
+@pytest.mark.parametrize("env_id", ENV_IDS)
 def test_single_gym_seed(env_id: str) -> None:
     env = make(env_id)
     states = env.initial_states("gym-seeds:3")
@@ -203,7 +204,7 @@ def test_single_gym_seed(env_id: str) -> None:
     assert_bits_equal(states[0], env.reset_state(3), f"{env_id} gym-seeds:3")
 
 
-@pytest.mark.parametrize("env_id", list(SPECS))
+@pytest.mark.parametrize("env_id", ENV_IDS)
 def test_gym_seed_range(env_id: str) -> None:
     env = make(env_id)
     states = env.initial_states("gym-seeds:0-4")

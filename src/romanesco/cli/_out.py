@@ -16,9 +16,12 @@ import os
 import secrets
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from romanesco.errors import SpecError
-from romanesco.search import Checkpoint, SearchConfig
+
+if TYPE_CHECKING:
+    from romanesco.search import SearchConfig
 
 __all__ = [
     "check_checkpoint",
@@ -136,6 +139,8 @@ def check_checkpoint(path: Path, name: str, config: SearchConfig, *, force: bool
     if force or not (path / name).exists():
         return
     try:
+        from romanesco.search import Checkpoint
+
         theirs = Checkpoint.read(path).config.to_json()
     except SpecError as error:
         why = f"it cannot be read: {str(error).removeprefix('resume: ')}"

@@ -40,6 +40,8 @@ from romanesco.discretise import DISCRETISERS, Discretiser, StaticDiscretiser, r
 from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import (
+    AUTO_MIN_TREES,
+    CHECKPOINT_NAME,
     EXECUTORS,
     ActionSet,
     Checkpoint,
@@ -52,8 +54,6 @@ from romanesco.search import (
     search_naive,
     search_pruned,
 )
-from romanesco.search._checkpoint import CHECKPOINT_NAME
-from romanesco.search._parallel import AUTO_MIN_TREES
 from romanesco.tree import Node, format_tree, read_tree
 
 DEFAULT_ENV = "MountainCarContinuous-v0"

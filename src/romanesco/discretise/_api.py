@@ -13,13 +13,13 @@ from romanesco.errors import SpecError
 from romanesco.search import (
     ActionSet,
     PredicateGrid,
+    ProgressCallback,
     Result,
     resolve_config,
     search_naive,
     search_pruned,
 )
 from romanesco.search import synthesise as search_synthesise
-from romanesco.search._search import ProgressCallback
 from romanesco.tree import Node
 
 __all__ = ["synthesise"]

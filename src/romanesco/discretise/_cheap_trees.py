@@ -13,9 +13,15 @@ import numpy as np
 from romanesco.discretise._spec import parse_parameters
 from romanesco.envs import Environment
 from romanesco.errors import SpecError
-from romanesco.search import ActionSet, Result, SearchConfig, SearchInterrupted, search_pruned
-from romanesco.search._kernel import better
-from romanesco.search._search import ProgressCallback
+from romanesco.search import (
+    ActionSet,
+    ProgressCallback,
+    Result,
+    SearchConfig,
+    SearchInterrupted,
+    better,
+    search_pruned,
+)
 from romanesco.tree import Leaf
 
 __all__ = ["CheapTrees"]

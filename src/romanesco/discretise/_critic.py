@@ -22,8 +22,13 @@ from romanesco.discretise._teacher_source import (
 )
 from romanesco.envs import Environment
 from romanesco.errors import SpecError
-from romanesco.search import Result, SearchConfig, SearchInterrupted, search_pruned
-from romanesco.search._search import ProgressCallback
+from romanesco.search import (
+    ProgressCallback,
+    Result,
+    SearchConfig,
+    SearchInterrupted,
+    search_pruned,
+)
 
 __all__ = ["CriticActions", "FacilityChoice", "aggregate_states", "facility_location"]
 
@@ -250,7 +255,7 @@ class CriticActions:
 
 
 def _cvxpy() -> Any:
-    from romanesco.teacher._deps import require
+    from romanesco.teacher import require
 
     cvxpy = require("cvxpy")
     _silence_highs_banner(require("highspy"))

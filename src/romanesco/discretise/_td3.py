@@ -21,8 +21,13 @@ from romanesco.discretise._teacher_source import (
 )
 from romanesco.envs import Environment
 from romanesco.errors import SpecError
-from romanesco.search import Result, SearchConfig, SearchInterrupted, search_pruned
-from romanesco.search._search import ProgressCallback
+from romanesco.search import (
+    ProgressCallback,
+    Result,
+    SearchConfig,
+    SearchInterrupted,
+    search_pruned,
+)
 
 __all__ = ["TD3Sets", "dedupe", "draw_representative_sets"]
 

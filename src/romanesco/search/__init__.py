@@ -9,19 +9,27 @@ Examples
 (True, True)
 """
 
-from romanesco.search._actions import ACTION_SPECS, ActionSet, uniform_actions
+from romanesco.search._actions import ACTION_SPECS, ActionSet
 from romanesco.search._api import resolve_config, synthesise
-from romanesco.search._checkpoint import CHECKPOINT_FORMAT, Checkpoint, CheckpointWriter
+from romanesco.search._checkpoint import CHECKPOINT_NAME, Checkpoint, CheckpointWriter
 from romanesco.search._grid import PredicateGrid
-from romanesco.search._parallel import EXECUTORS, ShardPool
+from romanesco.search._kernel import better
+from romanesco.search._parallel import AUTO_MIN_TREES, EXECUTORS, ShardPool
 from romanesco.search._result import RESULT_FORMAT, Result, SearchConfig, SearchStats
-from romanesco.search._rollout import Evaluation, evaluate
-from romanesco.search._search import Progress, SearchInterrupted, search_naive, search_pruned
+from romanesco.search._rollout import Evaluation, aggregate, evaluate
+from romanesco.search._search import (
+    Progress,
+    ProgressCallback,
+    SearchInterrupted,
+    search_naive,
+    search_pruned,
+)
 from romanesco.search._space import SearchSpace, Shape, shapes
 
 __all__ = [
     "ACTION_SPECS",
-    "CHECKPOINT_FORMAT",
+    "AUTO_MIN_TREES",
+    "CHECKPOINT_NAME",
     "EXECUTORS",
     "RESULT_FORMAT",
     "ActionSet",
@@ -30,6 +38,7 @@ __all__ = [
     "Evaluation",
     "PredicateGrid",
     "Progress",
+    "ProgressCallback",
     "Result",
     "SearchConfig",
     "SearchInterrupted",
@@ -37,11 +46,12 @@ __all__ = [
     "SearchStats",
     "Shape",
     "ShardPool",
+    "aggregate",
+    "better",
     "evaluate",
     "resolve_config",
     "search_naive",
     "search_pruned",
     "shapes",
     "synthesise",
-    "uniform_actions",
 ]

@@ -15,7 +15,7 @@ Examples
 (2000,)
 """
 
-from romanesco.teacher._deps import MissingExtraError, one_torch_thread
+from romanesco.teacher._deps import MissingExtraError, one_torch_thread, require
 from romanesco.teacher._hyperparameters import HYPERPARAMETERS, hyperparameters_for
 from romanesco.teacher._model import (
     SHIPPED,
@@ -39,6 +39,7 @@ __all__ = [
     "hyperparameters_for",
     "load_teacher",
     "one_torch_thread",
+    "require",
     "rollout",
     "shipped_teacher",
     "shipped_teacher_path",

@@ -1,0 +1,58 @@
+"""What every environment declares on its class holds of its kernels (over the registry)."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+
+from romanesco.envs import ENVIRONMENTS, make
+from romanesco.verify.reach_models import ReachModel, reach_model
+
+from .registry import ENV_IDS
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_the_declarations_sit_on_the_class(env_id: str) -> None:
+    cls = ENVIRONMENTS[env_id]
+    env = make(env_id)
+    assert cls.spec.id == env_id
+    assert len(env.state_bounds) == len(cls.spec.state_variables)
+    for bounds in env.state_bounds:
+        assert bounds is None or (math.isfinite(bounds[0]) and bounds[0] < bounds[1])
+    assert cls.observation_dtype in (np.float32, np.float64)
+    if cls.gymnasium_replay is not None:
+        assert cls.gymnasium_replay.id in gymnasium.registry
+    if cls.reach_model is not None:
+        assert isinstance(reach_model(env), ReachModel)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_the_state_bounds_hold_after_every_step(env_id: str) -> None:
+    env = make(env_id)
+    rng = np.random.default_rng(5)
+    spec = env.spec
+    states = np.array([env.reset_state(seed) for seed in range(32)])
+    for _ in range(40):
+        actions = rng.uniform(spec.action_low, spec.action_high, len(states))
+        states = env.step(states, actions).states
+        for column, bounds in enumerate(env.state_bounds):
+            if bounds is not None:
+                assert np.all((bounds[0] <= states[:, column]) & (states[:, column] <= bounds[1]))
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_the_reward_bound_holds_on_random_steps(env_id: str) -> None:
+    env = make(env_id)
+    rng = np.random.default_rng(11)
+    spec = env.spec
+    states = np.array([env.reset_state(seed) for seed in range(32)])
+    for _ in range(40):
+        actions = rng.uniform(spec.action_low, spec.action_high, len(states))
+        stepped = env.step(states, actions)
+        for action, reward, ended in zip(actions, stepped.rewards, stepped.terminated, strict=True):
+            moving, ending = env.reward_bound(float(action))
+            assert reward <= (ending if ended else moving)
+        states = stepped.states
