@@ -119,3 +119,22 @@ def test_actions_outside_the_bounds_are_refused() -> None:
         SpecError, match=exactly("actions must lie in [-1.0, 1.0] for broccoli/mcc, got 2.0")
     ):
         values("list:0,2")
+
+
+@pytest.mark.parametrize(
+    "spec", ["uniform:5", "geo-progression:5", "geo-recession:n=5", "list:-1,1"]
+)
+def test_both_synthesise_functions_read_the_one_static_registry(spec: str) -> None:
+    # romanesco.synthesise (any discretiser) and romanesco.search.synthesise (a static
+    # action set) agree on every static spec: one registry, ACTION_SPECS, serves both.
+    import romanesco
+    from romanesco import search
+    from romanesco.search import ACTION_SPECS, ActionSet
+
+    assert spec.partition(":")[0] in ACTION_SPECS
+    assert ActionSet.parse(spec, MCC).values == values(spec)
+    settings = {"depth": 0, "grid": "count:1", "initial_states": "list:-0.5,0", "horizon": 5}
+    library = romanesco.synthesise("broccoli/mcc", actions=spec, **settings)
+    searched = search.synthesise("broccoli/mcc", actions=spec, **settings)
+    assert library.tree == searched.tree and library.score == searched.score
+    assert library.config.actions == searched.config.actions

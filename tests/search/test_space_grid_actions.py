@@ -85,7 +85,11 @@ def test_uniform_actions_follow_the_paper() -> None:
 @pytest.mark.parametrize(
     ("spec", "message"),
     [
-        ("uniform", r"actions must look like 'uniform:\.\.\.' or 'list:\.\.\.', got 'uniform'"),
+        (
+            "uniform",
+            r"actions must look like 'uniform:\.\.\.', 'geo-progression:\.\.\.', "
+            r"'geo-recession:\.\.\.' or 'list:\.\.\.', got 'uniform'",
+        ),
         ("geo:3", r"actions must look like .* got 'geo:3'"),
         ("uniform:x", r"actions uniform:n needs a whole number n, got 'uniform:x'"),
         ("uniform:0", r"actions uniform:n needs n >= 1, got 'uniform:0'"),

@@ -22,12 +22,10 @@ from romanesco.discretise._registry import (
     Discretiser,
     SearchingDiscretiser,
     StaticDiscretiser,
-    geo_progression_actions,
-    geo_recession_actions,
-    parse_parameters,
     resolve_discretiser,
 )
 from romanesco.discretise._td3 import TD3Sets, dedupe, draw_representative_sets
+from romanesco.search import geo_progression_actions, geo_recession_actions, parse_parameters
 
 __all__ = [
     "DISCRETISERS",

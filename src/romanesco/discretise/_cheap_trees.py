@@ -10,7 +10,6 @@ from typing import Any
 
 import numpy as np
 
-from romanesco.discretise._spec import parse_parameters
 from romanesco.envs import Environment
 from romanesco.errors import SpecError
 from romanesco.search import (
@@ -20,6 +19,7 @@ from romanesco.search import (
     SearchConfig,
     SearchInterrupted,
     better,
+    parse_parameters,
     search_pruned,
 )
 from romanesco.tree import Leaf

@@ -10,7 +10,6 @@ from typing import Any
 import numpy as np
 
 from romanesco.discretise._cheap_trees import _top
-from romanesco.discretise._spec import parse_parameters
 from romanesco.discretise._teacher_source import (
     TeacherSource,
     action_set,
@@ -26,6 +25,7 @@ from romanesco.search import (
     Result,
     SearchConfig,
     SearchInterrupted,
+    parse_parameters,
     search_pruned,
 )
 

@@ -9,7 +9,13 @@ Examples
 (True, True)
 """
 
-from romanesco.search._actions import ACTION_SPECS, ActionSet
+from romanesco.search._actions import (
+    ACTION_SPECS,
+    ActionSet,
+    geo_progression_actions,
+    geo_recession_actions,
+    parse_parameters,
+)
 from romanesco.search._api import resolve_config, synthesise
 from romanesco.search._checkpoint import CHECKPOINT_NAME, Checkpoint, CheckpointWriter
 from romanesco.search._grid import PredicateGrid
@@ -49,6 +55,9 @@ __all__ = [
     "aggregate",
     "better",
     "evaluate",
+    "geo_progression_actions",
+    "geo_recession_actions",
+    "parse_parameters",
     "resolve_config",
     "search_naive",
     "search_pruned",

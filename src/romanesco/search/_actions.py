@@ -11,7 +11,14 @@ from typing import Any
 from romanesco.envs import EnvSpec
 from romanesco.errors import SpecError
 
-__all__ = ["ACTION_SPECS", "ActionSet", "uniform_actions"]
+__all__ = [
+    "ACTION_SPECS",
+    "ActionSet",
+    "geo_progression_actions",
+    "geo_recession_actions",
+    "parse_parameters",
+    "uniform_actions",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,20 +62,47 @@ class ActionSet:
 
     @classmethod
     def parse(cls, spec: str, env: EnvSpec) -> ActionSet:
-        """Build the set a spec names (``uniform:n``, ``list:a,b,...``)."""
+        """Build the set a spec names (``uniform:n``, ``geo-progression:n``, ``list:a,b,...``)."""
         if not isinstance(spec, str):
             raise SpecError(f"actions must be a spec string, got {spec!r}")
         kind, sep, body = spec.partition(":")
         make = ACTION_SPECS.get(kind) if sep else None
         if make is None:
-            raise SpecError(
-                f"actions must look like {' or '.join(repr(k + ':...') for k in ACTION_SPECS)}, "
-                f"got {spec!r}"
-            )
-        return cls.of(make(body, spec, env), env, spec=spec)
+            *others, last = (repr(name + ":...") for name in ACTION_SPECS)
+            raise SpecError(f"actions must look like {', '.join(others)} or {last}, got {spec!r}")
+        return cls.of(make(body, spec)(env), env, spec=spec)
 
     def to_json(self) -> dict[str, Any]:
         return {"spec": self.spec, "values": list(self.values)}
+
+
+def parse_parameters(spec: str, body: str, *, positional: str | None = None) -> dict[str, str]:
+    """Split the ``key=value,...`` of a ``name:key=value,...`` spec; a lone value is ``positional``.
+
+    The one parser of action and discretiser specs (``uniform:n=5``,
+    ``cheap-trees:n=4,k=2``).
+
+    >>> parse_parameters("cheap-trees:n=4,k=2", "n=4,k=2")
+    {'n': '4', 'k': '2'}
+    >>> parse_parameters("uniform:5", "5", positional="n")
+    {'n': '5'}
+    """
+    if not body:
+        return {}
+    if "=" not in body and positional is not None:
+        return {positional: body}
+    parameters: dict[str, str] = {}
+    for part in body.split(","):
+        key, sep, value = part.partition("=")
+        key, value = key.strip(), value.strip()
+        if not sep or not key or not value:
+            raise SpecError(
+                f"actions parameters must look like key=value, got {part!r} in {spec!r}"
+            )
+        if key in parameters:
+            raise SpecError(f"actions parameter {key} is given twice in {spec!r}")
+        parameters[key] = value
+    return parameters
 
 
 def uniform_actions(n: int, low: float, high: float) -> list[float]:
@@ -85,27 +119,76 @@ def uniform_actions(n: int, low: float, high: float) -> list[float]:
     return sorted(values)
 
 
-def _uniform(body: str, spec: str, env: EnvSpec) -> list[float]:
+def geo_progression_actions(n: int, low: float, high: float) -> list[float]:
+    """Halving toward zero from the bound: magnitudes ``bound / 2**k``, ``k = 0..n//2 - 1``.
+
+    Odd ``n`` adds 0. The negative side scales ``|low|``, the positive side ``high``.
+
+    >>> geo_progression_actions(9, -1.0, 1.0)
+    [-1.0, -0.5, -0.25, -0.125, 0.0, 0.125, 0.25, 0.5, 1.0]
+    """
+    fractions = [0.5**k for k in range(n // 2)]
+    return _mirror(fractions, n, low, high)
+
+
+def geo_recession_actions(n: int, low: float, high: float) -> list[float]:
+    """Dense near the bound: magnitudes ``bound * (1 - 2**-k)``, ``k = 1..n//2 - 1``, and the bound.
+
+    Odd ``n`` adds 0. The negative side scales ``|low|``, the positive side ``high``.
+
+    >>> geo_recession_actions(9, -1.0, 1.0)
+    [-1.0, -0.875, -0.75, -0.5, 0.0, 0.5, 0.75, 0.875, 1.0]
+    """
+    m = n // 2
+    fractions = [1.0 - 0.5**k for k in range(1, m)] + ([1.0] if m else [])
+    return _mirror(fractions, n, low, high)
+
+
+def _mirror(fractions: list[float], n: int, low: float, high: float) -> list[float]:
+    values = [0.0] if n % 2 else []
+    values += [low * f for f in fractions] + [high * f for f in fractions]
+    return sorted(values)
+
+
+def _count(spec: str, body: str) -> int:
+    name = spec.partition(":")[0]
+    parameters = parse_parameters(spec, body, positional="n")
+    unknown = set(parameters) - {"n"}
+    if unknown or "n" not in parameters:
+        raise SpecError(f"actions {name}:n needs exactly the parameter n, got {spec!r}")
     try:
-        n = int(body)
+        n = int(parameters["n"])
     except ValueError:
-        raise SpecError(f"actions uniform:n needs a whole number n, got {spec!r}") from None
+        raise SpecError(f"actions {name}:n needs a whole number n, got {spec!r}") from None
     if n < 1:
-        raise SpecError(f"actions uniform:n needs n >= 1, got {spec!r}")
-    if n == 1:
-        return [0.0]
-    return uniform_actions(n, env.action_low, env.action_high)
+        raise SpecError(f"actions {name}:n needs n >= 1, got {spec!r}")
+    return n
 
 
-def _list(body: str, spec: str, env: EnvSpec) -> list[float]:
+def _counted(
+    values: Callable[[int, float, float], list[float]],
+) -> Callable[[str, str], Callable[[EnvSpec], list[float]]]:
+    def parse(body: str, spec: str) -> Callable[[EnvSpec], list[float]]:
+        n = _count(spec, body)
+        return lambda env: values(n, env.action_low, env.action_high)
+
+    return parse
+
+
+def _list(body: str, spec: str) -> Callable[[EnvSpec], list[float]]:
     try:
-        return [float(part) for part in body.split(",")]
+        values = [float(part) for part in body.split(",")]
     except ValueError:
         raise SpecError(f"actions list must be comma-separated numbers, got {spec!r}") from None
+    return lambda env: values
 
 
-# Spec kind -> function of (body, whole spec, env spec) giving the action values.
-ACTION_SPECS: dict[str, Callable[[str, str, EnvSpec], list[float]]] = {
-    "uniform": _uniform,
+#: The static action sets: spec name -> parse(body, whole spec), which checks the
+#: spec's parameters and gives the function of the environment's spec that makes
+#: the action values. ``ActionSet.parse`` and the discretisers both read it.
+ACTION_SPECS: dict[str, Callable[[str, str], Callable[[EnvSpec], list[float]]]] = {
+    "uniform": _counted(uniform_actions),
+    "geo-progression": _counted(geo_progression_actions),
+    "geo-recession": _counted(geo_recession_actions),
     "list": _list,
 }
