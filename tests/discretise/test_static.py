@@ -6,6 +6,9 @@ import pytest
 
 from romanesco.discretise import (
     DISCRETISERS,
+    SearchingDiscretiser,
+    StaticDiscretiser,
+    actions_for,
     geo_progression_actions,
     geo_recession_actions,
     resolve_discretiser,
@@ -138,3 +141,28 @@ def test_both_synthesise_functions_read_the_one_static_registry(spec: str) -> No
     searched = search.synthesise("broccoli/mcc", actions=spec, **settings)
     assert library.tree == searched.tree and library.score == searched.score
     assert library.config.actions == searched.config.actions
+
+
+# One spec per discretiser of the registry.
+EXAMPLES = {
+    "uniform": "uniform:3",
+    "geo-progression": "geo-progression:3",
+    "geo-recession": "geo-recession:3",
+    "list": "list:0",
+    "cheap-trees": "cheap-trees:n=4,k=3",
+    "td3": "td3",
+    "critic": "critic",
+}
+
+
+@pytest.mark.parametrize("name", list(DISCRETISERS))
+def test_every_discretiser_is_static_or_searching(name: str) -> None:
+    discretiser = resolve_discretiser(EXAMPLES[name])
+    static = isinstance(discretiser, StaticDiscretiser)
+    assert static != isinstance(discretiser, SearchingDiscretiser)
+    assert discretiser.spec == EXAMPLES[name]
+    actions = actions_for(discretiser, MCC)
+    if static:
+        assert actions == discretiser.action_set(MCC)
+    else:  # the one-action stand-in its own searches replace
+        assert actions.values == (MCC.action_high,)

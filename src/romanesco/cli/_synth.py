@@ -36,14 +36,19 @@ from romanesco.cli._common import (
 )
 from romanesco.cli._out import check_checkpoint, lock_directory, remove_stale
 from romanesco.cli._states import check_initial_states
-from romanesco.discretise import DISCRETISERS, Discretiser, StaticDiscretiser, resolve_discretiser
+from romanesco.discretise import (
+    DISCRETISERS,
+    Discretiser,
+    StaticDiscretiser,
+    actions_for,
+    resolve_discretiser,
+)
 from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import (
     AUTO_MIN_TREES,
     CHECKPOINT_NAME,
     EXECUTORS,
-    ActionSet,
     Checkpoint,
     CheckpointWriter,
     Progress,
@@ -160,16 +165,11 @@ def run(args: argparse.Namespace) -> int:
         # A searching discretiser's own searches have spaces of their own (shown as they run).
         if budget is not None and static and not args.quiet:
             print(budget.describe(), file=sys.stderr)
-        if not isinstance(discretiser, StaticDiscretiser):
-            # A searching discretiser (cheap-trees, td3, critic) replaces this stand-in.
-            actions = ActionSet.of([environment.spec.action_high], environment.spec)
-        else:
-            actions = discretiser.action_set(environment.spec)
         env, config = resolve_config(
             environment,
             depth=args.depth,
             max_nodes=args.max_nodes,
-            actions=actions,
+            actions=actions_for(discretiser, environment.spec),
             grid=args.grid,
             initial_states=args.initial_states,
             horizon=args.horizon,

@@ -22,6 +22,7 @@ from romanesco.discretise._registry import (
     Discretiser,
     SearchingDiscretiser,
     StaticDiscretiser,
+    actions_for,
     resolve_discretiser,
 )
 from romanesco.discretise._td3 import TD3Sets, dedupe, draw_representative_sets
@@ -36,6 +37,7 @@ __all__ = [
     "SearchingDiscretiser",
     "StaticDiscretiser",
     "TD3Sets",
+    "actions_for",
     "dedupe",
     "draw_representative_sets",
     "facility_location",

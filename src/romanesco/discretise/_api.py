@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from romanesco.discretise._registry import StaticDiscretiser, resolve_discretiser
+from romanesco.discretise._registry import StaticDiscretiser, actions_for, resolve_discretiser
 from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
 from romanesco.search import (
@@ -71,13 +71,11 @@ def synthesise(
                     f"incumbent needs a static action set, not the searching discretiser "
                     f"{actions!r}"
                 )
-            # The discretiser's own searches replace this stand-in action set.
-            stand_in = ActionSet.of([environment.spec.action_high], environment.spec)
             _, config = resolve_config(
                 environment,
                 depth=depth,
                 max_nodes=max_nodes,
-                actions=stand_in,
+                actions=actions_for(discretiser, environment.spec),
                 grid=grid,
                 initial_states=initial_states,
                 horizon=horizon,

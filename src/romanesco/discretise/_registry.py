@@ -4,20 +4,21 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeAlias
+from typing import Protocol, TypeAlias, runtime_checkable
 
 from romanesco.discretise._cheap_trees import CheapTrees
 from romanesco.discretise._critic import CriticActions
 from romanesco.discretise._td3 import TD3Sets
-from romanesco.envs import EnvSpec
+from romanesco.envs import Environment, EnvSpec
 from romanesco.errors import SpecError
-from romanesco.search import ACTION_SPECS, ActionSet
+from romanesco.search import ACTION_SPECS, ActionSet, ProgressCallback, Result, SearchConfig
 
 __all__ = [
     "DISCRETISERS",
     "Discretiser",
     "SearchingDiscretiser",
     "StaticDiscretiser",
+    "actions_for",
     "resolve_discretiser",
 ]
 
@@ -44,9 +45,52 @@ def _static(name: str) -> Callable[[str, str], StaticDiscretiser]:
     return factory
 
 
-# The discretisers that run searches themselves (``run(env, config, ...)``).
-SearchingDiscretiser: TypeAlias = CheapTrees | TD3Sets | CriticActions
+@runtime_checkable
+class SearchingDiscretiser(Protocol):
+    """A discretiser that runs searches itself to choose the actions (cheap-trees, td3, critic).
+
+    ``run`` searches in ``config`` (whose actions it replaces) with
+    ``search`` (:func:`~romanesco.search.search_pruned`, or
+    :func:`~romanesco.search.search_naive` for the reference search),
+    telling ``stage`` which of its searches starts, and returns the result
+    that answers the whole method.
+    """
+
+    @property
+    def spec(self) -> str:
+        """The spec that names it, for example ``"cheap-trees:n=4,k=2"``."""
+
+    def run(
+        self,
+        env: Environment,
+        config: SearchConfig,
+        *,
+        progress: ProgressCallback | None = None,
+        stage: Callable[[str], None] | None = None,
+        search: Callable[..., Result] = ...,
+    ) -> Result: ...
+
+
+#: What a spec names: a static action set (``action_set``) or a searching method (``run``).
 Discretiser: TypeAlias = StaticDiscretiser | SearchingDiscretiser
+
+
+def actions_for(discretiser: Discretiser, env: EnvSpec) -> ActionSet:
+    """The action set a search config for ``discretiser`` starts with.
+
+    A static discretiser's own; for a searching one a one-action stand-in,
+    which its searches replace (the config's other settings are what it
+    reads).
+
+    Examples
+    --------
+    >>> from romanesco.envs import make
+    >>> actions_for(resolve_discretiser("uniform:3"), make("broccoli/mcc").spec).values
+    (-1.0, 0.0, 1.0)
+    """
+    if isinstance(discretiser, StaticDiscretiser):
+        return discretiser.action_set(env)
+    return ActionSet.of([env.action_high], env)
 
 
 def resolve_discretiser(spec: str) -> Discretiser:
