@@ -22,6 +22,7 @@ params give every constant.
 
 Examples
 --------
+>>> import numpy as np
 >>> from romanesco.envs import make
 >>> from romanesco.verify._interval_affine import Affine
 >>> env = make("broccoli/mcc")

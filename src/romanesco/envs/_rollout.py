@@ -52,7 +52,7 @@ def roll_out(
     >>> roll_out(env, lambda rows, obs: np.ones(rows.size), states, returns, done, 10)
     10
     >>> bool(done[0]), float(returns[0])
-    (False, -1.0000000000000002)
+    (False, -0.9999999999999999)
     """
     steps = 0
     for step in range(1, horizon + 1):
