@@ -11,15 +11,21 @@ from romanesco.envs import ENVIRONMENTS, KernelEnvironment
 
 from .double_integrator import DoubleIntegrator
 
-__all__ = ["ADDED", "ENV_IDS", "REACH_ENV_IDS", "REGISTERED_WITH_GYMNASIUM"]
+__all__ = [
+    "ADDED",
+    "ENV_IDS",
+    "REACH_ENV_IDS",
+    "REGISTERED_WITH_GYMNASIUM",
+    "REPLAYED_BY_GYMNASIUM",
+]
 
 #: The registry entry the seventh environment needs.
 ADDED: dict[str, type[KernelEnvironment]] = {DoubleIntegrator.spec.id: DoubleIntegrator}
 _ALL = {**ENVIRONMENTS, **ADDED}
 
 ENV_IDS = list(_ALL)
-#: Those with a model for ``verify reach``.
-REACH_ENV_IDS = [env_id for env_id, cls in _ALL.items() if cls.reach_model is not None]
+#: Those gymnasium's own environment replays bit for bit.
+REPLAYED_BY_GYMNASIUM = [env_id for env_id, cls in _ALL.items() if cls.gymnasium_replay is not None]
 
 
 def _registered_by_romanesco(gym_id: str) -> bool:

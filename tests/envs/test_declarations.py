@@ -11,7 +11,7 @@ import pytest
 from romanesco.envs import ENVIRONMENTS, make
 from romanesco.verify.reach_models import ReachModel, reach_model
 
-from .registry import ENV_IDS
+from .registry import ENV_IDS, REPLAYED_BY_GYMNASIUM
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -56,3 +56,21 @@ def test_the_reward_bound_holds_on_random_steps(env_id: str) -> None:
             moving, ending = env.reward_bound(float(action))
             assert reward <= (ending if ended else moving)
         states = stepped.states
+
+
+@pytest.mark.parametrize("env_id", REPLAYED_BY_GYMNASIUM)
+def test_the_declared_gymnasium_environment_replays_it(env_id: str) -> None:
+    # What verify replay reads from the declaration: gymnasium's own environment,
+    # driven with the declared action values, reproduces a recorded trace bit for bit.
+    from romanesco.tree import Leaf, Split, TreeDocument
+    from romanesco.verify import record_trace, replay_trace
+
+    cls = ENVIRONMENTS[env_id]
+    assert cls.gymnasium_replay is not None
+    spec = cls.spec
+    low, high = cls.gymnasium_replay.discrete_actions or (spec.action_low, spec.action_high)
+    tree = Split(feature=len(spec.features) - 1, threshold=0.0, le=Leaf(high), gt=Leaf(low))
+    states = make(env_id).initial_states("gym-seeds:0-2")
+    trace = record_trace(TreeDocument(tree, spec.features), env_id, states, horizon=50)
+    (result,) = replay_trace(trace, ["gymnasium"])
+    assert result.status == "ok", result.detail

@@ -7,10 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from romanesco.envs import make
+from romanesco.envs import ENVIRONMENTS, make
 from romanesco.verify._interval_affine import Affine, renormalise
 from romanesco.verify.reach_models import reach_model
 
+REACH_ENVS = [env_id for env_id, cls in ENVIRONMENTS.items() if cls.reach_model is not None]
 # (env, a small box of initial state variables) where the dynamics stay well inside the model.
 CASES = {
     "MountainCarContinuous-v0": ((-0.6, -0.01), (-0.4, 0.01)),
@@ -22,7 +23,11 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("env_id", sorted(CASES))
+def test_every_environment_with_a_reach_model_has_a_case() -> None:
+    assert sorted(CASES) == sorted(REACH_ENVS)
+
+
+@pytest.mark.parametrize("env_id", REACH_ENVS)
 @settings(max_examples=12, deadline=None)
 @given(
     corner=st.lists(st.floats(0.0, 1.0), min_size=4, max_size=4),
