@@ -14,7 +14,6 @@ from .double_integrator import DoubleIntegrator
 __all__ = [
     "ADDED",
     "ENV_IDS",
-    "REACH_ENV_IDS",
     "REGISTERED_WITH_GYMNASIUM",
     "REPLAYED_BY_GYMNASIUM",
 ]

@@ -106,7 +106,10 @@ def _plans(env_id: str) -> st.SearchStrategy[ActionPlan]:
         st.sampled_from([spec.action_low, spec.action_high, 0.0, -0.0]),
     )
     weights = {"broccoli/mcc": PUMP_WEIGHTS, "broccoli/penc": (1.0, 0.2)}
-    return action_plans(values, weights.get(env_id, BALANCE_WEIGHTS))
+    # Where no weights fit the observation (an environment added later), steer by its sum.
+    n = len(spec.features)
+    default = BALANCE_WEIGHTS if n == len(BALANCE_WEIGHTS) else (1.0,) * n
+    return action_plans(values, weights.get(env_id, default))
 
 
 @pytest.mark.parametrize(("env_id", "gym_id"), REGISTERED_WITH_GYMNASIUM)
@@ -122,7 +125,8 @@ def test_registered_env_steps_like_the_kernel(
     observation, _ = gym.reset(seed=seed)
     states = env.reset_state(seed)[None]
     dtype = gym.action_space.dtype
-    for t in range(60):
+    horizon = env.spec.horizon
+    for t in range(min(60, horizon)):
         action = plan(t, observation)
         observation, reward, terminated, truncated, _ = gym.step(np.array([action], dtype=dtype))
         result = env.step(states, np.array([action]))
@@ -130,7 +134,8 @@ def test_registered_env_steps_like_the_kernel(
         assert observation.dtype == gym.observation_space.dtype
         assert_bits_equal(observation, env.observe(states)[0], f"observation after step {t}")
         assert_bits_equal(reward, result.rewards[0], f"reward of step {t}")
-        assert terminated is bool(result.terminated[0]) and truncated is False
+        # gymnasium's time limit is the horizon: the episode is cut after that many actions.
+        assert terminated is bool(result.terminated[0]) and truncated is (t + 1 >= horizon)
         if terminated:
             break
 
