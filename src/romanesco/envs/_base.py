@@ -279,26 +279,23 @@ class KernelEnvironment(Environment):
     class, next to each other, and read from there by the search, the
     gymnasium registration, the CLI and the verifiers:
 
-    ================== ========================================================
-    ``spec``           the :class:`EnvSpec` (features, ranges, horizon, goal)
-    ``params``         a ``NamedTuple`` of constants (numba compiles attribute
-                       access on it); every other declaration derives from it
-    ``state_columns``  the names of the columns of one state row
-    ``step_one``,      the scalar kernels (:mod:`romanesco.envs.kernel`)
-    ``observe_one``,
-    ``start_one``
-    ``reward_bound``   the per-step reward bounds the search prunes with
-    ``state_bounds``   the range each state variable is kept in
-    ``observation_dtype`` what gymnasium's observation (and action) space holds
-    ``gymnasium_id``   the ID ``gymnasium.make`` builds it by: gymnasium's own,
-                       or one romanesco registers when gymnasium lacks it
-                       (None: it has no gymnasium version)
-    ``gymnasium_replay`` gymnasium's own environment that replays it bit for
-                       bit (:class:`GymnasiumReplay`), or None
-    ``reach_model``    ``"module:function"``, the function building the
-                       environment's model for ``verify reach`` from it
-                       (``function(env) -> ReachModel``), or None
-    ================== ========================================================
+    - ``spec``: the :class:`EnvSpec` (features, ranges, horizon, goal);
+    - ``params``: a ``NamedTuple`` of constants (numba compiles attribute
+      access on it), which every other declaration derives from;
+    - ``state_columns``: the names of the columns of one state row;
+    - ``step_one``, ``observe_one``, ``start_one``: the scalar kernels
+      (helpers in :mod:`romanesco.envs.kernel`);
+    - ``reward_bound``: the per-step reward bounds the search prunes with;
+    - ``state_bounds``: the range each state variable is kept in;
+    - ``observation_dtype``: what gymnasium's observation and action spaces hold;
+    - ``gymnasium_id``: the ID ``gymnasium.make`` builds it by, gymnasium's
+      own or one romanesco registers when gymnasium lacks it (None: it has
+      no gymnasium version);
+    - ``gymnasium_replay``: gymnasium's own environment that replays it bit
+      for bit (:class:`GymnasiumReplay`), or None;
+    - ``reach_model``: ``"module:function"``, the function that builds the
+      environment's model for ``verify reach`` from it
+      (``function(env) -> ReachModel``), or None.
 
     Subclasses implement :meth:`sample_state` (and :meth:`_complete_state`
     when a state row has columns the user does not give).
