@@ -171,7 +171,7 @@ def test_spec_error_is_a_romanesco_error_and_a_value_error() -> None:
 
 @pytest.mark.parametrize("env_id", ["CartPole-v1", "broccoli/MCC", "", None])
 def test_make_unknown_id(env_id: object) -> None:
-    known = ", ".join(SPECS)
+    known = ", ".join(ENV_IDS)  # the six, then the one these tests add
     with pytest.raises(SpecError, match=exactly(f"env must be one of {known}; got {env_id!r}")):
         make(env_id)  # type: ignore[arg-type]
 
