@@ -20,9 +20,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import romanesco  # noqa: F401  (registers the gymnasium IDs)
-from romanesco.envs import GYMNASIUM_IDS, Environment, from_gymnasium, make
+from romanesco.envs import ENVIRONMENTS, Environment, from_gymnasium, gymnasium_id_of, make
 from romanesco.errors import SpecError
 
+from .registry import ADDED, REGISTERED_WITH_GYMNASIUM
 from .strategies import (
     BALANCE_WEIGHTS,
     PUMP_WEIGHTS,
@@ -44,9 +45,18 @@ REGISTERED = {
 
 
 def test_registered_ids() -> None:
-    assert GYMNASIUM_IDS == REGISTERED
-    for gym_id in REGISTERED.values():
-        assert gym_id in gymnasium.registry
+    built_in = {k: v for k, v in REGISTERED_WITH_GYMNASIUM if k not in ADDED}
+    assert built_in == REGISTERED
+    for _, gym_id in REGISTERED_WITH_GYMNASIUM:
+        assert gymnasium.spec(gym_id).entry_point == "romanesco.envs:KernelGymEnv"
+    for env_id, gym_id in REGISTERED.items():
+        assert gymnasium_id_of(env_id) == gym_id
+
+
+def test_every_declared_gymnasium_id_is_known_to_gymnasium() -> None:
+    for cls in ENVIRONMENTS.values():
+        if cls.gymnasium_id is not None:
+            assert cls.gymnasium_id in gymnasium.registry
 
 
 def test_import_romanesco_registers_them_in_a_fresh_interpreter() -> None:
@@ -62,7 +72,7 @@ def test_import_romanesco_registers_them_in_a_fresh_interpreter() -> None:
     assert done.stdout == "999\n"
 
 
-@pytest.mark.parametrize(("env_id", "gym_id"), list(REGISTERED.items()))
+@pytest.mark.parametrize(("env_id", "gym_id"), REGISTERED_WITH_GYMNASIUM)
 def test_registered_env_passes_gymnasiums_checker(env_id: str, gym_id: str) -> None:
     env = gymnasium.make(gym_id)
     assert env.spec.max_episode_steps == make(env_id).spec.horizon
@@ -73,7 +83,7 @@ def test_registered_env_passes_gymnasiums_checker(env_id: str, gym_id: str) -> N
         check_env(env.unwrapped)
 
 
-@pytest.mark.parametrize(("env_id", "gym_id"), list(REGISTERED.items()))
+@pytest.mark.parametrize(("env_id", "gym_id"), REGISTERED_WITH_GYMNASIUM)
 @settings(max_examples=10, deadline=None)
 @given(seed=seeds)
 def test_registered_reset_is_reset_state(env_id: str, gym_id: str, seed: int) -> None:
@@ -96,10 +106,13 @@ def _plans(env_id: str) -> st.SearchStrategy[ActionPlan]:
         st.sampled_from([spec.action_low, spec.action_high, 0.0, -0.0]),
     )
     weights = {"broccoli/mcc": PUMP_WEIGHTS, "broccoli/penc": (1.0, 0.2)}
-    return action_plans(values, weights.get(env_id, BALANCE_WEIGHTS))
+    # Where no weights fit the observation (an environment added later), steer by its sum.
+    n = len(spec.features)
+    default = BALANCE_WEIGHTS if n == len(BALANCE_WEIGHTS) else (1.0,) * n
+    return action_plans(values, weights.get(env_id, default))
 
 
-@pytest.mark.parametrize(("env_id", "gym_id"), list(REGISTERED.items()))
+@pytest.mark.parametrize(("env_id", "gym_id"), REGISTERED_WITH_GYMNASIUM)
 @settings(max_examples=15, deadline=None)
 @given(data=st.data())
 def test_registered_env_steps_like_the_kernel(
@@ -112,7 +125,8 @@ def test_registered_env_steps_like_the_kernel(
     observation, _ = gym.reset(seed=seed)
     states = env.reset_state(seed)[None]
     dtype = gym.action_space.dtype
-    for t in range(60):
+    horizon = env.spec.horizon
+    for t in range(min(60, horizon)):
         action = plan(t, observation)
         observation, reward, terminated, truncated, _ = gym.step(np.array([action], dtype=dtype))
         result = env.step(states, np.array([action]))
@@ -120,7 +134,8 @@ def test_registered_env_steps_like_the_kernel(
         assert observation.dtype == gym.observation_space.dtype
         assert_bits_equal(observation, env.observe(states)[0], f"observation after step {t}")
         assert_bits_equal(reward, result.rewards[0], f"reward of step {t}")
-        assert terminated is bool(result.terminated[0]) and truncated is False
+        # gymnasium's time limit is the horizon: the episode is cut after that many actions.
+        assert terminated is bool(result.terminated[0]) and truncated is (t + 1 >= horizon)
         if terminated:
             break
 

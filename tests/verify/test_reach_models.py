@@ -7,10 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from romanesco.envs import make
+from romanesco.envs import ENVIRONMENTS, make
 from romanesco.verify._interval_affine import Affine, renormalise
-from romanesco.verify.reach_models import MODELS
+from romanesco.verify.reach_models import reach_model
 
+REACH_ENVS = [env_id for env_id, cls in ENVIRONMENTS.items() if cls.reach_model is not None]
 # (env, a small box of initial state variables) where the dynamics stay well inside the model.
 CASES = {
     "MountainCarContinuous-v0": ((-0.6, -0.01), (-0.4, 0.01)),
@@ -22,7 +23,11 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("env_id", sorted(CASES))
+def test_every_environment_with_a_reach_model_has_a_case() -> None:
+    assert sorted(CASES) == sorted(REACH_ENVS)
+
+
+@pytest.mark.parametrize("env_id", REACH_ENVS)
 @settings(max_examples=12, deadline=None)
 @given(
     corner=st.lists(st.floats(0.0, 1.0), min_size=4, max_size=4),
@@ -34,7 +39,7 @@ def test_every_sampled_rollout_stays_in_the_model_set(
     env_id: str, corner: list[float], size: float, actions: list[float], seed: int
 ) -> None:
     env = make(env_id)
-    model = MODELS[env_id]
+    model = reach_model(env)
     low, high = (np.array(bound) for bound in CASES[env_id])
     n = len(env.spec.state_variables)
     lo = low + np.array(corner[:n]) * (high - low)
@@ -61,7 +66,7 @@ def test_every_sampled_rollout_stays_in_the_model_set(
 
 
 def test_the_first_mountain_car_step_is_float64_then_float32() -> None:
-    model = MODELS["MountainCarContinuous-v0"]
+    model = reach_model(make("MountainCarContinuous-v0"))
     state = [Affine.constant(-0.5), Affine.constant(0.0), Affine.constant(0.0)]
     after, _ = model.step(state, 0.3)
     env = make("MountainCarContinuous-v0")

@@ -10,7 +10,6 @@ from typing import Any
 import numpy as np
 
 from romanesco.discretise._cheap_trees import _top
-from romanesco.discretise._spec import parse_parameters
 from romanesco.discretise._teacher_source import (
     TeacherSource,
     action_set,
@@ -21,8 +20,14 @@ from romanesco.discretise._teacher_source import (
 )
 from romanesco.envs import Environment
 from romanesco.errors import SpecError
-from romanesco.search import Result, SearchConfig, SearchInterrupted, search_pruned
-from romanesco.search._search import ProgressCallback
+from romanesco.search import (
+    ProgressCallback,
+    Result,
+    SearchConfig,
+    SearchInterrupted,
+    parse_parameters,
+    search_pruned,
+)
 
 __all__ = ["TD3Sets", "dedupe", "draw_representative_sets"]
 
