@@ -8,7 +8,7 @@ replays bit-identically in every implementation that applies
 
 Examples
 --------
->>> from romanesco.search import synthesise
+>>> from romanesco import synthesise
 >>> from romanesco.verify import self_check
 >>> result = synthesise("broccoli/mcc", depth=1, actions="uniform:2",
 ...                     grid="count:3", initial_states="list:-0.5,0")

@@ -12,7 +12,7 @@ caught.
 
 Examples
 --------
->>> from romanesco.search import synthesise
+>>> from romanesco import synthesise
 >>> result = synthesise("broccoli/mcc", depth=1, actions="uniform:2", grid="count:2",
 ...                     initial_states="list:-0.5,0")
 >>> check_result(result).ok

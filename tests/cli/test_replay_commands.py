@@ -11,8 +11,9 @@ from typing import Any
 
 import pytest
 
+from romanesco import synthesise
 from romanesco.cli import main
-from romanesco.search import Result, synthesise
+from romanesco.search import Result
 from romanesco.tree import Split, TreeDocument
 from romanesco.verify import read_trace, record_trace, trace_of_result
 from romanesco.verify import replay as replay_module

@@ -11,9 +11,10 @@ from typing import Any
 
 import pytest
 
+from romanesco import synthesise
 from romanesco.cli import main
 from romanesco.errors import ResultFormatError
-from romanesco.search import Result, synthesise
+from romanesco.search import Result
 from romanesco.verify import trace_of_result
 
 SETTINGS: dict[str, Any] = {

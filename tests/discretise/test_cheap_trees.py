@@ -13,7 +13,6 @@ from romanesco.cli import main
 from romanesco.discretise import CheapTrees, resolve_discretiser, synthesise
 from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Progress, Result, SearchInterrupted, resolve_config
-from romanesco.search import synthesise as search_synthesise
 from romanesco.tree import Leaf, Node, TreeDocument
 from romanesco.verify import check_theorem1
 
@@ -54,7 +53,7 @@ def test_the_record_holds_every_sample_and_the_seed(result: Result) -> None:
     drawn = CheapTrees.parse(SPEC, SPEC.partition(":")[2]).sample_actions(-1.0, 1.0)
     assert [s["actions"] for s in record["samples"]] == drawn
     for sample in record["samples"]:
-        alone = search_synthesise("broccoli/mcc", actions=sample["actions"], **SETTINGS)
+        alone = synthesise("broccoli/mcc", actions=sample["actions"], **SETTINGS)
         assert sample["tree"] == alone.tree.to_json()
         assert (sample["score"], sample["goal"]) == (alone.score, alone.goal)
 
@@ -117,7 +116,7 @@ def test_a_fixed_seed_gives_the_same_result(result: Result) -> None:
 def test_the_record_round_trips_through_the_result_json(result: Result) -> None:
     back = Result.from_json(json.loads(result.dumps()))
     assert back == result
-    plain = search_synthesise("broccoli/mcc", actions="uniform:2", **SETTINGS)
+    plain = synthesise("broccoli/mcc", actions="uniform:2", **SETTINGS)
     assert "discretiser" not in plain.to_json()
     assert Result.from_json(plain.to_json()).discretiser is None
     with pytest.raises(
@@ -190,7 +189,7 @@ def test_the_package_synthesise_takes_every_discretiser() -> None:
     assert result.config.actions.values == (-1.0, -0.5, 0.5, 1.0)
     assert result.config.actions.spec == "geo-recession:4"
     plain = romanesco.synthesise("broccoli/mcc", actions=[-1.0, 1.0], **SETTINGS)
-    same = search_synthesise("broccoli/mcc", actions=[-1.0, 1.0], **SETTINGS)
+    same = synthesise("broccoli/mcc", actions=[-1.0, 1.0], **SETTINGS)
     assert (plain.config, plain.tree, plain.score) == (same.config, same.tree, same.score)
 
 

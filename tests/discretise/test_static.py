@@ -127,20 +127,23 @@ def test_actions_outside_the_bounds_are_refused() -> None:
 @pytest.mark.parametrize(
     "spec", ["uniform:5", "geo-progression:5", "geo-recession:n=5", "list:-1,1"]
 )
-def test_both_synthesise_functions_read_the_one_static_registry(spec: str) -> None:
-    # romanesco.synthesise (any discretiser) and romanesco.search.synthesise (a static
-    # action set) agree on every static spec: one registry, ACTION_SPECS, serves both.
+def test_the_one_front_door_reads_the_one_static_registry(spec: str) -> None:
+    # romanesco.synthesise is the only synthesise (the search package has none), and
+    # its static specs resolve through the one registry, ACTION_SPECS, that the
+    # search's config resolution (resolve_config) reads too.
     import romanesco
     from romanesco import search
-    from romanesco.search import ACTION_SPECS, ActionSet
+    from romanesco.search import ACTION_SPECS, ActionSet, resolve_config, search_pruned
 
+    assert not hasattr(search, "synthesise")
     assert spec.partition(":")[0] in ACTION_SPECS
     assert ActionSet.parse(spec, MCC).values == values(spec)
     settings = {"depth": 0, "grid": "count:1", "initial_states": "list:-0.5,0", "horizon": 5}
     library = romanesco.synthesise("broccoli/mcc", actions=spec, **settings)
-    searched = search.synthesise("broccoli/mcc", actions=spec, **settings)
+    env, config = resolve_config("broccoli/mcc", actions=spec, **settings)
+    searched = search_pruned(env, config)
     assert library.tree == searched.tree and library.score == searched.score
-    assert library.config.actions == searched.config.actions
+    assert library.config == config
 
 
 # One spec per discretiser of the registry.

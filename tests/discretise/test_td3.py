@@ -22,7 +22,6 @@ from romanesco.discretise import (
 )
 from romanesco.errors import SpecError
 from romanesco.search import Result
-from romanesco.search import synthesise as search_synthesise
 
 SETTINGS: dict[str, Any] = dict(depth=1, grid="count:3", initial_states="gym-seeds:0-1", horizon=40)
 SPEC = "td3:teacher=train,timesteps=300,seed=2,states=3,actions=4,sets=3,mean_tol=0.2,std_tol=0.2"
@@ -143,7 +142,7 @@ def test_the_record_holds_the_pool_and_every_set(result: Result) -> None:
         assert len(entry["drawn"]) == 4
         assert abs(entry["mean"] - pool["mean"]) <= 0.8 and abs(entry["std"] - pool["std"]) <= 0.8
         assert entry["actions"] == dedupe(entry["drawn"], 0.01)
-        alone = search_synthesise("Pendulum-v1", actions=entry["actions"], **SETTINGS)
+        alone = synthesise("Pendulum-v1", actions=entry["actions"], **SETTINGS)
         assert entry["tree"] == alone.tree.to_json()
         assert (entry["score"], entry["goal"]) == (alone.score, alone.goal)
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from romanesco import synthesise
 from romanesco.envs import ENVIRONMENTS, make, roll_out
-from romanesco.search import synthesise
 from romanesco.tree import Leaf, Split, TreeDocument
 from romanesco.verify import record_trace, replay_trace
 from romanesco.verify._interval_affine import Affine

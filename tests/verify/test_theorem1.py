@@ -10,9 +10,10 @@ from typing import Any
 
 import pytest
 
+from romanesco import synthesise
 from romanesco.cli import main
 from romanesco.errors import ResultFormatError, SpecError
-from romanesco.search import Result, synthesise
+from romanesco.search import Result
 from romanesco.tree import Leaf
 from romanesco.verify import check_theorem1, read_theorem1
 

@@ -20,8 +20,9 @@ from typing import Any
 
 import pytest
 
+from romanesco import synthesise
 from romanesco.envs import make
-from romanesco.search import Result, synthesise
+from romanesco.search import Result
 from romanesco.tree import Leaf, Split, TreeDocument
 from romanesco.verify import (
     IMPLEMENTATIONS,

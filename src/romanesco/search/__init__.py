@@ -1,10 +1,13 @@
 """The Broccoli search for optimal decision-tree policies.
 
+Its front door is :func:`romanesco.synthesise`; here are its parts.
+
 Examples
 --------
->>> from romanesco.search import synthesise
->>> result = synthesise("broccoli/mcc", depth=1, actions="uniform:2",
-...                     grid="count:3", initial_states="list:-0.5,0")
+>>> from romanesco.search import resolve_config, search_pruned
+>>> env, config = resolve_config("broccoli/mcc", depth=1, actions="uniform:2",
+...                             grid="count:3", initial_states="list:-0.5,0")
+>>> result = search_pruned(env, config)
 >>> result.goal, result.proven_optimal
 (True, True)
 """
@@ -16,7 +19,7 @@ from romanesco.search._actions import (
     geo_recession_actions,
     parse_parameters,
 )
-from romanesco.search._api import resolve_config, synthesise
+from romanesco.search._api import resolve_config
 from romanesco.search._checkpoint import CHECKPOINT_NAME, Checkpoint, CheckpointWriter
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._kernel import better
@@ -62,5 +65,4 @@ __all__ = [
     "search_naive",
     "search_pruned",
     "shapes",
-    "synthesise",
 ]

@@ -1,4 +1,7 @@
-"""``romanesco.synthesise``: one call from specs to an optimal tree."""
+"""From spec strings to a search problem: the environment and its :class:`SearchConfig`.
+
+:func:`romanesco.synthesise` (the front door) resolves its parameters here.
+"""
 
 from __future__ import annotations
 
@@ -10,12 +13,10 @@ from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
-from romanesco.search._result import Result, SearchConfig
+from romanesco.search._result import SearchConfig
 from romanesco.search._rules import ALL_RULES
-from romanesco.search._search import ProgressCallback, search_naive, search_pruned
-from romanesco.tree import Node
 
-__all__ = ["resolve_config", "synthesise"]
+__all__ = ["resolve_config"]
 
 
 def resolve_config(
@@ -80,72 +81,3 @@ def resolve_config(
         rules=rules,
     )
     return environment, config
-
-
-def synthesise(
-    env: str | Environment = "MountainCarContinuous-v0",
-    *,
-    depth: int = 2,
-    max_nodes: int | None = None,
-    actions: str | ActionSet | Sequence[float] = "uniform:3",
-    grid: str | PredicateGrid = "count:9",
-    initial_states: str | np.ndarray | Sequence[Sequence[float]] | None = None,
-    horizon: int | None = None,
-    prune: bool = True,
-    aggregate: str = "min",
-    naive: bool = False,
-    progress: ProgressCallback | None = None,
-    workers: int | None = None,
-    executor: str = "process",
-    incumbent: Node | None = None,
-) -> Result:
-    """Find the optimal tree: the best of depth <= ``depth`` with <= ``max_nodes`` splits.
-
-    Parameters take the command line's spec strings or the objects they
-    name. ``max_nodes`` defaults to a full tree (``2**depth - 1``);
-    ``initial_states`` to the environment's default; ``horizon`` to its
-    horizon (maximum actions per rollout). ``prune=False`` rolls out every
-    tree in the compiled kernel; ``naive=True`` runs the reference search
-    written for clarity instead (slow; the oracle). ``workers`` shards the
-    search over processes (None: every core, or this process alone for a
-    space of fewer than 5 million trees; 1: this process alone), or with
-    ``executor="ray"`` over a Ray cluster (every CPU of it for None); the
-    result is the same tree and score for any number of workers. The naive
-    search ignores both. ``incumbent``, a tree that lies in the space (a
-    distilled tree, the optimum of a smaller search), seeds the pruned
-    search's bound with its result: the same tree and score, fewer trees
-    rolled out; outside the space it is refused, naming what is outside.
-
-    Examples
-    --------
-    >>> result = synthesise("broccoli/mcc", depth=1, actions="uniform:2",
-    ...                     grid="list:;0.0", initial_states="list:-0.5,0")
-    >>> print(result.tree.root)
-    if obs[1] <= 0.0:
-        action -1.0
-    else:
-        action 1.0
-    """
-    environment, config = resolve_config(
-        env,
-        depth=depth,
-        max_nodes=max_nodes,
-        actions=actions,
-        grid=grid,
-        initial_states=initial_states,
-        horizon=horizon,
-        prune=prune,
-        aggregate=aggregate,
-    )
-    if naive:
-        if incumbent is not None:
-            raise SpecError("incumbent seeds the pruned search; the naive search takes none")
-        return search_naive(environment, config, progress=progress)
-    return search_pruned(
-        environment,
-        config,
-        progress=progress,
-        workers=workers,
-        executor=executor,
-        incumbent=incumbent,
-    )
