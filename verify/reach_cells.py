@@ -61,9 +61,9 @@ Examples
 >>> from romanesco.tree import Leaf, Split
 >>> tree = Split(2, 0.0, Split(3, 0.0, Leaf(-1.0), Leaf(0.0)),
 ...              Split(3, -0.2, Leaf(-1.0), Leaf(1.0)))
->>> bounds = pole_cells(tree, (-0.05, 0.05), (-0.05, 0.05), horizon=25, resolution=9)
->>> bounds.reason is None, bounds.closed_at is not None
-(True, True)
+>>> bounds = pole_cells(tree, (-0.05, 0.05), (-0.05, 0.05), horizon=60, resolution=9)
+>>> bounds.reason is None, bounds.closed_at  # the reached cells close into an invariant
+(True, 20)
 >>> decide_cart(bounds, (-0.05, 0.05), (-0.05, 0.05)) is None
 True
 """

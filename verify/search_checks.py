@@ -45,6 +45,8 @@ from romanesco.search import (
     SearchConfig,
     SearchSpace,
     better,
+    catching_ctrl_c,
+    raise_if_pressed,
     search_naive,
     search_pruned,
 )
@@ -521,6 +523,8 @@ def check_search(
     )
     @hypothesis.given(strategy)
     def run(instance: Instance) -> None:
+        # A Ctrl-C that a kernel's compilation swallowed stops the run here, between examples.
+        raise_if_pressed()
         counts["shrink_runs" if failing else "examples"] += 1
         try:
             check(instance)
@@ -530,7 +534,8 @@ def check_search(
 
     start = time.perf_counter()
     try:
-        run()
+        with catching_ctrl_c():
+            run()
     except Exception:
         if not failing:
             raise

@@ -72,7 +72,8 @@ always safe.
 
 Examples
 --------
->>> cache_dir().name in ("romanesco", os.environ.get("ROMANESCO_CACHE_DIR", "romanesco"))
+>>> chosen = os.environ.get("ROMANESCO_CACHE_DIR")
+>>> cache_dir() == Path(chosen).expanduser() if chosen else cache_dir().name == "romanesco"
 True
 """
 

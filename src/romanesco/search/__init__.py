@@ -21,6 +21,7 @@ from romanesco.search._actions import (
 )
 from romanesco.search._api import resolve_config
 from romanesco.search._checkpoint import CHECKPOINT_NAME, Checkpoint, CheckpointWriter
+from romanesco.search._ctrl_c import catching_ctrl_c, raise_if_pressed
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._kernel import better
 from romanesco.search._parallel import AUTO_MIN_TREES, EXECUTORS, ShardPool
@@ -57,10 +58,12 @@ __all__ = [
     "ShardPool",
     "aggregate",
     "better",
+    "catching_ctrl_c",
     "evaluate",
     "geo_progression_actions",
     "geo_recession_actions",
     "parse_parameters",
+    "raise_if_pressed",
     "resolve_config",
     "search_naive",
     "search_pruned",

@@ -9,13 +9,16 @@ the search would run to its end. Within :func:`catching_ctrl_c` a SIGINT
 still raises :class:`KeyboardInterrupt` at once, and is also remembered:
 :func:`raise_if_pressed`, which the search loops call between chunks of
 work (:meth:`romanesco.search._tracker.Tracker.tick`), raises it again if
-it was swallowed. Within :func:`deferring_ctrl_c` a SIGINT is only
+it was swallowed; the "Exception ignored" report Python prints for such
+a swallowed :class:`KeyboardInterrupt` (an unraisable exception) is not
+printed, since it is not lost. Within :func:`deferring_ctrl_c` a SIGINT is only
 remembered, for code that must not be cut short (starting processes).
 """
 
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -52,9 +55,18 @@ def catching_ctrl_c() -> Iterator[None]:
         return
     _pressed = False
     signal.signal(signal.SIGINT, _handle)
+    before = sys.unraisablehook
+
+    def _report(unraisable: sys.UnraisableHookArgs) -> None:
+        # A KeyboardInterrupt swallowed in a callback is remembered in _pressed, not lost.
+        if not isinstance(unraisable.exc_value, KeyboardInterrupt):
+            before(unraisable)
+
+    sys.unraisablehook = _report
     try:
         yield
     finally:
+        sys.unraisablehook = before
         signal.signal(signal.SIGINT, signal.default_int_handler)
         _pressed = False
 
