@@ -6,6 +6,10 @@ built once. The modules that run the lazy search share one worker: its
 kernels are compiled in each process that uses them (they are not in the
 disk cache), so a second worker would compile them all again.
 
+The longest modules are sent to the workers first (``_FIRST``, longest
+first), so that no worker is left with one of them at the end while the
+other is idle.
+
 Tests assert no timings, and hypothesis's deadline and too-slow health check
 are timings: on a shared two-core machine they failed examples that pass
 (``FlakyFailure``, ``FailedHealthCheck``). The profile turns both off; every
@@ -27,8 +31,17 @@ _LAZY_SEARCH_MODULES = {
 }
 
 
+#: The modules (or groups) that take longest, longest first: each a few minutes of CI.
+_FIRST = ("lazy-search", "tests/test_readme_tour.py", "tests/verify/test_reach.py")
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    groups: dict[str, str] = {}
     for item in items:
         module = item.path.relative_to(config.rootpath).as_posix()
         group = "lazy-search" if module in _LAZY_SEARCH_MODULES else module
+        groups[item.nodeid] = group
         item.add_marker(pytest.mark.xdist_group(group))
+    rank = {group: place for place, group in enumerate(_FIRST)}
+    # A stable sort: the collection order stays within each group and among the rest.
+    items.sort(key=lambda item: rank.get(groups[item.nodeid], len(_FIRST)))
