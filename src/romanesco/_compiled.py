@@ -304,7 +304,9 @@ def _base_digest() -> str:
 
 
 def _search_sources(root: Path) -> list[Path]:
-    return [root / "search" / "_kernel.py", root / "search" / "_rules.py", Path(__file__)]
+    return [root / "search" / name for name in ("_kernel.py", "_rules.py", "_lazy.py")] + [
+        Path(__file__)
+    ]
 
 
 def _source_of(module: ModuleType) -> str | None:

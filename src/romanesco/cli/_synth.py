@@ -49,6 +49,7 @@ from romanesco.search import (
     AUTO_MIN_TREES,
     CHECKPOINT_NAME,
     EXECUTORS,
+    STRATEGIES,
     Checkpoint,
     CheckpointWriter,
     Progress,
@@ -58,6 +59,7 @@ from romanesco.search import (
     resolve_config,
     search_naive,
     search_pruned,
+    uses_lazy,
 )
 from romanesco.tree import Node, format_tree, read_tree
 
@@ -127,9 +129,18 @@ def register(commands: Any) -> None:
         "(ray.init(): RAY_ADDRESS, else a local one; needs the extra dist)",
     )  # fmt: skip
     parser.add_argument(
-        "--checkpoint-every", type=seconds("--checkpoint-every"), default=60.0,
+        "--strategy", choices=STRATEGIES, default="auto",
+        help="the pruned search's algorithm: lazy (one process, each part of the tree "
+        "decided when a rollout first needs it), blocks (the block kernel: shards over "
+        "--workers, checkpoints, takes --incumbent) or auto (default: lazy unless a flag "
+        "asks for the block kernel); the same tree either way",
+    )  # fmt: skip
+    parser.add_argument(
+        "--checkpoint-every", type=seconds("--checkpoint-every"), default=None,
         metavar="SECONDS",
-        help="write OUT/checkpoint this often, and on Ctrl-C (default 60; 0: never)",
+        help="write OUT/checkpoint this often, and on Ctrl-C (0: never; default 60 for "
+        "the block kernel; the lazy search writes none, and a value given here selects "
+        "the block kernel under --strategy auto)",
     )  # fmt: skip
     parser.add_argument(
         "--resume", default=None, metavar="OUT",
@@ -177,6 +188,13 @@ def run(args: argparse.Namespace) -> int:
             aggregate=args.aggregate,
         )
         check_initial_states(env, config.initial_state_array, "--initial-states", "synth")
+        if args.checkpoint_every is None:
+            # The lazy search keeps no checkpoint; the block kernel's every minute.
+            lazy = config.prune and uses_lazy(
+                config, args.strategy, workers=args.workers, executor=args.executor,
+                resume=args.resume, incumbent=args.incumbent,
+            )  # fmt: skip
+            args.checkpoint_every = 0.0 if lazy else 60.0
     except SpecError as error:
         return _usage(_flagged(str(error)))
     if args.resume is not None and args.out is not None and Path(args.out) != Path(args.resume):
@@ -222,7 +240,7 @@ def _search(
     except SpecError as error:
         return _usage(str(error))
     bar = None if args.quiet else ProgressBar(sys.stderr)
-    options = {"workers": args.workers, "executor": args.executor}
+    options = {"workers": args.workers, "executor": args.executor, "strategy": args.strategy}
     try:
         if not isinstance(discretiser, StaticDiscretiser):
             stage = None if bar is None else bar.set_stage
@@ -363,6 +381,7 @@ _FLAGS = {
     "workers": "--workers",
     "executor": "--executor",
     "incumbent": "--incumbent",
+    "strategy": "--strategy",
 }
 
 

@@ -45,6 +45,7 @@ def synthesise(
     workers: int | None = None,
     executor: str = "process",
     incumbent: Node | None = None,
+    strategy: str = "auto",
 ) -> Result:
     """Find the optimal tree: the best of depth <= ``depth`` with <= ``max_nodes`` splits.
 
@@ -65,7 +66,11 @@ def synthesise(
     distilled tree, the optimum of a smaller search), seeds the pruned
     search's bound with its result: the same tree and score, fewer trees
     rolled out; outside the space it is refused, naming what is outside.
-    It needs a static action set.
+    It needs a static action set. ``strategy`` picks the pruned search's
+    algorithm (:func:`romanesco.search.search_pruned`): ``"auto"`` runs the
+    lazy search in this process unless the call asks for what only the block
+    kernel does (more than one worker, Ray, an incumbent); ``"blocks"`` and
+    ``"lazy"`` choose one. Every strategy returns the same tree and score.
 
     A ``cheap-trees`` spec runs its sample searches and then the final
     search (each the reference search when ``naive``); its randomness
@@ -121,7 +126,9 @@ def synthesise(
         search = (
             search_naive
             if naive
-            else functools.partial(search_pruned, workers=workers, executor=executor)
+            else functools.partial(
+                search_pruned, workers=workers, executor=executor, strategy=strategy
+            )
         )
         return searcher.run(environment, config, progress=progress, search=search)
     if naive:
@@ -133,4 +140,5 @@ def synthesise(
         workers=workers,
         executor=executor,
         incumbent=incumbent,
+        strategy=strategy,
     )

@@ -73,11 +73,13 @@ def run_search(setting: Setting, actions: str, hooks: Hooks, *, prune: bool = Tr
     discretiser = resolve_discretiser(actions)
     runner = getattr(discretiser, "run", None)
     if runner is None:
+        # The block kernel: its trees considered are trees, as the paper counts them.
         result = synthesise(
             setting.env,
             actions=actions,
             prune=prune,
             progress=hooks.progress,
+            strategy="blocks",
             **setting.search_arguments(),
         )
         return Run(setting, actions, result, time.perf_counter() - start)
@@ -111,6 +113,7 @@ def warm_up(setting: Setting) -> None:
             horizon=2,
             initial_states=setting.initial_states,
             prune=prune,
+            strategy="blocks",
         )
 
 

@@ -28,11 +28,13 @@ from romanesco.search._parallel import AUTO_MIN_TREES, EXECUTORS, ShardPool
 from romanesco.search._result import RESULT_FORMAT, Result, SearchConfig, SearchStats
 from romanesco.search._rollout import Evaluation, aggregate, evaluate
 from romanesco.search._search import (
+    STRATEGIES,
     Progress,
     ProgressCallback,
     SearchInterrupted,
     search_naive,
     search_pruned,
+    uses_lazy,
 )
 from romanesco.search._space import SearchSpace, Shape, shapes
 
@@ -42,6 +44,7 @@ __all__ = [
     "CHECKPOINT_NAME",
     "EXECUTORS",
     "RESULT_FORMAT",
+    "STRATEGIES",
     "ActionSet",
     "Checkpoint",
     "CheckpointWriter",
@@ -68,4 +71,5 @@ __all__ = [
     "search_naive",
     "search_pruned",
     "shapes",
+    "uses_lazy",
 ]

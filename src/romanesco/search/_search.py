@@ -162,17 +162,22 @@ def search_pruned(
     result (:mod:`romanesco.search._incumbent`): the same tree and score,
     usually fewer trees rolled out; a tree outside the space is refused.
 
-    ``strategy`` picks the algorithm: ``"blocks"`` (the default: the block
-    kernel, which alone shards, checkpoints, records ``scores``, takes an
-    ``incumbent`` and loads its compiled kernel from the disk cache),
-    ``"lazy"`` (:mod:`romanesco.search._lazy`, one process, deciding each part
-    of the tree when a rollout first needs it; compiled in each process), or
-    ``"auto"``: lazy whenever the call needs none of the block kernel's
-    features and its rules are all on. Both return the same tree.
+    ``strategy`` picks the algorithm: ``"blocks"`` (the default here: the
+    block kernel, which alone shards, checkpoints, records ``scores`` and
+    takes an ``incumbent``), ``"lazy"`` (:mod:`romanesco.search._lazy`, one
+    process, deciding each part of the tree when a rollout first needs it),
+    or ``"auto"`` (:func:`romanesco.synthesise`'s default): lazy whenever
+    the call needs none of the block kernel's features and its rules are
+    all on (:func:`uses_lazy`). Both return the same tree and score, and
+    both load their compiled kernels from the disk cache. Their stats count
+    differently: the block kernel's ``trees_considered`` are trees, the lazy
+    search's are the leaves of its search, each standing for every tree
+    that shares its rollouts.
     """
-    if _lazy_applies(
-        config, strategy, scores, workers, executor, checkpoint, resume, pool, incumbent
-    ):
+    if uses_lazy(
+        config, strategy, scores=scores, workers=workers, executor=executor,
+        checkpoint=checkpoint, resume=resume, pool=pool, incumbent=incumbent,
+    ):  # fmt: skip
         return _search_lazy(env, config, progress)
     problem = Problem(env, config)
     if incumbent is not None:
@@ -229,18 +234,30 @@ def _check_known(problem: Problem, best: Found | None, interrupted: bool) -> Non
 STRATEGIES = ("auto", "lazy", "blocks")
 
 
-def _lazy_applies(
+def uses_lazy(
     config: SearchConfig,
     strategy: str,
-    scores: object,
-    workers: int | None,
-    executor: str,
-    checkpoint: object,
-    resume: object,
-    pool: object,
-    incumbent: object,
+    *,
+    scores: object = None,
+    workers: int | None = None,
+    executor: str = "process",
+    checkpoint: object = None,
+    resume: object = None,
+    pool: object = None,
+    incumbent: object = None,
 ) -> bool:
-    """Whether ``strategy`` means the lazy search for this call (SpecError if it cannot)."""
+    """Whether :func:`search_pruned` runs the lazy search for these arguments.
+
+    ``"blocks"`` never does; ``"lazy"`` always does, and is refused
+    (:class:`SpecError`, naming what needs the block kernel) with any of
+    the block kernel's features; ``"auto"`` does when the call has none of
+    them and the config's rules are all on.
+
+    >>> from romanesco.search import resolve_config
+    >>> _, config = resolve_config("broccoli/mcc", depth=2)
+    >>> uses_lazy(config, "auto"), uses_lazy(config, "auto", workers=2)
+    (True, False)
+    """
     if strategy not in STRATEGIES:
         raise SpecError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     if strategy == "blocks":
