@@ -100,7 +100,8 @@ def test_ctrl_c_leaves_a_checkpoint_to_resume(
 
     monkeypatch.setattr(_synth, "ProgressBar", CtrlCAtFirstReport)
     out = tmp_path / "out"
-    flags = [a for a in SMALL if a != "--quiet"]
+    # The block kernel's checkpoints (the lazy search, synth's default here, keeps none).
+    flags = [a for a in SMALL if a != "--quiet"] + ["--strategy", "blocks"]
     assert main(["synth", *flags, "--out", str(out)]) == 130
     assert f"continue with --resume {out}" in capsys.readouterr().err
     assert json.loads((out / "checkpoint").read_text())["format"] == "romanesco.checkpoint/1"
@@ -108,7 +109,8 @@ def test_ctrl_c_leaves_a_checkpoint_to_resume(
     assert main(["synth", *SMALL, "--resume", str(out), "--json", "--checkpoint-every", "0"]) == 0
     resumed = json.loads(capsys.readouterr().out)
     assert not (out / "checkpoint").exists()  # the result replaces it, checkpoints on or off
-    assert main(["synth", *SMALL, "--out", str(tmp_path / "whole"), "--json"]) == 0
+    assert main(["synth", *SMALL, "--out", str(tmp_path / "whole"), "--json",
+                 "--strategy", "blocks"]) == 0  # fmt: skip
     whole = json.loads(capsys.readouterr().out)
     assert resumed["tree"] == whole["tree"] and resumed["score"] == whole["score"]
     assert resumed["stats"]["trees_considered"] == whole["stats"]["trees_considered"]
@@ -170,8 +172,9 @@ def test_workers_flag_gives_the_same_result(
 ) -> None:
     results = []
     for workers in ("1", "2"):
+        # The block kernel, which alone shards (the lazy search runs in one process).
         assert main(["synth", *SMALL, "--workers", workers, "--out", str(tmp_path / workers),
-                     "--json"]) == 0  # fmt: skip
+                     "--json", "--strategy", "blocks"]) == 0  # fmt: skip
         results.append(json.loads(capsys.readouterr().out))
     assert results[0]["tree"] == results[1]["tree"] and results[0]["score"] == results[1]["score"]
     assert results[0]["stats"]["trees_considered"] == results[1]["stats"]["trees_considered"]

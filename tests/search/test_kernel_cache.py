@@ -22,16 +22,19 @@ import romanesco.exporters
 import romanesco.verify
 from romanesco.search import SearchSpace, ShardPool, _rules, resolve_config, search_pruned
 
-# A small search of the paper's mountain car: its kernel compiles as any other.
+# A small search of the paper's mountain car by each strategy: their kernels
+# compile as any other.
 _SEARCH = """
 import json, sys
 import romanesco
 from romanesco import _compiled
-result = romanesco.synthesise("broccoli/mcc", depth=1, actions="uniform:3",
+found = [romanesco.synthesise("broccoli/mcc", depth=1, actions="uniform:3",
                               grid="increment:0.1,0.014", initial_states="list:-0.5,0",
-                              horizon=999, workers=1)
-print(json.dumps({"score": result.score.hex(), "tree": result.tree.to_json(),
-                  "trees": result.stats.trees_considered,
+                              horizon=999, workers=1, strategy=strategy)
+         for strategy in ("blocks", "lazy")]
+print(json.dumps({"score": [r.score.hex() for r in found],
+                  "tree": [r.tree.to_json() for r in found],
+                  "trees": [r.stats.trees_considered for r in found],
                   "compiled": _compiled.compile_counts()}))
 """
 
@@ -50,8 +53,9 @@ def _finish(process: subprocess.Popen[str]) -> dict[str, Any]:
     return dict(json.loads(out))
 
 
-def _search_counts(run: dict[str, Any]) -> list[int]:
-    return [n for name, n in run["compiled"].items() if name.startswith("search-")]
+def _search_counts(run: dict[str, Any], kernel: str = "search") -> list[int]:
+    """Signatures compiled of the block kernel (``search``) or the lazy one (``lazy``)."""
+    return [n for name, n in run["compiled"].items() if name.startswith(f"{kernel}-")]
 
 
 def _package_files() -> set[Path]:
@@ -77,6 +81,10 @@ def test_the_first_process_compiles_and_a_second_only_loads(
 ) -> None:
     cache, first = warm_cache
     assert first["compiled"] and all(n > 0 for n in first["compiled"].values())
+    # The environment's kernels, the block kernel and the lazy kernel: one module each.
+    assert sorted(name.split("-")[0] for name in first["compiled"]) == ["env", "lazy", "search"]
+    # Both strategies find the same tree.
+    assert first["score"][0] == first["score"][1] and first["tree"][0] == first["tree"][1]
     second = _finish(_start(cache))
     assert set(second["compiled"]) == set(first["compiled"])
     assert all(n == 0 for n in second["compiled"].values()), second["compiled"]
@@ -85,23 +93,24 @@ def test_the_first_process_compiles_and_a_second_only_loads(
     )  # fmt: skip
 
 
+@pytest.mark.parametrize("kernel", ["search", "lazy"])
 def test_a_corrupt_cache_file_is_rebuilt_with_the_same_result(
-    warm_cache: tuple[Path, dict[str, Any]],
+    warm_cache: tuple[Path, dict[str, Any]], kernel: str
 ) -> None:
     cache, first = warm_cache
-    (folder,) = cache.glob("search-*")
+    (folder,) = cache.glob(f"{kernel}-*")
     compiled = sorted((folder / "__pycache__").glob("*.nbc"))
     assert compiled
     data = bytearray(compiled[0].read_bytes())
     data[len(data) // 2] ^= 0xFF
     compiled[0].write_bytes(bytes(data))
     again = _finish(_start(cache))
-    assert _search_counts(again) == [1]
+    assert _search_counts(again, kernel) == [1]
     assert (again["score"], again["tree"], again["trees"]) == (
         first["score"], first["tree"], first["trees"],
     )  # fmt: skip
     # Rebuilt and recorded: the next process loads it again.
-    assert _search_counts(_finish(_start(cache))) == [0]
+    assert _search_counts(_finish(_start(cache)), kernel) == [0]
 
 
 def test_a_truncated_index_is_rebuilt(warm_cache: tuple[Path, dict[str, Any]]) -> None:
@@ -119,7 +128,8 @@ def test_two_processes_filling_an_empty_cache_both_succeed(tmp_path: Path) -> No
     runs = [_finish(p) for p in [_start(cache), _start(cache)]]
     assert runs[0]["score"] == runs[1]["score"] and runs[0]["tree"] == runs[1]["tree"]
     # The lock: one compiled, the other waited and loaded what it wrote.
-    assert sorted(n for run in runs for n in _search_counts(run)) == [0, 1]
+    for kernel in ("search", "lazy"):
+        assert sorted(n for run in runs for n in _search_counts(run, kernel)) == [0, 1]
 
 
 def test_an_unwritable_cache_folder_is_named_in_the_error(tmp_path: Path) -> None:

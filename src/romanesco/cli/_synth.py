@@ -215,7 +215,8 @@ def run(args: argparse.Namespace) -> int:
             return _usage(str(error).replace("resume:", "--resume:", 1))
     try:
         with lock_directory(out, "--out"):
-            if args.checkpoint_every > 0 and not staged and resume is None:
+            # Even a search that writes none leaves another search's checkpoint alone.
+            if not staged and resume is None:
                 check_checkpoint(out, CHECKPOINT_NAME, config, force=args.force)
             return _search(args, env, config, discretiser, out, staged, resume)
     except SpecError as error:
@@ -272,8 +273,9 @@ def _search(
     if bar is not None:
         bar.close()
     _report(result, out, args)
-    if writer is not None or resume is not None:
-        # The result replaces the checkpoint it was resumed from or wrote.
+    if writer is not None or resume is not None or args.force:
+        # The result replaces the checkpoint it was resumed from or wrote, or was
+        # told to discard (a search that writes none leaves it otherwise).
         (out / CHECKPOINT_NAME).unlink(missing_ok=True)
     if args.no_verify:
         return EXIT_OK

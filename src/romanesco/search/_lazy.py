@@ -743,11 +743,18 @@ def search(
                 raise KeyboardInterrupt
         state = problem.new_state()
         rows = np.zeros((0, 2)) if recorded is None else recorded
-        while not problem.run(rules, _BUDGET, incumbent, inc_key, stats, rows, state):
-            raise_if_pressed()
+
+        def report() -> None:
             if progress is not None:
                 best = float(incumbent[BEST_SCORE]) if incumbent[HAVE_BEST] else None
                 progress(Progress(int(stats[TREES]), space_size, best, time.perf_counter() - start))
+
+        while not problem.run(rules, _BUDGET, incumbent, inc_key, stats, rows, state):
+            raise_if_pressed()
+            report()
+        # Once at the end too: a search done within one call reports what it did.
+        # (Before it counts as finished: a Ctrl-C there is a Ctrl-C, not lost.)
+        report()
         finished = True
     except KeyboardInterrupt:
         pass
