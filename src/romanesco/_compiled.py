@@ -98,7 +98,14 @@ from typing import Any
 
 from romanesco.errors import SpecError
 
-__all__ = ["CACHE_ENV", "cache_dir", "compile_counts", "kernel_imports", "load_module"]
+__all__ = [
+    "CACHE_ENV",
+    "cache_dir",
+    "compile_counts",
+    "kernel_imports",
+    "load_module",
+    "numba_without_blas_probe",
+]
 
 #: The environment variable that moves the cache folder.
 CACHE_ENV = "ROMANESCO_CACHE_DIR"
@@ -341,3 +348,35 @@ def kernel_imports(cls: type) -> tuple[str, list[ModuleType]] | None:
     if any(_source_of(m) is None for m in unique):
         return None
     return "\n".join(lines), unique
+
+
+def numba_without_blas_probe() -> None:
+    """Let numba set up its array functions without probing for BLAS.
+
+    numba's first compile or cache load sets up its target, which imports
+    ``numba.np.arraymath``; that module asks once whether a BLAS is at
+    hand by importing ``scipy.linalg.cython_blas``, which imports all of
+    ``scipy.linalg``: about 0.5 s of every fresh process on this machine,
+    a fifth of a warm ``romanesco synth``'s start-up. romanesco's kernels
+    use no BLAS. The answer is used once, by numba's ``np.correlate`` and
+    ``np.convolve``, which without it use their own loop (the same values);
+    ``np.dot`` and the linear algebra import scipy when compiled, as ever.
+    So the command line, whose process runs romanesco's kernels alone,
+    calls this before its first kernel: the probe's import fails at once
+    (a ``None`` in :data:`sys.modules` stops an import before its parent
+    packages are imported) and the entry is removed again. The library
+    never calls it, so a user's own numba code keeps numba's choice.
+    It does nothing once numba's array functions are set up.
+    """
+    if "numba.np.arraymath" in sys.modules:
+        return
+    probe = "scipy.linalg.cython_blas"
+    if probe in sys.modules:
+        # scipy.linalg is loaded already: nothing to save.
+        return
+    sys.modules[probe] = None  # type: ignore[assignment]
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if sys.modules.get(probe, False) is None:
+            del sys.modules[probe]

@@ -67,7 +67,8 @@ def test_incumbent_through_synthesise_and_fewer_steps() -> None:
     options = {"depth": 2, "actions": "uniform:3", "grid": "count:5",
                "initial_states": "list:-0.5,0;-0.4,0", "horizon": 300, "workers": 1}  # fmt: skip
     depth_one = romanesco.synthesise("broccoli/mcc", **{**options, "depth": 1})
-    plain = romanesco.synthesise("broccoli/mcc", **options)
+    # The block kernel, which takes the incumbent (the lazy search, the default, does not).
+    plain = romanesco.synthesise("broccoli/mcc", **options, strategy="blocks")
     seeded = romanesco.synthesise("broccoli/mcc", **options, incumbent=depth_one.tree.root)
     check_same_result(seeded, plain, label="with incumbent")
     assert seeded.stats.env_steps <= plain.stats.env_steps

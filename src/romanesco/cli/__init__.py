@@ -61,6 +61,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Importing the command's module loads numpy, numba and the rest: seconds of
         # start-up in which a Ctrl-C must end the command as quietly as later.
         parser = _parser(command)
+        if "numba" in sys.modules:
+            # A command that runs kernels: spare it numba's scipy import.
+            from romanesco import _compiled
+
+            _compiled.numba_without_blas_probe()
     except KeyboardInterrupt:
         print(f"{' '.join(filter(None, ('romanesco', command)))}: interrupted", file=sys.stderr)
         return interrupted_code()
