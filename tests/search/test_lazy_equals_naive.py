@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 
 from romanesco.envs import make
-from romanesco.search import search_naive, search_pruned
+from romanesco.search import _lazy, _rules, search_naive, search_pruned
 from romanesco.verify.search_checks import (
     Instance,
     check_lazy_equals_naive,
     check_same_result,
     deep_instances,
     instances,
+    outcomes,
 )
 
 
@@ -46,3 +50,25 @@ def test_plain_lazy_search_equals_naive_search(instance: Instance) -> None:
         search_pruned(plain, instance.config, strategy="lazy"),
         search_naive(instance.env, instance.config),
     )
+
+
+@settings(
+    max_examples=60,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(instances() | deep_instances())
+def test_a_memo_forgotten_at_every_step_changes_nothing(instance: Instance) -> None:
+    # The smallest memo fills at once and is emptied again and again, frames
+    # re-rooted each time: the answer, and with no rules every outcome, stay.
+    every: list[tuple[bool, float]] = []
+    naive = search_naive(instance.env, instance.config, scores=every)
+    for rules in (0, _rules.ALL_RULES):
+        config = dataclasses.replace(instance.config, rules=rules)
+        rows = np.full((naive.stats.trees_considered + 1, 2), np.nan)
+        found = _lazy.search(instance.env, config, seed=False, recorded=rows, memo_nodes=1)
+        assert _lazy.LazyProblem(instance.env, config).tree(found.key or ()) == naive.tree.root
+        assert outcomes([(found.goal, found.score)]) == outcomes([(naive.goal, naive.score)])
+        if rules == 0:
+            seen = outcomes([(bool(g), float(v)) for g, v in rows[: found.trees]])
+            assert seen == outcomes(every)

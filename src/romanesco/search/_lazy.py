@@ -78,9 +78,27 @@ as the best so far; it only makes cuts earlier, the answer is the same.
 Each branch continues from the saved rollout state (an explicit stack of
 frames: the partial tree, the initial state's index, the environment state
 and return, the aggregates so far), so work grows with the distinct traces
-and prefixes are shared. Written once as plain Python and compiled with
-numba for the built-in environments, like :mod:`romanesco.search._kernel`;
-the kernel runs for a bounded amount of work per call (its whole state is
+and prefixes are shared.
+
+The step memo. Branches that part at a decision often go on taking the
+same actions (a split whose sides both act 4 on what the rollout sees,
+another feature's split acting alike): their rollouts are the same until
+their actions differ. A step's state, reward and end are a function of the
+state before it and the action (the kernels are deterministic and read
+nothing else), so by induction of the initial state and the actions taken
+since. The memo is a trie over those action sequences, a row per step: a
+row's children are the rows one action on, each holding the state, reward
+and end that action led to. A step whose row has a child for its action
+copies the child instead of calling the environment, bit for bit what the
+call would give, so no result changes; the environment steps counted are
+the calls made. A rollout starts at its initial state's root; a frame
+saves its row with the state. When the memo is full it is emptied, and
+each frame and the current rollout get a fresh root standing for the state
+it holds (what is memoised under a root is stepped from that very state),
+so the memo only ever saves calls.
+
+Written once as plain Python and compiled with numba for the built-in
+environments, like :mod:`romanesco.search._kernel`; the kernel runs for a bounded amount of work per call (its whole state is
 in arrays), so the driver can report progress and honour Ctrl-C.
 """
 
@@ -130,15 +148,17 @@ ALL_RULES = BOUNDS | TIES
 # Split positions are bits of an int64 mask: depth <= 5 (63 positions).
 MAX_LAZY_DEPTH = 5
 # ctl[] slots: the kernel's state between calls.
-C_PHASE, C_SP, C_I, C_STEPS, C_DONE, C_ALL_GOAL, C_SPLITS, C_FORCED, C_KEEP = range(9)
-N_CTL = 9
+(C_PHASE, C_SP, C_I, C_STEPS, C_DONE, C_ALL_GOAL, C_SPLITS, C_FORCED, C_KEEP, C_NODE, C_USED) = (
+    range(11)
+)
+N_CTL = 11
 # phases
 START, STEP, BACKTRACK, FINISHED = 0, 1, 2, 3
 # fl[] slots
 F_RET, F_TOTAL, F_WORST = 0, 1, 2
 # frame_int[] slots
-FR_NEXT, FR_ALTS, FR_I, FR_STEPS, FR_ALL_GOAL, FR_SPLITS = range(6)
-N_FRAME_INT = 6
+FR_NEXT, FR_ALTS, FR_I, FR_STEPS, FR_ALL_GOAL, FR_SPLITS, FR_NODE = range(7)
+N_FRAME_INT = 7
 # incumbent[] slots, as the block kernel's
 HAVE_BEST, BEST_GOAL, BEST_SCORE = _kernel.HAVE_BEST, _kernel.BEST_GOAL, _kernel.BEST_SCORE
 # stats[] slots: leaves (trees decided), rollouts, steps, leaves cut
@@ -263,6 +283,10 @@ def search_lazy(
     frame_int: np.ndarray,
     frame_fl: np.ndarray,
     frame_state: np.ndarray,
+    memo_child: np.ndarray,
+    memo_state: np.ndarray,
+    memo_reward: np.ndarray,
+    memo_over: np.ndarray,
 ) -> bool:
     """Run the lazy search for about ``budget`` steps and decisions; True once it is finished.
 
@@ -275,7 +299,9 @@ def search_lazy(
     ``(goal, score)`` of the ``n``-th leaf rolled out to the end (the
     outcome-set checks read them; leaves past its end are not recorded).
     ``rules`` selects ``BOUNDS`` and ``TIES``; ``reward_bounds`` is the block
-    kernel's ``(R, T)``.
+    kernel's ``(R, T)``. ``memo_child``, ``memo_state``, ``memo_reward``
+    and ``memo_over`` are the step memo's rows (children by action, -1 for
+    none; the state, reward and end the step into the row gave).
     """
     n_initial = initial_states.shape[0]
     n_actions = action_values.shape[0]
@@ -312,6 +338,7 @@ def search_lazy(
             ctl[C_STEPS] = frame_int[f, FR_STEPS]
             ctl[C_ALL_GOAL] = frame_int[f, FR_ALL_GOAL]
             ctl[C_SPLITS] = frame_int[f, FR_SPLITS]
+            ctl[C_NODE] = frame_int[f, FR_NODE]
             ctl[C_DONE] = 0
             for s in range(3):
                 fl[s] = frame_fl[f, s]
@@ -333,6 +360,7 @@ def search_lazy(
             for c in range(state.shape[0]):
                 state[c] = initial_states[i, c]
             ret, over = start_one(state, params)
+            ctl[C_NODE] = i
             fl[F_RET] = ret
             ctl[C_DONE] = 1 if over else 0
             ctl[C_STEPS] = 0
@@ -478,14 +506,60 @@ def search_lazy(
                 stats[CUT] += 1
                 ctl[C_PHASE] = BACKTRACK
                 continue
-        reward, over = step_one(state, action_values[tree[ACT, p]], params, following)
-        for c in range(state.shape[0]):
-            state[c] = following[c]
+        a = tree[ACT, p]
+        node = ctl[C_NODE]
+        child = memo_child[node, a]
+        if child >= 0:
+            # This action sequence was stepped before: the same state, reward and end.
+            reward = memo_reward[child]
+            over = memo_over[child] != 0
+            for c in range(state.shape[0]):
+                state[c] = memo_state[child, c]
+        else:
+            if ctl[C_USED] >= memo_child.shape[0]:
+                _forget(ctl, frame_int, memo_child, n_initial)
+                node = ctl[C_NODE]
+            reward, over = step_one(state, action_values[a], params, following)
+            stats[STEPS] += 1
+            child = ctl[C_USED]
+            ctl[C_USED] = child + 1
+            for b in range(n_actions):
+                memo_child[child, b] = -1
+            for c in range(state.shape[0]):
+                state[c] = following[c]
+                memo_state[child, c] = following[c]
+            memo_reward[child] = reward
+            memo_over[child] = 1 if over else 0
+            memo_child[node, a] = child
+        ctl[C_NODE] = child
         fl[F_RET] = ret + reward
         ctl[C_DONE] = 1 if over else 0
         ctl[C_STEPS] = steps + 1
-        stats[STEPS] += 1
     return False
+
+
+@register_jitable
+def _forget(ctl: np.ndarray, frame_int: np.ndarray, memo_child: np.ndarray, n_initial: int) -> None:
+    """Empty the full memo: each saved frame and the current rollout get a fresh root.
+
+    Rows ``0 .. n_initial - 1`` stay the initial states' roots. A fresh root
+    stands for the state its owner saved (a frame's, or the current one), so
+    what is memoised under it is stepped from exactly that state. Every row
+    is cleared when it is taken.
+    """
+    used = n_initial
+    for f in range(ctl[C_SP] + 1):
+        for b in range(memo_child.shape[1]):
+            memo_child[used, b] = -1
+        if f < ctl[C_SP]:
+            frame_int[f, FR_NODE] = used
+        else:
+            ctl[C_NODE] = used
+        used += 1
+    for i in range(n_initial):
+        for b in range(memo_child.shape[1]):
+            memo_child[i, b] = -1
+    ctl[C_USED] = used
 
 
 @register_jitable
@@ -522,6 +596,7 @@ def _choose(
         frame_int[f, FR_STEPS] = ctl[C_STEPS]
         frame_int[f, FR_ALL_GOAL] = ctl[C_ALL_GOAL]
         frame_int[f, FR_SPLITS] = ctl[C_SPLITS]
+        frame_int[f, FR_NODE] = ctl[C_NODE]
         for s in range(3):
             frame_fl[f, s] = fl[s]
         for c in range(state.shape[0]):
@@ -576,6 +651,8 @@ SEED_DEPTH = 3
 # Work units (steps, decisions, backtracks) per kernel call: a few hundredths of
 # a second compiled, so progress and Ctrl-C are prompt.
 _BUDGET = 1 << 21
+#: Rows of the step memo (a row: the state, reward and end after one action).
+MEMO_NODES = 1 << 20
 
 
 class LazyProblem:
@@ -613,15 +690,21 @@ class LazyProblem:
         self.key_length = 3 * self.max_splits + 2
         self.kernel, self.env_kernels = _kernels(env)
 
-    def new_state(self) -> tuple[np.ndarray, ...]:
-        """The kernel's state before the search: at the first initial state, nothing decided."""
-        n_state = self.initial.shape[1]
+    def new_state(self, memo_nodes: int = MEMO_NODES) -> tuple[np.ndarray, ...]:
+        """The kernel's state before the search: at the first initial state, nothing decided.
+
+        The step memo has ``memo_nodes`` rows (at least room for a root per
+        initial state and per frame, and one step).
+        """
+        n_initial, n_state = self.initial.shape
         # Each frame is a decision: at most one per position, plus one per cut interval.
         frames = self.n_positions + self.max_splits * int(max(self.grid_sizes, default=0)) + 1
         ctl = np.zeros(N_CTL, dtype=np.int64)
         ctl[C_PHASE] = START
         ctl[C_ALL_GOAL] = 1
         ctl[C_FORCED] = -1
+        ctl[C_USED] = n_initial
+        rows = max(memo_nodes, n_initial + frames + 2)
         fl = np.array([0.0, 0.0, np.inf])
         tree = np.zeros((5, self.n_positions), dtype=np.int64)
         return (
@@ -633,6 +716,10 @@ class LazyProblem:
             np.zeros((frames, N_FRAME_INT), dtype=np.int64),
             np.zeros((frames, 3)),
             np.zeros((frames, n_state)),
+            np.full((rows, len(self.action_values)), -1, dtype=np.int32),
+            np.empty((rows, n_state)),
+            np.empty(rows),
+            np.empty(rows, dtype=np.uint8),
         )
 
     def run(
@@ -707,15 +794,16 @@ def search(
     progress: ProgressCallback | None = None,
     seed: bool = True,
     recorded: np.ndarray | None = None,
+    memo_nodes: int = MEMO_NODES,
 ) -> LazyOutcome:
     """The lazy search of ``config``'s space, seeded with the optimum of one level less.
 
     It applies those of ``config.rules`` it has (:func:`lazy_bits`). With
     ``seed`` (and depth >= 2) the best tree of depth ``depth - 1`` (and at
     most ``max_nodes`` splits), found by this search first, is the starting
-    incumbent. ``recorded``, if
-    given, receives the outcomes of the leaves rolled out to the end (see
-    :func:`search_lazy`). Ctrl-C returns what was found, ``finished`` False.
+    incumbent. ``recorded``, if given, receives the outcomes of the leaves
+    rolled out to the end (see :func:`search_lazy`); ``memo_nodes`` sizes
+    the step memo. Ctrl-C returns what was found, ``finished`` False.
     """
     rules = lazy_bits(config.rules)
     problem = LazyProblem(env, config)
@@ -732,7 +820,7 @@ def search(
                 depth=config.depth - 1,
                 max_nodes=min(config.max_nodes, 2 ** (config.depth - 1) - 1),
             )
-            sub = search(env, smaller, seed=True)
+            sub = search(env, smaller, seed=True, memo_nodes=memo_nodes)
             stats[:] = (sub.trees, sub.rollouts, sub.steps, sub.cut)
             if sub.key is not None:
                 sub_problem = LazyProblem(env, smaller)
@@ -741,7 +829,7 @@ def search(
                 inc_key[: len(seed_key)] = seed_key
             if not sub.finished:
                 raise KeyboardInterrupt
-        state = problem.new_state()
+        state = problem.new_state(memo_nodes)
         rows = np.zeros((0, 2)) if recorded is None else recorded
         while not problem.run(rules, _BUDGET, incumbent, inc_key, stats, rows, state):
             raise_if_pressed()
