@@ -167,10 +167,23 @@ TREES, ROLLOUTS, STEPS, CUT = 0, 1, 2, 3
 
 @register_jitable
 def _first_le(values: np.ndarray, lo: int, hi: int, v: float) -> int:
-    """The first index in ``[lo, hi)`` with ``v <= values[index]``; ``hi`` if none (NaN: none)."""
-    if v != v:
+    """The first index in ``[lo, hi)`` with ``v <= values[index]``; ``hi`` if none (NaN: none).
+
+    ``values`` ascend and ``lo < hi``.
+
+    >>> values = np.array([0.0, 1.0, 2.0, 3.0])
+    >>> [_first_le(values, 0, 4, v) for v in (-1.0, 0.0, 0.5, 1.0, 2.5, 3.0, 4.0, np.nan)]
+    [0, 0, 1, 1, 3, 3, 4, 4]
+    >>> [_first_le(values, 1, 3, v) for v in (0.0, 1.5, 2.0, 2.5)]
+    [1, 2, 2, 3]
+    """
+    # Most steps meet a split whose whole interval lies on one side of ``v``:
+    # the two ends decide it without a search (a NaN passes neither test).
+    if v <= values[lo]:
+        return lo
+    if v > values[hi - 1] or v != v:
         return hi
-    a, b = lo, hi
+    a, b = lo + 1, hi - 1
     while a < b:
         mid = (a + b) // 2
         if v <= values[mid]:
