@@ -27,6 +27,7 @@ import os
 import re
 import resource
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -99,7 +100,7 @@ def best_possible(setting: Setting, actions: str) -> float:
     starts, _ = env.start(config.initial_state_array)
     worst = float("inf")
     for start in starts:
-        ub_nonterm, ub_term = _lazy._bounds(float(start), config.horizon, *bounds)
+        ub_nonterm, ub_term = _kernel._nonterm_term_bounds(float(start), config.horizon, *bounds)
         worst = min(worst, max(ub_nonterm, ub_term))
     return worst
 
@@ -142,12 +143,20 @@ def run(setting: Setting, actions: str, cap: float) -> dict[str, Any]:
 
 
 def run_rust(binary: str, arguments: list[str]) -> dict[str, Any]:
-    """The Rust binary's own figures (it fails after printing them; the output counts)."""
+    """The Rust binary's own figures (it fails after printing them; the output counts).
+
+    It runs in a scratch folder with the empty ``actions/`` folder it writes to.
+    """
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     load_before = os.getloadavg()[0]
-    start = time.perf_counter()
-    done = subprocess.run([binary, *arguments], capture_output=True, text=True, check=False)
-    wall = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as scratch:
+        (Path(scratch) / "actions").mkdir()
+        start = time.perf_counter()
+        done = subprocess.run(
+            [os.path.abspath(binary), *arguments],
+            capture_output=True, text=True, check=False, cwd=scratch,
+        )  # fmt: skip
+        wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     text = done.stdout
 
