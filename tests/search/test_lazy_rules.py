@@ -11,6 +11,7 @@ from romanesco.search import (
     Progress,
     SearchInterrupted,
     _kernel,
+    _lazy,
     _rules,
     resolve_config,
     search_naive,
@@ -102,3 +103,17 @@ def test_ctrl_c_returns_the_best_tree_so_far_not_proven() -> None:
     # The best so far is at least the depth-2 optimum it was seeded with.
     assert result.score >= 95.85
     assert calls[-1].trees_considered > calls[0].trees_considered
+
+
+def test_the_step_memo_shares_rollouts_across_branches() -> None:
+    # Branches parting at the root (a split on one feature or another) often act
+    # alike for a while: with room in the memo they call the environment less,
+    # with the same answer.
+    env, config = resolve_config(
+        "broccoli/cpc", depth=2, actions="uniform:3", grid="count:3",
+        initial_states="list:-0.05,0.05,0.05,0.05", horizon=300,
+    )  # fmt: skip
+    roomy = _lazy.search(env, config, seed=False)
+    cramped = _lazy.search(env, config, seed=False, memo_nodes=1)
+    assert (roomy.key, roomy.score, roomy.trees) == (cramped.key, cramped.score, cramped.trees)
+    assert roomy.steps < 0.8 * cramped.steps

@@ -98,8 +98,9 @@ it holds (what is memoised under a root is stepped from that very state),
 so the memo only ever saves calls.
 
 Written once as plain Python and compiled with numba for the built-in
-environments, like :mod:`romanesco.search._kernel`; the kernel runs for a bounded amount of work per call (its whole state is
-in arrays), so the driver can report progress and honour Ctrl-C.
+environments, like :mod:`romanesco.search._kernel`; the kernel runs for a
+bounded amount of work per call (its whole state is in arrays), so the
+driver can report progress and honour Ctrl-C.
 """
 
 from __future__ import annotations
@@ -899,6 +900,7 @@ def _kernels(env: Environment) -> tuple[Callable[..., bool], tuple[Any, ...]]:
     """
     if isinstance(env, KernelEnvironment):
         kernels = env.kernels()
+        compiled: Callable[..., bool]
         if kernels.compiled:
             from romanesco import _compiled
 
