@@ -223,6 +223,9 @@ class Kernels:
     observe_batch: Callable[..., None]
     start_batch: Callable[..., None]
     compiled: bool
+    #: ``roll_out_tree(params, feature, threshold, le, gt, action, states, horizon,
+    #: returns, done, obs) -> steps`` (:func:`romanesco.envs.kernel.roll_out_tree`).
+    roll_out_tree: Callable[..., int]
 
 
 # Compiled kernels per environment class, built on first use.
@@ -269,6 +272,14 @@ def observe_batch(states, params, out):
 @njit(cache=True)
 def start_batch(states, params, returns, terminated):
     kernel.start_batch(_start_one, states, params, returns, terminated)
+
+
+@njit(cache=True)
+def roll_out_tree(params, feature, threshold, le, gt, action, states, horizon, returns, done, obs):
+    return kernel.roll_out_tree(
+        _step_one, _observe_one, params, feature, threshold, le, gt, action, states, horizon,
+        returns, done, obs,
+    )
 '''
 
 
@@ -338,6 +349,9 @@ class KernelEnvironment(Environment):
                 functools.partial(kernel.observe_batch, cls.observe_one),
                 functools.partial(kernel.start_batch, cls.start_one),
                 compiled=False,
+                roll_out_tree=functools.partial(
+                    kernel.roll_out_tree, cls.step_one, cls.observe_one
+                ),
             )  # fmt: skip
         cached = _COMPILED.get(cls)
         if cached is None:
@@ -368,11 +382,27 @@ class KernelEnvironment(Environment):
                 "step_batch": [(states, np.zeros(1), p, states.copy(), np.zeros(1), flags)],
                 "observe_batch": [(states, p, np.zeros((1, n_obs)))],
                 "start_batch": [(states, p, np.zeros(1), flags)],
+                "roll_out_tree": [
+                    (
+                        p,
+                        np.zeros(1, dtype=np.int64),
+                        np.zeros(1),
+                        np.zeros(1, dtype=np.int64),
+                        np.zeros(1, dtype=np.int64),
+                        np.zeros(1),
+                        states.copy(),
+                        1,
+                        np.zeros(1),
+                        flags,
+                        np.zeros(n_obs),
+                    )
+                ],
             },
         )
         return Kernels(
             module.step_one, module.observe_one, module.start_one, module.step_batch,
             module.observe_batch, module.start_batch, compiled=True,
+            roll_out_tree=module.roll_out_tree,
         )  # fmt: skip
 
     def step(self, states: np.ndarray, actions: np.ndarray) -> StepResult:
@@ -437,4 +467,5 @@ def _compile_here(cls: type[KernelEnvironment]) -> Kernels:
         functools.partial(njit(kernel.observe_batch), observe_one),
         functools.partial(njit(kernel.start_batch), start_one),
         compiled=True,
+        roll_out_tree=functools.partial(njit(kernel.roll_out_tree), step_one, observe_one),
     )  # fmt: skip

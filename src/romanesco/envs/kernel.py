@@ -136,3 +136,49 @@ def start_batch(
         initial_return, done = start_one(states[i], params)
         returns[i] = initial_return
         terminated[i] = done
+
+
+@register_jitable
+def roll_out_tree(
+    step_one: Callable[..., tuple[float, bool]],
+    observe_one: Callable[..., None],
+    params: Any,
+    feature: np.ndarray,
+    threshold: np.ndarray,
+    le: np.ndarray,
+    gt: np.ndarray,
+    action: np.ndarray,
+    states: np.ndarray,
+    horizon: int,
+    returns: np.ndarray,
+    done: np.ndarray,
+    obs: np.ndarray,
+) -> int:
+    """Roll every row not ``done`` out with one tree, in place; the row-steps taken.
+
+    What :func:`romanesco.envs.roll_out` computes for a tree, row by row:
+    each step observes the row (into ``obs``, one value per feature), walks
+    the tree from node 0 (``feature[n] < 0`` marks a leaf acting
+    ``action[n]``; otherwise ``obs[feature[n]] <= threshold[n]`` goes to
+    node ``le[n]``, anything else, NaN included, to ``gt[n]``), steps, adds
+    the reward to the return and records termination. Rows are
+    independent, so one row at a time gives the batched loop's values.
+    """
+    steps = 0
+    following = np.empty(states.shape[1])
+    for row in range(states.shape[0]):
+        state = states[row]
+        for _ in range(horizon):
+            if done[row]:
+                break
+            observe_one(state, params, obs)
+            node = 0
+            while feature[node] >= 0:
+                node = le[node] if obs[feature[node]] <= threshold[node] else gt[node]
+            reward, ended = step_one(state, action[node], params, following)
+            for k in range(state.shape[0]):
+                state[k] = following[k]
+            returns[row] = returns[row] + reward
+            done[row] = ended
+            steps += 1
+    return steps

@@ -13,12 +13,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from romanesco.envs import Environment, roll_out
+from romanesco.envs import Environment, KernelEnvironment, roll_out
 from romanesco.search._kernel import better
 from romanesco.search._space import Shape
-from romanesco.tree import Node
+from romanesco.tree import Leaf, Node, Split
 
-__all__ = ["Evaluation", "aggregate", "evaluate", "evaluate_block", "first_best"]
+__all__ = [
+    "Evaluation",
+    "aggregate",
+    "evaluate",
+    "evaluate_block",
+    "evaluate_tree",
+    "first_best",
+    "tree_arrays",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,6 +47,68 @@ def evaluate(
         return np.array([trees[row].act(obs) for row, obs in zip(rows, observations, strict=True)])
 
     return _roll_out(env, len(trees), act, initial_states, horizon)
+
+
+def evaluate_tree(
+    env: Environment, tree: Node, initial_states: np.ndarray, horizon: int
+) -> Evaluation:
+    """:func:`evaluate` of one tree, the loop compiled for an environment with kernels.
+
+    The same values as :func:`evaluate` (its rows are independent, and each
+    step is the environment's own ``observe`` and ``step`` of the row); an
+    environment without kernels is rolled out by :func:`evaluate`. Written
+    for the check of a search's result, which at cart-pole's horizon of
+    99,999 steps took longer than the search in the batched loop.
+
+    >>> import numpy as np
+    >>> from romanesco.envs import make
+    >>> from romanesco.tree import Leaf
+    >>> env = make("broccoli/mcc")
+    >>> states = env.initial_states("list:-0.5,0")
+    >>> a, b = evaluate_tree(env, Leaf(1.0), states, 50), evaluate(env, [Leaf(1.0)], states, 50)
+    >>> a.returns.tolist() == b.returns.tolist(), a.steps == b.steps
+    (True, True)
+    """
+    if not isinstance(env, KernelEnvironment):
+        return evaluate(env, [tree], initial_states, horizon)
+    states = np.array(initial_states, dtype=np.float64, order="C")
+    returns, done = env.start(states)
+    obs = np.empty(len(env.spec.features))
+    steps = env.kernels().roll_out_tree(
+        env.params, *tree_arrays(tree), states, horizon, returns, done, obs
+    )
+    return Evaluation(returns.reshape(1, -1), done.reshape(1, -1), int(steps))
+
+
+def tree_arrays(tree: Node) -> tuple[np.ndarray, ...]:
+    """``(feature, threshold, le, gt, action)``: the tree's nodes in preorder, as arrays.
+
+    A leaf has feature -1 and its action; a split its feature, threshold and
+    the positions of its children (:func:`romanesco.envs.kernel.roll_out_tree`).
+
+    >>> [a.tolist() for a in tree_arrays(Split(1, 0.0, Leaf(-1.0), Leaf(1.0)))]
+    [[1, -1, -1], [0.0, 0.0, 0.0], [1, 0, 0], [2, 0, 0], [0.0, -1.0, 1.0]]
+    """
+    nodes: list[Node] = []
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        nodes.append(node)
+        if isinstance(node, Split):
+            stack += [node.gt, node.le]
+    where = {id(node): n for n, node in enumerate(nodes)}
+    size = len(nodes)
+    feature = np.full(size, -1, dtype=np.int64)
+    threshold, action = np.zeros(size), np.zeros(size)
+    le, gt = np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64)
+    for n, node in enumerate(nodes):
+        if isinstance(node, Split):
+            feature[n], threshold[n] = node.feature, node.threshold
+            le[n], gt[n] = where[id(node.le)], where[id(node.gt)]
+        else:
+            assert isinstance(node, Leaf)
+            action[n] = node.action
+    return feature, threshold, le, gt, action
 
 
 def evaluate_block(

@@ -24,7 +24,7 @@ from romanesco.search._incumbent import incumbent_found
 from romanesco.search._parallel import Outcome, ShardPool
 from romanesco.search._problem import Found, Position, Problem, found_from, merge
 from romanesco.search._result import Result, SearchConfig, SearchStats
-from romanesco.search._rollout import aggregate, evaluate, evaluate_block, first_best
+from romanesco.search._rollout import aggregate, evaluate_block, evaluate_tree, first_best
 from romanesco.search._rules import ALL_RULES
 from romanesco.search._space import SearchSpace, Shape
 from romanesco.search._tracker import Prefix, Progress, ProgressCallback, Tracker
@@ -360,8 +360,9 @@ def _result(
     stats: SearchStats,
     proven_optimal: bool,
 ) -> Result:
-    # Roll the winner out again with the reference rollout: the kernel's score must match.
-    check = evaluate(env, [tree], config.initial_state_array, config.horizon)
+    # Roll the winner out again, as the tree (not the kernel's encoding of it) acts: the
+    # kernel's score must match.
+    check = evaluate_tree(env, tree, config.initial_state_array, config.horizon)
     returns = tuple(float(r) for r in check.returns[0])
     reached = tuple(bool(t) and env.spec.goal for t in check.terminated[0])
     score = aggregate(check.returns[0], config.aggregate == "mean")
