@@ -74,6 +74,7 @@ from typing import Any
 import numpy as np
 
 from romanesco.envs import ENVIRONMENTS, Environment, StepResult, make, roll_out
+from romanesco.envs.pendulum import Pendulum
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.tree import Leaf, Node, Split, TreeDocument
 
@@ -112,6 +113,8 @@ _TOO_WIDE = 0.25  # a set wider than this share of a variable's scale is hopeles
 _REFUTE_DEPTH = 8  # bisections of a refuted box, to locate its failure on the map
 _FINE_DEPTH = 12  # from this depth on, a box whose proof fails is cut into ...
 _FINE_PARTS = 16  # ... this many parts
+_AFFINE_WIDTH = 2.0**-8  # a box the cells fail that is narrower in the angle tries the affine sets
+_CART_FINE = 10  # a cart-pole box's cart is cut to 2**-10 of the start box's before its pole
 _SAMPLES = 8  # random points tried per failed box, besides its center and corners
 
 
@@ -469,7 +472,7 @@ class _Search:
         self.cells = (
             cells
             if cells
-            and applies(problem.root, problem.env.spec.id)
+            and applies(problem.root, problem.env)
             and problem.formula is not None
             and problem.min_return is None
             else 0
@@ -492,7 +495,11 @@ class _Search:
                 reason, snapshot = self._by_cells(lo, hi), None
                 if reason is None:
                     return [ReachBox(lo, hi, "proved", None, "", share, "cells")], []
-            else:
+                # A narrow box is the affine sets' to try before its halves
+                # (whose cells would each be built anew).
+                angle = getattr(problem.env, "reach_angle", 0)
+                by_cells = reason == "budget ran out" or hi[angle] - lo[angle] >= _AFFINE_WIDTH
+            if not by_cells:
                 reason, snapshot = _prove(problem, lo, hi, self.deadline, self.exhaust)
             if reason is None:
                 return [ReachBox(lo, hi, "proved", None, "", share, "affine")], []
@@ -503,19 +510,24 @@ class _Search:
                 if outcome is not None:
                     known = outcome
                     self.found_by.setdefault(known, "exhaustive")
-            if known is None:
+            dims = self.dims
+            if by_cells and reason is not None and reason.startswith("the cart's bound"):
+                dims = self._cart_first(lo, hi)
+            # The cart's parts share the pole's cells and take milliseconds to decide:
+            # a search for a counterexample (seconds) waits for the pole's cut.
+            if known is None and dims is self.dims:
                 known = _search(problem, lo, hi, self.rng)
                 if known is not None:
                     self.found_by.setdefault(known, "search")
         else:
-            reason = "a counterexample inside"
+            reason, dims = "a counterexample inside", self.dims
         splittable = _splittable(lo, hi, self.dims)
         if splittable and (known is None or depth < _REFUTE_DEPTH) and reason != "budget ran out":
             children: list[_Entry] = []
             # Deep in the bisection, where proofs keep failing, many parts at once
             # save the failed attempts of the levels in between.
             count = _FINE_PARTS if depth >= _FINE_DEPTH and known is None else 2
-            for child_lo, child_hi, part in _parts(problem, lo, hi, self.dims, count):
+            for child_lo, child_hi, part in _parts(problem, lo, hi, dims, count):
                 inside = known is not None and all(
                     a <= v <= b for a, v, b in zip(child_lo, known, child_hi, strict=True)
                 )
@@ -529,9 +541,28 @@ class _Search:
         why = self.confirmed[known]
         return [ReachBox(lo, hi, "refuted", known, why, share, self.found_by[known])], []
 
+    def _cart_first(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> list[int]:
+        """The dimensions to cut a box whose pole cells held but whose cart's bound failed.
+
+        The cart's coordinates while they are wider than ``2**-_CART_FINE``
+        of the start box's (the pole's bounds are kept for every part: each
+        part is decided in milliseconds), then every dimension.
+        """
+        angle = getattr(self.problem.env, "reach_angle", None)
+        assert angle is not None  # the cells apply only where it is declared
+        problem = self.problem
+        cart = [
+            i
+            for i in self.dims
+            if i not in (angle, angle + 1)
+            and hi[i] - lo[i] > (problem.hi[i] - problem.lo[i]) * 2.0**-_CART_FINE
+        ]
+        return cart or self.dims
+
     def _coarse(self, lo: tuple[float, ...], hi: tuple[float, ...]) -> bool:
         """Whether the box spans a cell in the angle and its speed; smaller ones go affine."""
-        angle = 0 if self.problem.env.spec.id == "Pendulum-v1" else 2
+        angle = getattr(self.problem.env, "reach_angle", None)
+        assert angle is not None  # the cells apply only where it is declared
         width = 2.0**-self.cells
         return hi[angle] - lo[angle] >= width and hi[angle + 1] - lo[angle + 1] >= 8.0 * width
 
@@ -542,7 +573,7 @@ class _Search:
         reason = _admit(problem, state, problem.model.start(state), 0)
         if reason is not None:
             return reason
-        if problem.env.spec.id == "Pendulum-v1":
+        if isinstance(problem.env, Pendulum):
             key = lo + hi
             if key not in self.pole:
                 self.pole[key] = pendulum_cells(

@@ -80,6 +80,7 @@ from fractions import Fraction
 import numba
 import numpy as np
 
+from romanesco.envs._base import Environment
 from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
 from romanesco.envs.pendulum import Pendulum, PendulumParams
 from romanesco.tree import Leaf, Node, Split
@@ -146,13 +147,19 @@ class CellBounds:
     invariant: tuple[tuple[float, float], tuple[float, float]] | None = None
 
 
-def applies(root: Node, env_id: str) -> bool:
-    """Whether the cells can prove this tree: Pendulum-v1, or CartPoleContinuous-v1 on the pole."""
-    if env_id == Pendulum.spec.id:
+def applies(root: Node, env: Environment) -> bool:
+    """Whether the cells can prove this tree: Pendulum-v1's, or CartPoleContinuous-v1's on the pole.
+
+    The pole is the state's ``reach_angle`` and the index after it (for
+    the cart-pole, its observation is its state).
+    """
+    if type(env) is Pendulum:
         return True
-    if env_id != CartPoleContinuous.spec.id:
+    angle = getattr(env, "reach_angle", None)
+    if type(env) is not CartPoleContinuous or angle is None:
         return False
-    return all(node.feature in (2, 3) for node in root.nodes() if isinstance(node, Split))
+    pole = (angle, angle + 1)
+    return all(node.feature in pole for node in root.nodes() if isinstance(node, Split))
 
 
 # --- interval arithmetic over arrays, every bound rounded outward -------------------
@@ -254,55 +261,6 @@ def _leaves(node: Node, path: tuple[tuple[int, float, bool], ...] = ()) -> Itera
 
 
 # --- the dynamic programme ------------------------------------------------------------
-
-
-@numba.njit(cache=False)
-def _propagate(
-    alive: np.ndarray,
-    y_hi: np.ndarray,
-    y_lo: np.ndarray,
-    q_hi: np.ndarray,
-    q_lo: np.ndarray,
-    source: np.ndarray,
-    i0: np.ndarray,
-    i1: np.ndarray,
-    j0: np.ndarray,
-    j1: np.ndarray,
-    slow_lo: np.ndarray,
-    slow_hi: np.ndarray,
-    rows: int,
-    tau: float,
-    rounding: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """One step: every alive cell's bounds pushed to the cells its images meet."""
-    n = alive.shape[0]
-    out_alive = np.zeros(n, np.bool_)
-    out_y_hi = np.full(n, -np.inf)
-    out_y_lo = np.full(n, np.inf)
-    out_q_hi = np.full(n, -np.inf)
-    out_q_lo = np.full(n, np.inf)
-    for k in range(source.shape[0]):
-        c = source[k]
-        if not alive[c]:
-            continue
-        yh = np.nextafter(
-            np.nextafter(y_hi[c] + np.nextafter(tau * q_hi[c], np.inf), np.inf) + rounding, np.inf
-        )
-        yl = np.nextafter(
-            np.nextafter(y_lo[c] + np.nextafter(tau * q_lo[c], -np.inf), -np.inf) - rounding,
-            -np.inf,
-        )
-        qh = np.nextafter(np.nextafter(q_hi[c] + slow_hi[k], np.inf) + rounding, np.inf)
-        ql = np.nextafter(np.nextafter(q_lo[c] + slow_lo[k], -np.inf) - rounding, -np.inf)
-        for i in range(i0[k], i1[k] + 1):
-            for j in range(j0[k], j1[k] + 1):
-                d = i * rows + j
-                out_alive[d] = True
-                out_y_hi[d] = max(out_y_hi[d], yh)
-                out_y_lo[d] = min(out_y_lo[d], yl)
-                out_q_hi[d] = max(out_q_hi[d], qh)
-                out_q_lo[d] = min(out_q_lo[d], ql)
-    return out_alive, out_y_hi, out_y_lo, out_q_hi, out_q_lo
 
 
 class _Grid:
@@ -441,40 +399,70 @@ def _trig(lo: np.ndarray, hi: np.ndarray) -> tuple[_Pair, _Pair]:
     return cos, sin
 
 
-def _run(
-    root: Node,
-    grid: _Grid,
-    theta: tuple[float, float],
-    theta_dot: tuple[float, float],
-    horizon: int,
-    resolution: int,
-    deadline: float,
-    p: CartPoleParams,
-    started: float,
-    span: int,
-) -> CellBounds | None:
-    """The bounds on this grid, or None when the cells leave it (a larger grid is needed).
+@dataclass(frozen=True, slots=True)
+class _Rows:
+    """Cells pushed ``span`` steps: one row per box a cell's image forks into.
 
-    Each cell is pushed ``span`` steps as one box (forking where the box's
-    observations reach several leaves) before its image is cut into cells
-    again: a cut lets the bound's path jump a cell, so fewer cuts leave the
-    bound tighter.
+    ``source`` is the row's cell; ``table`` (8, rows, span) the bounds of
+    each sub-step (x's lower and upper part, x_dot's, the angle's, its
+    speed's); ``gain`` and ``rise`` the span's ``Q`` and ``Y`` parts; ``i0
+    .. j1`` the cells the final box meets (-1 or the count: it leaves the
+    grid); ``bad`` the cells a row of which may break a premise.
     """
+
+    source: np.ndarray
+    table: np.ndarray
+    gain: _Pair
+    rise: _Pair
+    i0: np.ndarray
+    i1: np.ndarray
+    j0: np.ndarray
+    j1: np.ndarray
+    bad: np.ndarray
+
+    @staticmethod
+    def join(parts: list[_Rows]) -> _Rows:
+        def cat(name: str) -> np.ndarray:
+            return np.concatenate([getattr(part, name) for part in parts])
+
+        def pair(name: str) -> _Pair:
+            return (
+                np.concatenate([getattr(part, name)[0] for part in parts]),
+                np.concatenate([getattr(part, name)[1] for part in parts]),
+            )
+
+        table = np.concatenate([part.table for part in parts], axis=1)
+        return _Rows(
+            cat("source"),
+            table,
+            pair("gain"),
+            pair("rise"),
+            *map(cat, ("i0", "i1", "j0", "j1", "bad")),
+        )
+
+
+def _build(
+    root: Node, grid: _Grid, cells: np.ndarray, p: CartPoleParams, span: int, deadline: float
+) -> _Rows | str:
+    """The rows of ``cells`` (indices into the grid), or why they cannot be built."""
     limit = p.theta_threshold_radians
-    source = np.arange(grid.size)
-    th: _Pair = (grid.theta_lo.copy(), grid.theta_hi.copy())
-    w: _Pair = (grid.w_lo.copy(), grid.w_hi.copy())
-    zeros = np.zeros(grid.size)
+    source = cells
+    th: _Pair = (grid.theta_lo[cells], grid.theta_hi[cells])
+    w: _Pair = (grid.w_lo[cells], grid.w_hi[cells])
+    zeros = np.zeros(cells.shape[0])
     gain: _Pair = (zeros, zeros)  # Q(t + s) - Q(t)
     rise: _Pair = (zeros, zeros)  # Y(t + s) - Y(t) - s tau Q(t)
-    bad = np.zeros(grid.size, dtype=np.bool_)
+    bad: list[np.ndarray] = []
     # Per row and sub-step: x's and x_dot's parts, the angle and its speed.
     columns: list[list[np.ndarray]] = [[] for _ in range(8)]
     for _ in range(span):
+        # A fine grid's boxes take long to build: the budget is checked here too.
+        if time.monotonic() > deadline:
+            return "the budget ran out while building the cells"
         try:
             cos, sin = _trig(*th)
         except OverflowError:
-            return _failed(horizon, resolution, p, "the angle left |theta| <= 0.5", started)
+            return "the angle left |theta| <= 0.5"
         observed = [(_f32(th[0]), _f32(th[1])), (_f32(w[0]), _f32(w[1]))]
         parts = []
         for action, path in _leaves(root):
@@ -508,7 +496,7 @@ def _run(
             fails = (th_next[0] < -limit) | (th_next[1] > limit)
             fails |= np.maximum(np.abs(w_next[0]), np.abs(w_next[1])) > 4.0
             fails |= (p.tau * np.maximum(xacc, thetaacc)) > 1.0
-            bad[source[rows[fails]]] = True
+            bad.append(source[rows[fails]])
             parts.append((rows, th_next, w_next, gain_next, rise_next))
         keep = np.concatenate([part[0] for part in parts])
         source = source[keep]
@@ -535,14 +523,68 @@ def _run(
     table = np.stack([np.stack(kept, axis=1) for kept in columns])  # (8, rows, span)
     i0, i1 = grid.index(th[0], th[1], grid.theta0, grid.d_theta, grid.columns)
     j0, j1 = grid.index(w[0], w[1], grid.w0, grid.d_w, grid.rows)
-    outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
+    found = np.unique(np.concatenate(bad)) if bad else np.zeros(0, dtype=np.int64)
+    return _Rows(source, table, gain, rise, i0, i1, j0, j1, found)
 
+
+def _successors(rows: _Rows, columns: int, count: int) -> np.ndarray:
+    """The cells of the ``columns`` by ``count`` grid the rows' final boxes meet (on the grid)."""
+    out = np.zeros(columns * count, dtype=np.bool_)
+    i0, j0 = np.maximum(rows.i0, 0), np.maximum(rows.j0, 0)
+    i1, j1 = np.minimum(rows.i1, columns - 1), np.minimum(rows.j1, count - 1)
+    # A box meets a few cells a side: one pass per offset within the widest.
+    for di in range(max(int((i1 - i0).max(initial=0)) + 1, 0)):
+        for dj in range(max(int((j1 - j0).max(initial=0)) + 1, 0)):
+            hit = (i0 + di <= i1) & (j0 + dj <= j1)
+            out[(i0[hit] + di) * count + j0[hit] + dj] = True
+    return out
+
+
+def _run(
+    root: Node,
+    grid: _Grid,
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    horizon: int,
+    resolution: int,
+    deadline: float,
+    p: CartPoleParams,
+    started: float,
+    span: int,
+) -> CellBounds | None:
+    """The bounds on this grid, or None when the cells leave it (a larger grid is needed).
+
+    Each cell is pushed ``span`` steps as one box (forking where the box's
+    observations reach several leaves) before its image is cut into cells
+    again: a cut lets the bound's path jump a cell, so fewer cuts leave the
+    bound tighter. Only the cells reachable from the start box within the
+    horizon are pushed, found breadth first, a span per round.
+    """
     start = (
         (grid.theta_lo <= theta[1])
         & (grid.theta_hi >= theta[0])
         & (grid.w_lo <= theta_dot[1])
         & (grid.w_hi >= theta_dot[0])
     )
+    built = np.zeros(grid.size, dtype=np.bool_)
+    frontier, parts = np.flatnonzero(start), list[_Rows]()
+    for _ in range(0, horizon, span):
+        if frontier.size == 0:
+            break
+        part = _build(root, grid, frontier, p, span, deadline)
+        if isinstance(part, str):
+            return _failed(horizon, resolution, p, part, started)
+        parts.append(part)
+        built[frontier] = True
+        reached = _successors(part, grid.columns, grid.rows)
+        frontier = np.flatnonzero(reached & ~built)
+    rows = _Rows.join(parts)
+    source, table, gain, rise = rows.source, rows.table, rows.gain, rows.rise
+    i0, i1, j0, j1 = rows.i0, rows.i1, rows.j0, rows.j1
+    outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
+    bad = np.zeros(grid.size, dtype=np.bool_)
+    bad[rows.bad] = True
+
     alive = start.copy()
     clipped_th = (np.maximum(grid.theta_lo, theta[0]), np.minimum(grid.theta_hi, theta[1]))
     clipped_w = (np.maximum(grid.w_lo, theta_dot[0]), np.minimum(grid.w_hi, theta_dot[1]))
@@ -571,7 +613,7 @@ def _run(
         ahead = min(span, horizon - t)
         if ahead == span and np.any(outside & alive[source]):
             return None
-        bounds, alive, y_hi, y_lo, q_hi, q_lo = _propagate_span(
+        bounds, alive, y_hi, y_lo, q_hi, q_lo = _propagate(
             alive,
             y_hi,
             y_lo,
@@ -592,7 +634,6 @@ def _run(
             grid.rows,
             ahead,
             span,
-            p.tau,
         )
         found[:, t + 1 : t + 1 + ahead] = bounds[:, :ahead]
         steps = t + ahead
@@ -640,7 +681,7 @@ def _f32(values: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=False)
-def _propagate_span(
+def _propagate(
     alive: np.ndarray,
     y_hi: np.ndarray,
     y_lo: np.ndarray,
@@ -661,7 +702,6 @@ def _propagate_span(
     rows: int,
     ahead: int,
     span: int,
-    tau: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``span`` steps at once: the bounds of steps ``t+1 .. t+ahead`` and the cells after."""
     n = alive.shape[0]
@@ -913,15 +953,15 @@ def _run_pendulum(
         tables.append((cells, i0, i1, j0, j1))
     source, i0, i1, j0, j1 = (np.concatenate(part) for part in zip(*tables, strict=True))
     outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
-    zeros = np.zeros(source.shape[0])
     alive = (
         (grid.theta_lo <= theta[1])
         & (grid.theta_hi >= theta[0])
         & (grid.w_lo <= theta_dot[1])
         & (grid.w_hi >= theta_dot[0])
     )
-    # The reachability only: the programme's values are carried and ignored.
+    # The reachability only, one step a span: the cart's values are carried and ignored.
     y_hi, y_lo, q_hi, q_lo = (np.zeros(grid.size) for _ in range(4))
+    zeros, table = np.zeros(source.shape[0]), np.zeros((8, source.shape[0], 1))
     theta_b, theta_dot_b = np.full((horizon + 1, 2), np.nan), np.full((horizon + 1, 2), np.nan)
     theta_b[0], theta_dot_b[0] = theta, theta_dot
     reason, steps, seen = None, 0, alive.copy()
@@ -931,8 +971,27 @@ def _run_pendulum(
             break
         if np.any(outside & alive[source]):
             return None
-        alive, y_hi, y_lo, q_hi, q_lo = _propagate(
-            alive, y_hi, y_lo, q_hi, q_lo, source, i0, i1, j0, j1, zeros, zeros, grid.rows, 0.0, 0.0
+        _, alive, y_hi, y_lo, q_hi, q_lo = _propagate(
+            alive,
+            y_hi,
+            y_lo,
+            q_hi,
+            q_lo,
+            source,
+            i0,
+            i1,
+            j0,
+            j1,
+            table,
+            zeros,
+            zeros,
+            zeros,
+            zeros,
+            zeros[:1],
+            zeros[:1],
+            grid.rows,
+            1,
+            1,
         )
         seen |= alive
         theta_b[t] = grid.theta_lo[alive].min(), grid.theta_hi[alive].max()

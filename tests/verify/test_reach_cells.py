@@ -188,9 +188,10 @@ def test_bounds_that_stop_short_are_no_proof() -> None:
 
 
 def test_only_trees_on_the_pole_of_the_faithful_cart_pole_apply() -> None:
-    assert applies(SYNTH, CP)
-    assert not applies(SYNTH, "broccoli/cpc")
-    assert not applies(Split(0, 0.0, Leaf(-1.0), Leaf(1.0)), CP)
+    assert applies(SYNTH, make(CP))
+    assert applies(Split(0, 0.0, Leaf(-1.0), Leaf(1.0)), make("Pendulum-v1"))
+    assert not applies(SYNTH, make("broccoli/cpc"))
+    assert not applies(Split(0, 0.0, Leaf(-1.0), Leaf(1.0)), make(CP))
 
 
 @functools.cache

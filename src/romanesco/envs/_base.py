@@ -295,7 +295,9 @@ class KernelEnvironment(Environment):
       for bit (:class:`GymnasiumReplay`), or None;
     - ``reach_model``: ``"module:function"``, the function that builds the
       environment's model for ``verify reach`` from it
-      (``function(env) -> ReachModel``), or None.
+      (``function(env) -> ReachModel``), or None;
+    - ``reach_angle``: the index of the state's angle, its angular velocity
+      at the next index (the plane ``verify reach``'s cells cut), or None.
 
     Subclasses implement :meth:`sample_state` (and :meth:`_complete_state`
     when a state row has columns the user does not give).
@@ -316,6 +318,7 @@ class KernelEnvironment(Environment):
     gymnasium_id: str | None = None
     gymnasium_replay: GymnasiumReplay | None = None
     reach_model: str | None = None
+    reach_angle: int | None = None
 
     def __init__(self, *, compiled: bool = True) -> None:
         self.compiled = compiled

@@ -149,6 +149,7 @@ class CartPoleContinuous(KernelEnvironment):
     # With a = +1 / -1 it is CartPole-v1's action 1 / 0.
     gymnasium_replay = GymnasiumReplay("CartPole-v1", discrete_actions=(-1.0, 1.0))
     reach_model = "romanesco.verify.reach_models:cartpole_continuous"
+    reach_angle = 2
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """Every step returns 1."""

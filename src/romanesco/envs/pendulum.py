@@ -142,6 +142,7 @@ class Pendulum(KernelEnvironment):
     gymnasium_id = "Pendulum-v1"
     gymnasium_replay = GymnasiumReplay("Pendulum-v1")
     reach_model = "romanesco.verify.reach_models:pendulum"
+    reach_angle = 0
 
     def reward_bound(self, action: float) -> tuple[float, float]:
         """0: the cost is a rounded sum of rounded squares and a float32 square, all ``>= 0``.
