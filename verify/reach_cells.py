@@ -108,7 +108,8 @@ _K = 2.0 / 3.0
 # |tau xacc|, |tau thetaacc| (checked <= 1): all at most 4.
 _SPEED = 3.5
 _ROUNDING = 2.0 * math.ulp(4.0)
-_MAX_CELLS = 6_000_000
+# Resolution 15 over the cart-pole's invariant needs 21 million (about 8 GB at the peak).
+_MAX_CELLS = 24_000_000
 _GRID_SLACK = 1.25  # the grid's half-widths over the start's, before any doubling
 _ASPECT = 8.0  # a cell is this many times taller (theta_dot) than wide (theta)
 
@@ -317,7 +318,7 @@ def pole_cells(
     The bounds reach ``steps`` steps; where they stop short of the horizon
     ``reason`` says why (the cells reached the angle limit or left
     ``|theta| <= 0.5``, the deadline passed). The grid grows (its
-    half-widths doubled) when the cells leave it, up to ``6,000,000``
+    half-widths doubled) when the cells leave it, up to ``24,000,000``
     cells. ``span`` steps go by between two cuts into cells.
     """
     p = CartPoleContinuous.params if params is None else params
@@ -327,7 +328,9 @@ def pole_cells(
     while True:
         grid = _Grid(half_theta, half_w, resolution)
         if grid.size > _MAX_CELLS:
-            return _failed(horizon, resolution, p, "the cells left a grid of 6,000,000", started)
+            return _failed(
+                horizon, resolution, p, f"the cells left a grid of {_MAX_CELLS:,}", started
+            )
         result = _run(root, grid, theta, theta_dot, horizon, resolution, deadline, p, started, span)
         if result is not None:
             return result
@@ -904,7 +907,7 @@ def pendulum_cells(
                 np.zeros((0, 2)),
                 0,
                 resolution,
-                "the cells left a grid of 6,000,000 (or |theta| <= 4)",
+                f"the cells left a grid of {_MAX_CELLS:,} (or |theta| <= 4)",
                 time.monotonic() - started,
             )
         found = _run_pendulum(

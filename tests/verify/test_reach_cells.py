@@ -415,3 +415,76 @@ def test_the_taylor_trig_encloses_libm_over_the_interval(lo: float, width: float
         sin[1][0] - sin[0][0]
         <= math.sin(hi) - math.sin(lo) + 3 * max(-lo, hi) ** 9 / 362880 + 1e-13
     )
+
+
+def test_a_narrow_box_the_cells_fail_goes_to_the_affine_sets_whole() -> None:
+    # +-0.001 spans cells (2**-12 wide), which do not show this property; the
+    # affine sets prove it at once, before the box is halved.
+    document = TreeDocument(Split(3, 0.0, Leaf(-1.0), Leaf(1.0)), FEATURES)
+    report = check_reach(
+        document,
+        CP,
+        (-0.001,) * 4,
+        (0.001,) * 4,
+        safe="pole_angle <= 0.05 and pole_angle >= -0.05",
+        horizon=20,
+        budget=120,
+    )
+    assert report.proved_fraction == 1.0
+    assert [(box.verdict, box.method) for box in report.boxes] == [("proved", "affine")]
+
+
+@functools.cache
+def _cart_first() -> object:
+    # At resolution 9 the pole's cells hold for 300 steps but the cart's bound
+    # fails for part of the cart's plane: the box is cut along x and x_dot.
+    document = TreeDocument(SYNTH, FEATURES)
+    return check_reach(
+        document,
+        CP,
+        (-0.05,) * 4,
+        (0.05,) * 4,
+        safe=SAFE,
+        horizon=300,
+        budget=300,
+        max_boxes=300,
+        cells=9,
+    )
+
+
+def test_a_box_whose_cart_bound_fails_is_cut_along_the_cart_first() -> None:
+    report = _cart_first()
+    assert 0.0 < report.share("proved", "cells") < 1.0  # type: ignore[attr-defined]
+    assert report.share("refuted") == 0.0  # type: ignore[attr-defined]
+    for box in report.boxes:  # type: ignore[attr-defined]
+        assert (box.lo[2:], box.hi[2:]) == ((-0.05, -0.05), (0.05, 0.05))
+
+    # The tree's cart drifts left (its bound's lower side is the wider): the parts
+    # proved are those whose own drift x0 + 6 x_dot0 (300 steps of tau) is to the
+    # right but not far; both ends of the cart's plane stay unknown.
+    def drift(box: object, side: str) -> float:
+        corner = getattr(box, side)
+        return corner[0] + 6.0 * corner[1]
+
+    boxes = report.boxes  # type: ignore[attr-defined]
+    assert all(drift(b, "lo") > 0.0 for b in boxes if b.verdict == "proved")
+    assert any(drift(b, "hi") <= 0.0 for b in boxes if b.verdict == "unknown")
+    assert any(drift(b, "lo") >= 0.3 for b in boxes if b.verdict == "unknown")
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.data())
+def test_the_cart_parts_proved_hold_from_random_starts_with_the_kernel_and_gymnasium(
+    data: st.DataObject,
+) -> None:
+    report = _cart_first()
+    proved = [b for b in report.boxes if b.verdict == "proved"]  # type: ignore[attr-defined]
+    box = data.draw(st.sampled_from(proved))
+    start = np.array([data.draw(st.floats(a, b)) for a, b in zip(box.lo, box.hi, strict=True)])
+    trace = record_trace(TreeDocument(SYNTH, FEATURES), CP, start[None, :], 300)
+    (result,) = replay_trace(trace, ["ir"])
+    assert result.status == "ok", result.detail
+    (episode,) = trace.episodes
+    assert not episode.terminated and len(episode.steps) == 300
+    assert all(-2.4 <= step.state[0] <= 2.4 for step in episode.steps)
+    assert _gymnasium_states(start, 300) == [step.state for step in episode.steps]
