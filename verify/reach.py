@@ -42,7 +42,11 @@ where the box spans a cell (:mod:`romanesco.verify.reach_cells`): an invariant o
 bound on the cart for every start of the box's ``(x, x_dot)`` part, the
 method ``cells``; so is a ``--safe`` property of a Pendulum-v1 tree (the
 cells each step's rollouts are in). A box they do not prove is searched
-and bisected as above.
+and bisected as above, with two exceptions: one narrower than ``2**-8``
+in the angle goes to the affine sets first, and one whose pole cells held
+but whose cart's bound failed is cut along ``x`` and ``x_dot`` first (its
+parts share the pole's cells and take milliseconds each, so they are not
+searched for counterexamples).
 
 With ``min_return`` the return is enclosed beside the state: each set
 carries the least and the greatest return of its rollouts so far, summed
