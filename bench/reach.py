@@ -12,8 +12,10 @@ The rows, each a tree, an environment, a start set and a property:
   and ``exp3`` (cheap trees), the same property over [-0.6, -0.4];
 - ``cartpole-gym``: CartPoleContinuous-v1 over gymnasium's whole start box,
   all four state variables in [-0.05, 0.05], no termination for 500 steps,
-  and ``cartpole-gym-400`` the same for 400 steps (the horizon the pole's
-  cells prove over the whole box; see :mod:`romanesco.verify.reach_cells`);
+  with the pole's cells at resolution 15 (2**-15 wide in the angle: the
+  cart's bound of the coarser grids leaves about 1 % of the box undecided
+  at 500 steps), and ``cartpole-gym-400`` the same for 400 steps at
+  resolution 12 (see :mod:`romanesco.verify.reach_cells`);
 - ``cartpole-veritree-a`` and ``-b``: VeriTree's union of boxes for 25
   steps, (all four in [-0.05, 0.05]) and (x, x_dot in [-0.05, 0.05], theta
   in [-0.025, 0.025], theta_dot in [-0.2, 0.2]);
@@ -48,6 +50,7 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -77,6 +80,7 @@ class Row:
     horizon: int
     min_return: float | None
     budget: float
+    cells: int = 12  # the resolution of the pole's cells (2**-cells wide in the angle)
 
 
 ROWS = (
@@ -116,7 +120,8 @@ ROWS = (
         CP_SAFE,
         500,
         None,
-        600.0,
+        2400.0,
+        15,
     ),
     Row(
         "cartpole-gym-400",
@@ -201,6 +206,16 @@ def _tree(row: Row, trees: Path | None, record: dict[str, object]) -> TreeDocume
     target.parent.mkdir(parents=True, exist_ok=True)
     write_tree(document, target)
     return document
+
+
+def _hull(boxes: list[Any]) -> dict[str, list[float]] | None:
+    """Where the boxes lie: the least box holding them all (None: there are none)."""
+    if not boxes:
+        return None
+    return {
+        "lo": [min(b.lo[i] for b in boxes) for i in range(len(boxes[0].lo))],
+        "hi": [max(b.hi[i] for b in boxes) for i in range(len(boxes[0].hi))],
+    }
 
 
 def _sound(report: ReachReport, samples: int, seed: int) -> dict[str, object]:
@@ -324,6 +339,7 @@ def main() -> None:
             horizon=row.horizon,
             budget=row.budget * args.budget_scale,
             min_return=row.min_return,
+            cells=row.cells,
         )
         cpu = time.process_time() - cpu
         write_reach(report, OUT / row.name)
@@ -344,6 +360,8 @@ def main() -> None:
                 "seconds": round(time.monotonic() - started, 1),
                 "cpu_seconds": round(cpu, 1),
                 "budget_seconds": row.budget * args.budget_scale,
+                "cells_resolution": row.cells,
+                "unknown_hull": _hull([b for b in report.boxes if b.verdict == "unknown"]),
                 "load": round((load + _load()) / 2, 2),
                 "cpus": os.cpu_count(),
             }
