@@ -25,7 +25,9 @@ states pushed through it forks at every step and grows; no set pushed for
    the others) hold every state the pole can be in. Once the cells
    reached so far are closed under the successor relation they are an
    inductive invariant: the angle stays in their hull (and the boxes'
-   in between) at *every* horizon.
+   in between) at *every* horizon. Only the cells reachable from the
+   start box are pushed (breadth first, a span a round): about one in
+   eight of the grid's.
 2. **The cart.** ``x`` and ``x_dot`` only integrate. With ``k = fl(2/3)``
    and ``P = x_dot + k theta_dot``, the kernel's formulas give ``P' - P =
    tau (xacc + k thetaacc)`` up to the step's roundings, and the force
@@ -48,8 +50,11 @@ states pushed through it forks at every step and grows; no set pushed for
 The cells over-approximate, and at every cut the bound's path may pick
 any cell the boxes meet (an adversary with a cell of freedom), so the
 cart's bound grows faster than any true rollout's: for the tree ``synth``
-finds, ``|x - x0 - tau t x_dot0|`` is bounded by 2.27 after 500 steps at
-resolution 12 where 50,000 sampled rollouts reach 1.72. A proof that
+finds, ``x - x0 - tau t x_dot0`` is bounded within [-2.27, 2.15] over 500
+steps at resolution 12, [-2.02, 1.84] at 13 and [-1.89, 1.47] at 14, where
+20,000 sampled rollouts reach [-1.73, 0.62]: the cells decide the whole
+start box ``[-0.05, 0.05]**4`` for 400 steps at resolution 12 and for 500
+at 15 (``bench/results/reach``, rows ``cartpole-gym*``). A proof that
 fails is ``unknown``, never a refutation.
 
 The pendulum (:func:`pendulum_cells`) uses the same grid over its whole
