@@ -33,6 +33,8 @@ from romanesco.verify.reach_cells import (
     _Grid,
     _pendulum_step,
     _pole_step,
+    _Rows,
+    _successors,
     _trig,
     applies,
     decide_cart,
@@ -488,3 +490,56 @@ def test_the_cart_parts_proved_hold_from_random_starts_with_the_kernel_and_gymna
     assert not episode.terminated and len(episode.steps) == 300
     assert all(-2.4 <= step.state[0] <= 2.4 for step in episode.steps)
     assert _gymnasium_states(start, 300) == [step.state for step in episode.steps]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(*(st.floats(0.0, 1.0) for _ in range(4))), min_size=1, max_size=4))
+def test_the_whole_start_box_survives_500_steps_with_the_kernel_and_gymnasium(
+    points: list[tuple[float, float, float, float]],
+) -> None:
+    # bench/results/reach's cartpole-gym row proves [-0.05, 0.05]**4 for 500 steps
+    # (resolution 15, minutes: too long to build here); its starts must survive.
+    starts = np.array([[-0.05 + 0.1 * u for u in point] for point in points])
+    trace = record_trace(TreeDocument(SYNTH, FEATURES), CP, starts, 500)
+    (result,) = replay_trace(trace, ["ir"])
+    assert result.status == "ok", result.detail
+    for start, episode in zip(starts, trace.episodes, strict=True):
+        assert not episode.terminated and len(episode.steps) == 500
+        assert all(-2.4 <= step.state[0] <= 2.4 for step in episode.steps)
+        assert _gymnasium_states(start, 500) == [step.state for step in episode.steps]
+
+
+def test_a_budget_spent_before_the_cells_are_built_is_no_proof() -> None:
+    bounds = pole_cells(SYNTH, (-0.05, 0.05), (-0.05, 0.05), horizon=50, deadline=0.0)
+    assert bounds.steps == 0
+    assert bounds.reason == "the budget ran out while building the cells"
+    assert decide_cart(bounds, (0.0, 0.0), (0.0, 0.0)) is not None
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.integers(-2, 9), st.integers(0, 4), st.integers(-2, 11), st.integers(0, 4)),
+        min_size=1,
+        max_size=20,
+    )
+)
+def test_the_successors_are_the_cells_on_the_grid_the_boxes_meet(
+    boxes: list[tuple[int, int, int, int]],
+) -> None:
+    columns, count = 8, 10
+    i0 = np.array([b[0] for b in boxes])
+    i1 = np.array([b[0] + b[1] for b in boxes])
+    j0 = np.array([b[2] for b in boxes])
+    j1 = np.array([b[2] + b[3] for b in boxes])
+    empty = np.zeros(len(boxes))
+    rows = _Rows(
+        i0, np.zeros((8, len(boxes), 1)), (empty, empty), (empty, empty), i0, i1, j0, j1, i0
+    )
+    expected = np.zeros(columns * count, dtype=np.bool_)
+    for a, b, c, d in zip(i0, i1, j0, j1, strict=True):
+        for i in range(a, b + 1):
+            for j in range(c, d + 1):
+                if 0 <= i < columns and 0 <= j < count:
+                    expected[i * count + j] = True
+    assert np.array_equal(_successors(rows, columns, count), expected)
