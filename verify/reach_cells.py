@@ -323,7 +323,7 @@ def pole_cells(
     The bounds reach ``steps`` steps; where they stop short of the horizon
     ``reason`` says why (the cells reached the angle limit or left
     ``|theta| <= 0.5``, the deadline passed). The grid grows (its
-    half-widths doubled) when the cells leave it, up to ``24,000,000``
+    half-width doubled on each axis the cells leave), up to ``24,000,000``
     cells. ``span`` steps go by between two cuts into cells.
     """
     p = CartPoleContinuous.params if params is None else params
@@ -337,9 +337,12 @@ def pole_cells(
                 horizon, resolution, p, f"the cells left a grid of {_MAX_CELLS:,}", started
             )
         result = _run(root, grid, theta, theta_dot, horizon, resolution, deadline, p, started, span)
-        if result is not None:
+        if isinstance(result, CellBounds):
             return result
-        half_theta, half_w = 2.0 * half_theta, 2.0 * half_w
+        # Only the axes the cells leave grow: a narrow start box's grid would
+        # otherwise grow tall in the speed long before it is wide in the angle.
+        half_theta *= 2.0 if result[0] else 1.0
+        half_w *= 2.0 if result[1] else 1.0
 
 
 def _failed(
@@ -559,8 +562,8 @@ def _run(
     p: CartPoleParams,
     started: float,
     span: int,
-) -> CellBounds | None:
-    """The bounds on this grid, or None when the cells leave it (a larger grid is needed).
+) -> CellBounds | tuple[bool, bool]:
+    """The bounds on this grid, or whether the cells leave it in the angle and in its speed.
 
     Each cell is pushed ``span`` steps as one box (forking where the box's
     observations reach several leaves) before its image is cut into cells
@@ -589,7 +592,6 @@ def _run(
     rows = _Rows.join(parts)
     source, table, gain, rise = rows.source, rows.table, rows.gain, rows.rise
     i0, i1, j0, j1 = rows.i0, rows.i1, rows.j0, rows.j1
-    outside = (i0 < 0) | (j0 < 0) | (i1 >= grid.columns) | (j1 >= grid.rows)
     bad = np.zeros(grid.size, dtype=np.bool_)
     bad[rows.bad] = True
 
@@ -619,8 +621,13 @@ def _run(
             reason = f"a cell's rollout may reach the angle limit after step {t}"
             break
         ahead = min(span, horizon - t)
-        if ahead == span and np.any(outside & alive[source]):
-            return None
+        leaving = alive[source] if ahead == span else np.zeros(source.shape[0], dtype=np.bool_)
+        wider = (
+            bool(np.any(leaving & ((i0 < 0) | (i1 >= grid.columns)))),
+            bool(np.any(leaving & ((j0 < 0) | (j1 >= grid.rows)))),
+        )
+        if any(wider):
+            return wider
         bounds, alive, y_hi, y_lo, q_hi, q_lo = _propagate(
             alive,
             y_hi,

@@ -419,21 +419,27 @@ def test_the_taylor_trig_encloses_libm_over_the_interval(lo: float, width: float
     )
 
 
-def test_a_narrow_box_the_cells_fail_goes_to_the_affine_sets_whole() -> None:
-    # +-0.001 spans cells (2**-12 wide), which do not show this property; the
-    # affine sets prove it at once, before the box is halved.
+def test_a_narrow_box_is_proved_whole_by_the_cells() -> None:
+    # +-0.001 spans cells (2**-12 wide): their grid grows only in the angle the
+    # cells leave (not tall in the speed too, past its size limit).
     document = TreeDocument(Split(3, 0.0, Leaf(-1.0), Leaf(1.0)), FEATURES)
-    report = check_reach(
-        document,
-        CP,
-        (-0.001,) * 4,
-        (0.001,) * 4,
-        safe="pole_angle <= 0.05 and pole_angle >= -0.05",
-        horizon=20,
-        budget=120,
-    )
-    assert report.proved_fraction == 1.0
-    assert [(box.verdict, box.method) for box in report.boxes] == [("proved", "affine")]
+    box = ((-0.001,) * 4, (0.001,) * 4)
+    safe = "pole_angle <= 0.05 and pole_angle >= -0.05"
+    report = check_reach(document, CP, *box, safe=safe, horizon=20, budget=120)
+    assert [(b.verdict, b.method) for b in report.boxes] == [("proved", "cells")]
+
+
+def test_a_narrow_box_the_cells_fail_goes_to_the_affine_sets_whole() -> None:
+    # The cells' first step holds whole cells (to +-0.00124 in the angle): only
+    # the affine sets show |theta| <= 0.0011 after one step, before any halving.
+    document = TreeDocument(Split(3, 0.0, Leaf(-1.0), Leaf(1.0)), FEATURES)
+    box = ((-0.001,) * 4, (0.001,) * 4)
+    safe = "pole_angle <= 0.0011 and pole_angle >= -0.0011"
+    report = check_reach(document, CP, *box, safe=safe, horizon=1, budget=120)
+    assert [(b.verdict, b.method) for b in report.boxes] == [("proved", "affine")]
+    bounds = pole_cells(document.root, box[0][2:], box[1][2:], horizon=1)
+    formula = parse_safe(safe, ("x", "x_dot", "theta", "theta_dot", *FEATURES))
+    assert decide_cart(bounds, box[0][:2], box[1][:2], formula) is not None
 
 
 @functools.cache
