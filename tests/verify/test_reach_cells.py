@@ -33,6 +33,8 @@ from romanesco.verify.reach_cells import (
     _Grid,
     _pendulum_step,
     _pole_step,
+    _Rows,
+    _successors,
     _trig,
     applies,
     decide_cart,
@@ -188,9 +190,10 @@ def test_bounds_that_stop_short_are_no_proof() -> None:
 
 
 def test_only_trees_on_the_pole_of_the_faithful_cart_pole_apply() -> None:
-    assert applies(SYNTH, CP)
-    assert not applies(SYNTH, "broccoli/cpc")
-    assert not applies(Split(0, 0.0, Leaf(-1.0), Leaf(1.0)), CP)
+    assert applies(SYNTH, make(CP))
+    assert applies(Split(0, 0.0, Leaf(-1.0), Leaf(1.0)), make("Pendulum-v1"))
+    assert not applies(SYNTH, make("broccoli/cpc"))
+    assert not applies(Split(0, 0.0, Leaf(-1.0), Leaf(1.0)), make(CP))
 
 
 @functools.cache
@@ -414,3 +417,135 @@ def test_the_taylor_trig_encloses_libm_over_the_interval(lo: float, width: float
         sin[1][0] - sin[0][0]
         <= math.sin(hi) - math.sin(lo) + 3 * max(-lo, hi) ** 9 / 362880 + 1e-13
     )
+
+
+def test_a_narrow_box_is_proved_whole_by_the_cells() -> None:
+    # +-0.001 spans cells (2**-12 wide): their grid grows only in the angle the
+    # cells leave (not tall in the speed too, past its size limit).
+    document = TreeDocument(Split(3, 0.0, Leaf(-1.0), Leaf(1.0)), FEATURES)
+    box = ((-0.001,) * 4, (0.001,) * 4)
+    safe = "pole_angle <= 0.05 and pole_angle >= -0.05"
+    report = check_reach(document, CP, *box, safe=safe, horizon=20, budget=120)
+    assert [(b.verdict, b.method) for b in report.boxes] == [("proved", "cells")]
+
+
+def test_a_narrow_box_the_cells_fail_goes_to_the_affine_sets_whole() -> None:
+    # The cells' first step holds whole cells (to +-0.00124 in the angle): only
+    # the affine sets show |theta| <= 0.0011 after one step, before any halving.
+    document = TreeDocument(Split(3, 0.0, Leaf(-1.0), Leaf(1.0)), FEATURES)
+    box = ((-0.001,) * 4, (0.001,) * 4)
+    safe = "pole_angle <= 0.0011 and pole_angle >= -0.0011"
+    report = check_reach(document, CP, *box, safe=safe, horizon=1, budget=120)
+    assert [(b.verdict, b.method) for b in report.boxes] == [("proved", "affine")]
+    bounds = pole_cells(document.root, box[0][2:], box[1][2:], horizon=1)
+    formula = parse_safe(safe, ("x", "x_dot", "theta", "theta_dot", *FEATURES))
+    assert decide_cart(bounds, box[0][:2], box[1][:2], formula) is not None
+
+
+@functools.cache
+def _cart_first() -> object:
+    # At resolution 9 the pole's cells hold for 300 steps but the cart's bound
+    # fails for part of the cart's plane: the box is cut along x and x_dot.
+    document = TreeDocument(SYNTH, FEATURES)
+    return check_reach(
+        document,
+        CP,
+        (-0.05,) * 4,
+        (0.05,) * 4,
+        safe=SAFE,
+        horizon=300,
+        budget=300,
+        max_boxes=300,
+        cells=9,
+    )
+
+
+def test_a_box_whose_cart_bound_fails_is_cut_along_the_cart_first() -> None:
+    report = _cart_first()
+    assert 0.0 < report.share("proved", "cells") < 1.0  # type: ignore[attr-defined]
+    assert report.share("refuted") == 0.0  # type: ignore[attr-defined]
+    for box in report.boxes:  # type: ignore[attr-defined]
+        assert (box.lo[2:], box.hi[2:]) == ((-0.05, -0.05), (0.05, 0.05))
+
+    # The tree's cart drifts left (its bound's lower side is the wider): the parts
+    # proved are those whose own drift x0 + 6 x_dot0 (300 steps of tau) is to the
+    # right but not far; both ends of the cart's plane stay unknown.
+    def drift(box: object, side: str) -> float:
+        corner = getattr(box, side)
+        return corner[0] + 6.0 * corner[1]
+
+    boxes = report.boxes  # type: ignore[attr-defined]
+    assert all(drift(b, "lo") > 0.0 for b in boxes if b.verdict == "proved")
+    assert any(drift(b, "hi") <= 0.0 for b in boxes if b.verdict == "unknown")
+    assert any(drift(b, "lo") >= 0.3 for b in boxes if b.verdict == "unknown")
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.data())
+def test_the_cart_parts_proved_hold_from_random_starts_with_the_kernel_and_gymnasium(
+    data: st.DataObject,
+) -> None:
+    report = _cart_first()
+    proved = [b for b in report.boxes if b.verdict == "proved"]  # type: ignore[attr-defined]
+    box = data.draw(st.sampled_from(proved))
+    start = np.array([data.draw(st.floats(a, b)) for a, b in zip(box.lo, box.hi, strict=True)])
+    trace = record_trace(TreeDocument(SYNTH, FEATURES), CP, start[None, :], 300)
+    (result,) = replay_trace(trace, ["ir"])
+    assert result.status == "ok", result.detail
+    (episode,) = trace.episodes
+    assert not episode.terminated and len(episode.steps) == 300
+    assert all(-2.4 <= step.state[0] <= 2.4 for step in episode.steps)
+    assert _gymnasium_states(start, 300) == [step.state for step in episode.steps]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(*(st.floats(0.0, 1.0) for _ in range(4))), min_size=1, max_size=4))
+def test_the_whole_start_box_survives_500_steps_with_the_kernel_and_gymnasium(
+    points: list[tuple[float, float, float, float]],
+) -> None:
+    # bench/results/reach's cartpole-gym row proves [-0.05, 0.05]**4 for 500 steps
+    # (resolution 15, minutes: too long to build here); its starts must survive.
+    starts = np.array([[-0.05 + 0.1 * u for u in point] for point in points])
+    trace = record_trace(TreeDocument(SYNTH, FEATURES), CP, starts, 500)
+    (result,) = replay_trace(trace, ["ir"])
+    assert result.status == "ok", result.detail
+    for start, episode in zip(starts, trace.episodes, strict=True):
+        assert not episode.terminated and len(episode.steps) == 500
+        assert all(-2.4 <= step.state[0] <= 2.4 for step in episode.steps)
+        assert _gymnasium_states(start, 500) == [step.state for step in episode.steps]
+
+
+def test_a_budget_spent_before_the_cells_are_built_is_no_proof() -> None:
+    bounds = pole_cells(SYNTH, (-0.05, 0.05), (-0.05, 0.05), horizon=50, deadline=0.0)
+    assert bounds.steps == 0
+    assert bounds.reason == "the budget ran out while building the cells"
+    assert decide_cart(bounds, (0.0, 0.0), (0.0, 0.0)) is not None
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.integers(-2, 9), st.integers(0, 4), st.integers(-2, 11), st.integers(0, 4)),
+        min_size=1,
+        max_size=20,
+    )
+)
+def test_the_successors_are_the_cells_on_the_grid_the_boxes_meet(
+    boxes: list[tuple[int, int, int, int]],
+) -> None:
+    columns, count = 8, 10
+    i0 = np.array([b[0] for b in boxes])
+    i1 = np.array([b[0] + b[1] for b in boxes])
+    j0 = np.array([b[2] for b in boxes])
+    j1 = np.array([b[2] + b[3] for b in boxes])
+    empty = np.zeros(len(boxes))
+    rows = _Rows(
+        i0, np.zeros((8, len(boxes), 1)), (empty, empty), (empty, empty), i0, i1, j0, j1, i0
+    )
+    expected = np.zeros(columns * count, dtype=np.bool_)
+    for a, b, c, d in zip(i0, i1, j0, j1, strict=True):
+        for i in range(a, b + 1):
+            for j in range(c, d + 1):
+                if 0 <= i < columns and 0 <= j < count:
+                    expected[i * count + j] = True
+    assert np.array_equal(_successors(rows, columns, count), expected)
