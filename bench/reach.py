@@ -57,11 +57,8 @@ import numpy as np
 from romanesco import synthesise
 from romanesco._atomic import write_bytes_atomic, write_text_atomic
 from romanesco.tree import TreeDocument, loads_tree, read_tree, write_tree
-from romanesco.verify import record_trace
 from romanesco.verify.reach import ReachReport, check_reach
 from romanesco.verify.reach_report import COLOURS, write_reach
-from romanesco.verify.reach_safe import parse_safe, safe_holds
-from romanesco.verify.replay import replay_trace
 
 OUT = Path(__file__).parent / "results" / "reach"
 EXPERIMENTS = Path(__file__).parent / "results" / "experiments"
@@ -227,34 +224,8 @@ def _sound(report: ReachReport, samples: int, seed: int) -> dict[str, object]:
     weights = np.array([box.fraction for box in proved])
     picks = rng.choice(len(proved), size=samples, p=weights / weights.sum())
     starts = [tuple(float(v) for v in rng.uniform(proved[k].lo, proved[k].hi)) for k in picks]
-    from romanesco.envs import make
-
-    env = make(report.env)
-    rows = np.array([env.make_state(s) for s in starts])
-    trace = record_trace(report.tree, report.env, rows, report.horizon)
-    statuses = {
-        result.implementation: result.status for result in replay_trace(trace, ["ir", "gymnasium"])
-    }
-    formula = None if report.safe is None else parse_safe(report.safe, report.names)
-    failures = 0
-    for episode in trace.episodes:
-        ok = True
-        if report.goal:
-            ok = episode.terminated
-        else:
-            states = [episode.initial_state] + [step.state for step in episode.steps]
-            observations = env.observe(np.array(states))
-            spec = env.spec
-            extra = [k for k, n in enumerate(spec.features) if n not in spec.state_variables]
-            count = len(spec.state_variables)
-            assert formula is not None
-            for state, observed in zip(states, observations, strict=True):
-                values = tuple(state[:count]) + tuple(float(observed[k]) for k in extra)
-                ok = ok and safe_holds(formula, values)
-            ok = ok and not episode.terminated
-        if report.min_return is not None:
-            ok = ok and episode.final_return >= report.min_return
-        failures += not ok
+    outcomes, statuses = report.replay(starts)
+    failures = sum(outcome is not None for outcome in outcomes)
     return {"samples": samples, "failures": failures, "replay": statuses}
 
 

@@ -235,6 +235,82 @@ class ReachReport:
     def state_variables(self) -> tuple[str, ...]:
         return self.names[: len(self.lo)]
 
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> ReachReport:
+        """The report a ``reach.json`` document records (:meth:`to_json`'s inverse)."""
+        if data.get("format") != REACH_FORMAT:
+            raise SpecError(f"a reach report must be {REACH_FORMAT}, got {data.get('format')!r}")
+        env = make(data["env"])
+        prop = data["property"]
+        boxes = tuple(
+            ReachBox(
+                tuple(float(v) for v in box["lo"]),
+                tuple(float(v) for v in box["hi"]),
+                box["verdict"],
+                None if box["counterexample"] is None else tuple(box["counterexample"]),
+                box["reason"],
+                float(box["fraction"]),
+                box.get("method", ""),
+            )
+            for box in data["boxes"]
+        )
+        return cls(
+            env=data["env"], tree=TreeDocument.from_json(data["tree"]), names=reach_names(env),
+            lo=tuple(float(v) for v in data["box"]["lo"]),
+            hi=tuple(float(v) for v in data["box"]["hi"]),
+            goal=bool(prop["goal"]), safe=prop["safe"], horizon=int(prop["horizon"]),
+            budget=float(data["budget_seconds"]), seconds=float(data["seconds"]), boxes=boxes,
+            max_boxes=data["max_boxes"], min_return=prop["min_return"],
+            interrupted=bool(data["interrupted"]),
+        )  # fmt: skip
+
+    def replay(
+        self,
+        starts: Sequence[Sequence[float]],
+        implementations: Sequence[str] = ("ir", "gymnasium"),
+    ) -> tuple[list[str | None], dict[str, str]]:
+        """Roll the tree out from concrete ``starts`` with the exact kernel: how each fails.
+
+        Per start, None if its rollout satisfies the report's property, else
+        how it fails; with the replay status of the recorded trace in each
+        of ``implementations`` (``"ok"``, or why not, e.g. gymnasium has no
+        counterpart of an action). A start in a proved box must never fail.
+        """
+        from .replay import replay_trace
+        from .trace import record_trace
+
+        env = make(self.env)
+        rows = np.array([env.make_state(tuple(float(v) for v in start)) for start in starts])
+        trace = record_trace(self.tree, self.env, rows, self.horizon)
+        statuses = {
+            result.implementation: result.status
+            for result in replay_trace(trace, list(implementations))
+        }
+        formula = None if self.safe is None else parse_safe(self.safe, self.names)
+        count = len(env.spec.state_variables)
+        extra = [k for k, n in enumerate(env.spec.features) if n not in env.spec.state_variables]
+        failures: list[str | None] = []
+        for episode in trace.episodes:
+            failure = None
+            if self.goal:
+                if not episode.terminated:
+                    failure = f"does not reach the goal within {self.horizon} actions"
+            else:
+                states = [episode.initial_state] + [step.state for step in episode.steps]
+                observations = env.observe(np.array(states))
+                assert formula is not None
+                for k, (state, observed) in enumerate(zip(states, observations, strict=True)):
+                    values = tuple(state[:count]) + tuple(float(observed[j]) for j in extra)
+                    if failure is None and not safe_holds(formula, values):
+                        failure = f"leaves the safe set at step {k}"
+                if failure is None and episode.terminated:
+                    failure = "terminates"
+            final = episode.final_return
+            if failure is None and self.min_return is not None and not final >= self.min_return:
+                failure = f"ends with the return {final!r} < {self.min_return!r}"
+            failures.append(failure)
+        return failures, statuses
+
     def methods(self) -> list[tuple[str, str]]:
         """The ``(verdict, method)`` pairs of the boxes, in a fixed order."""
         order = {name: k for k, name in enumerate(VERDICTS)}
