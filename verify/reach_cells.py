@@ -85,7 +85,7 @@ from fractions import Fraction
 import numba
 import numpy as np
 
-from romanesco.envs._base import Environment
+from romanesco.envs import Environment
 from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
 from romanesco.envs.pendulum import Pendulum, PendulumParams
 from romanesco.tree import Leaf, Node, Split
