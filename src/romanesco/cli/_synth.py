@@ -3,7 +3,8 @@
 With no arguments it runs the demo: ``MountainCarContinuous-v0`` from the
 ten start states ``gym-seeds:0-9``, trees of depth 2 with up to 3 splits,
 9 evenly spaced thresholds per feature (``count:9``) and the actions
-``-1, 0, 1`` (``uniform:3``). It takes about 15 seconds on two cores.
+``-1, 0, 1`` (``uniform:3``). With the kernels cached it takes a few seconds
+on two cores, the self-check included.
 
 Then it checks its own output, unless ``--no-verify``: the Python and C
 exports of the tree are proved equal to it (z3) and run on its boundary
