@@ -128,7 +128,11 @@ def test_search_resumed_from_its_checkpoint_equals_the_uninterrupted_one(
         event("finished before Ctrl-C")
     except SearchInterrupted:
         checkpoint = Checkpoint.read(out)
-        assert checkpoint.trees <= whole.stats.trees_considered
+        # Unsharded, the prefix is a prefix of the whole run's trees. Sharded, workers
+        # roll out units past a tree the whole run stops at (a best possible result)
+        # before the bound reaches them, so only the answer is the same.
+        if not sharded:
+            assert checkpoint.trees <= whole.stats.trees_considered
         event("resumed" if checkpoint.trees else "resumed from the start")
         # Any mix of sharded and unsharded runs gives the same tree.
         result = search_pruned(env, config, resume=checkpoint, **(shards if resume_sharded else {}))
