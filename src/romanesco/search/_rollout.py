@@ -89,13 +89,7 @@ def tree_arrays(tree: Node) -> tuple[np.ndarray, ...]:
     >>> [a.tolist() for a in tree_arrays(Split(1, 0.0, Leaf(-1.0), Leaf(1.0)))]
     [[1, -1, -1], [0.0, 0.0, 0.0], [1, 0, 0], [2, 0, 0], [0.0, -1.0, 1.0]]
     """
-    nodes: list[Node] = []
-    stack = [tree]
-    while stack:
-        node = stack.pop()
-        nodes.append(node)
-        if isinstance(node, Split):
-            stack += [node.gt, node.le]
+    nodes = list(tree.nodes())
     where = {id(node): n for n, node in enumerate(nodes)}
     size = len(nodes)
     feature = np.full(size, -1, dtype=np.int64)
