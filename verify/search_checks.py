@@ -365,7 +365,9 @@ def check_lazy_equals_naive(instance: Instance) -> Result:
     Its leaves partition the space into trees sharing one result, so with
     no rules they reach exactly the naive search's outcomes; with rules they
     reach only outcomes the naive search sees, the optimum among them.
-    Returns the result with all rules.
+    Searched in shards (:data:`SHARDINGS`), the answer is the same, and with
+    no rules the shards' leaves add up to the same. Returns the result with
+    all rules.
     """
     every: list[tuple[bool, float]] = []
     naive = search_naive(instance.env, instance.config, scores=every)
@@ -397,7 +399,25 @@ def check_lazy_equals_naive(instance: Instance) -> Result:
             unseeded == naive.tree.root,
             f"{label}, unseeded: tree {unseeded!r} != naive {naive.tree.root!r}",
         )
+        for shards in SHARDINGS:
+            # Searched one shard after another: each shard's best, then the whole's.
+            parts = search_rules.lazy_search(instance.env, config, seed=False, shards=shards)
+            _require(
+                (parts.key, parts.goal, parts.score) == (found.key, found.goal, found.score),
+                f"{label}, shards {shards}: key {parts.key} ({parts.goal}, {parts.score}) != "
+                f"one shard's {found.key} ({found.goal}, {found.score})",
+            )
+            _require(
+                rules != 0 or parts.trees == found.trees,
+                f"{label}, shards {shards}: {parts.trees} leaves != one shard's {found.trees}: "
+                "the shards do not partition the leaves",
+            )
     return result
+
+
+#: Shardings of the lazy search that :func:`check_lazy_equals_naive` checks
+#: ``(count, level)``: parted at the first choice, and deeper than most paths go.
+SHARDINGS = ((2, 1), (3, 3), (5, 40))
 
 
 def _smaller(config: SearchConfig) -> list[tuple[str, SearchConfig]]:

@@ -120,8 +120,9 @@ def register(commands: Any) -> None:
     parser.add_argument("--out", default=None, help=f"output directory (default ./{DEFAULT_OUT})")
     parser.add_argument(
         "--workers", type=worker_count, default=None,
-        help="processes to search with (default: every core; a space of under "
-        f"{AUTO_MIN_TREES:,} trees runs in this process alone); with --executor ray, "
+        help="processes to search with (default: the lazy search in this process, the "
+        f"block kernel on every core, a space of under {AUTO_MIN_TREES:,} trees in this "
+        "process alone); with --executor ray, "
         "Ray tasks at a time (default: every CPU of the cluster)",
     )  # fmt: skip
     parser.add_argument(
@@ -131,10 +132,10 @@ def register(commands: Any) -> None:
     )  # fmt: skip
     parser.add_argument(
         "--strategy", choices=STRATEGIES, default="auto",
-        help="the pruned search's algorithm: lazy (one process, each part of the tree "
-        "decided when a rollout first needs it), blocks (the block kernel: shards over "
-        "--workers, checkpoints, takes --incumbent) or auto (default: lazy unless a flag "
-        "asks for the block kernel); the same tree either way",
+        help="the pruned search's algorithm: lazy (each part of the tree decided when a "
+        "rollout first needs it; shards over --workers processes), blocks (the block "
+        "kernel: also runs on Ray, checkpoints, takes --incumbent) or auto (default: lazy "
+        "unless a flag asks for the block kernel); the same tree either way",
     )  # fmt: skip
     parser.add_argument(
         "--checkpoint-every", type=seconds("--checkpoint-every"), default=None,

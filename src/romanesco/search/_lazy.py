@@ -108,6 +108,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -149,17 +150,21 @@ ALL_RULES = BOUNDS | TIES
 # Split positions are bits of an int64 mask: depth <= 5 (63 positions).
 MAX_LAZY_DEPTH = 5
 # ctl[] slots: the kernel's state between calls.
-(C_PHASE, C_SP, C_I, C_STEPS, C_DONE, C_ALL_GOAL, C_SPLITS, C_FORCED, C_KEEP, C_NODE, C_USED) = (
-    range(11)
-)
-N_CTL = 11
+(
+    C_PHASE, C_SP, C_I, C_STEPS, C_DONE, C_ALL_GOAL, C_SPLITS, C_FORCED, C_KEEP, C_NODE, C_USED,
+    C_PATH, C_HASH,
+) = range(13)  # fmt: skip
+N_CTL = 13
 # phases
 START, STEP, BACKTRACK, FINISHED = 0, 1, 2, 3
 # fl[] slots
 F_RET, F_TOTAL, F_WORST = 0, 1, 2
 # frame_int[] slots
-FR_NEXT, FR_ALTS, FR_I, FR_STEPS, FR_ALL_GOAL, FR_SPLITS, FR_NODE = range(7)
-N_FRAME_INT = 7
+FR_NEXT, FR_ALTS, FR_I, FR_STEPS, FR_ALL_GOAL, FR_SPLITS, FR_NODE, FR_PATH, FR_HASH = range(9)
+N_FRAME_INT = 9
+# shard[] slots: how many shards, which one this is, the path length that parts them.
+S_COUNT, S_INDEX, S_LEVEL = 0, 1, 2
+_HASH_MASK = (1 << 31) - 1
 # incumbent[] slots, as the block kernel's
 HAVE_BEST, BEST_GOAL, BEST_SCORE = _kernel.HAVE_BEST, _kernel.BEST_GOAL, _kernel.BEST_SCORE
 # stats[] slots: leaves (trees decided), rollouts, steps, leaves cut
@@ -192,6 +197,36 @@ def _first_le(values: np.ndarray, lo: int, hi: int, v: float) -> int:
         else:
             a = mid + 1
     return a
+
+
+@register_jitable
+def _path_hash(h: int, alt: int) -> int:
+    """The path's hash one choice on: ``alt`` taken after the choices hashed in ``h``.
+
+    31-bit arithmetic (products stay below 2^62), so plain Python and the
+    compiled kernel agree, and every process names a branch alike.
+
+    >>> _path_hash(0, 0) != _path_hash(0, 1), 0 <= _path_hash(_path_hash(0, 3), 2) < 2**31
+    (True, True)
+    """
+    h = (h * 1103515245 + 12345 + alt) & _HASH_MASK
+    h ^= h >> 13
+    h = (h * 0x5BD1E995) & _HASH_MASK
+    return h ^ (h >> 15)
+
+
+@register_jitable
+def _owned(ctl: np.ndarray, shard: np.ndarray) -> bool:
+    """Whether this shard owns the branch the search is on (one shard: every branch).
+
+    A branch of ``shard[S_LEVEL]`` choices or more belongs to the shard its
+    path's first ``S_LEVEL`` choices hash to; a shorter one to the shard its
+    whole path hashes to. Each branch of the search has one path, so each
+    leaf belongs to exactly one shard.
+    """
+    if shard[S_COUNT] <= 1:
+        return True
+    return ctl[C_HASH] % shard[S_COUNT] == shard[S_INDEX]
 
 
 @register_jitable
@@ -284,6 +319,7 @@ def search_lazy(
     shape_ids: np.ndarray,
     reward_bounds: np.ndarray,
     rules: int,
+    shard: np.ndarray,
     budget: int,
     incumbent: np.ndarray,
     inc_key: np.ndarray,
@@ -313,7 +349,10 @@ def search_lazy(
     ``(goal, score)`` of the ``n``-th leaf rolled out to the end (the
     outcome-set checks read them; leaves past its end are not recorded).
     ``rules`` selects ``BOUNDS`` and ``TIES``; ``reward_bounds`` is the block
-    kernel's ``(R, T)``. ``memo_child``, ``memo_state``, ``memo_reward``
+    kernel's ``(R, T)``. ``shard`` ``(count, index, level)`` restricts the
+    search to one of ``count`` shards (see :func:`_owned`): the others' branches are
+    left when their ``level``-th choice is made, and leaves and cuts are
+    counted only in the shard that owns them. ``memo_child``, ``memo_state``, ``memo_reward``
     and ``memo_over`` are the step memo's rows (children by action, -1 for
     none; the state, reward and end the step into the row gave).
     """
@@ -353,6 +392,8 @@ def search_lazy(
             ctl[C_ALL_GOAL] = frame_int[f, FR_ALL_GOAL]
             ctl[C_SPLITS] = frame_int[f, FR_SPLITS]
             ctl[C_NODE] = frame_int[f, FR_NODE]
+            ctl[C_PATH] = frame_int[f, FR_PATH]
+            ctl[C_HASH] = frame_int[f, FR_HASH]
             ctl[C_DONE] = 0
             for s in range(3):
                 fl[s] = frame_fl[f, s]
@@ -410,8 +451,9 @@ def search_lazy(
                         np.inf if mean else fl[F_WORST],
                     )
                 ):  # fmt: skip
-                    stats[TREES] += 1
-                    stats[CUT] += 1
+                    if _owned(ctl, shard):
+                        stats[TREES] += 1
+                        stats[CUT] += 1
                     ctl[C_PHASE] = BACKTRACK
                     continue
                 ctl[C_I] += 1
@@ -419,12 +461,13 @@ def search_lazy(
                 continue
             score = fl[F_TOTAL] / n_initial if mean else fl[F_WORST]
             goal = all_goal and goal_env
-            if recorded.shape[0] > 0:
-                row = stats[TREES] - stats[CUT]
-                if row < recorded.shape[0]:
-                    recorded[row, 0] = 1.0 if goal else 0.0
-                    recorded[row, 1] = score
-            stats[TREES] += 1
+            if _owned(ctl, shard):
+                if recorded.shape[0] > 0:
+                    row = stats[TREES] - stats[CUT]
+                    if row < recorded.shape[0]:
+                        recorded[row, 0] = 1.0 if goal else 0.0
+                        recorded[row, 1] = score
+                stats[TREES] += 1
             representative(tree, shape_masks, shape_ids, key, scratch)
             if (
                 not have
@@ -454,12 +497,14 @@ def search_lazy(
                     if ctl[C_KEEP] != 0:
                         ctl[C_SP] -= 1
                     ctl[C_FORCED] = -1
-                stats[TREES] += 1
-                stats[CUT] += 1
+                if _owned(ctl, shard):
+                    stats[TREES] += 1
+                    stats[CUT] += 1
                 ctl[C_PHASE] = BACKTRACK
                 continue
         observe_one(state, params, obs)
         p = 0
+        elsewhere = False
         while True:
             kind = tree[KIND, p]
             if kind == LEAF:
@@ -475,7 +520,10 @@ def search_lazy(
                 if d < depth and ctl[C_SPLITS] < max_splits:
                     n_alts += n_usable
                 alt = _choose(ctl, frame_tree, frame_int, frame_fl, frame_state, tree, fl, state,
-                              n_alts)  # fmt: skip
+                              n_alts, shard)  # fmt: skip
+                if alt < 0:
+                    elsewhere = True
+                    break
                 if alt < n_actions:
                     tree[KIND, p] = LEAF
                     tree[ACT, p] = alt
@@ -498,14 +546,21 @@ def search_lazy(
                 p = 2 * p + 2
             else:
                 alt = _choose(ctl, frame_tree, frame_int, frame_fl, frame_state, tree, fl, state,
-                              2)  # fmt: skip
+                              2, shard)  # fmt: skip
                 dirty = True
+                if alt < 0:
+                    elsewhere = True
+                    break
                 if alt == 0:
                     tree[HI, p] = c
                     p = 2 * p + 2
                 else:
                     tree[LO, p] = c
                     p = 2 * p + 1
+        if elsewhere:
+            # Another shard's branch: it searches it.
+            ctl[C_PHASE] = BACKTRACK
+            continue
         if checking and ties and dirty:
             # The walk decided something: the branch's first tree moved on in the order.
             representative(tree, shape_masks, shape_ids, key, scratch)
@@ -516,8 +571,9 @@ def search_lazy(
                 and _cannot_win(b_goal, b_score, True, all_goal and goal_env, ub_term)
                 and _cannot_win(b_goal, b_score, True, False, ub_nonterm)
             ):
-                stats[TREES] += 1
-                stats[CUT] += 1
+                if _owned(ctl, shard):
+                    stats[TREES] += 1
+                    stats[CUT] += 1
                 ctl[C_PHASE] = BACKTRACK
                 continue
         a = tree[ACT, p]
@@ -587,19 +643,23 @@ def _choose(
     fl: np.ndarray,
     state: np.ndarray,
     n_alts: int,
+    shard: np.ndarray,
 ) -> int:
-    """The choice to take at the node the walk is at, out of ``n_alts``.
+    """The choice to take at the node the walk is at, out of ``n_alts``; -1: another shard's.
 
     The one a backtrack forced, or the first (saving a frame). A frame saves
     the partial tree and the rollout as they are before the step's walk met
     the node; backtracking restores it and walks again, meeting the node
-    first, and takes its next choice.
+    first, and takes its next choice. The first ``shard[S_LEVEL]`` choices
+    with more than one alternative are hashed into the path's hash; the
+    choice that completes them leaves a branch another shard owns.
     """
     forced = ctl[C_FORCED]
+    choice = 0
     if forced >= 0:
         ctl[C_FORCED] = -1
-        return forced
-    if n_alts > 1:
+        choice = forced
+    elif n_alts > 1:
         f = ctl[C_SP]
         for r in range(5):
             for p in range(tree.shape[1]):
@@ -611,12 +671,20 @@ def _choose(
         frame_int[f, FR_ALL_GOAL] = ctl[C_ALL_GOAL]
         frame_int[f, FR_SPLITS] = ctl[C_SPLITS]
         frame_int[f, FR_NODE] = ctl[C_NODE]
+        frame_int[f, FR_PATH] = ctl[C_PATH]
+        frame_int[f, FR_HASH] = ctl[C_HASH]
         for s in range(3):
             frame_fl[f, s] = fl[s]
         for c in range(state.shape[0]):
             frame_state[f, c] = state[c]
         ctl[C_SP] = f + 1
-    return 0
+    path = ctl[C_PATH]
+    if n_alts > 1 and path < shard[S_LEVEL]:
+        ctl[C_HASH] = _path_hash(ctl[C_HASH], choice)
+        ctl[C_PATH] = path + 1
+        if path + 1 == shard[S_LEVEL] and not _owned(ctl, shard):
+            return -1
+    return choice
 
 
 # Compiled in this process, for environments the disk cache cannot name (see _kernels).
@@ -739,6 +807,7 @@ class LazyProblem:
     def run(
         self,
         rules: int,
+        shard: np.ndarray,
         budget: int,
         incumbent: np.ndarray,
         inc_key: np.ndarray,
@@ -753,7 +822,7 @@ class LazyProblem:
             self.initial, self.config.horizon, self.env.spec.goal, mean,
             self.config.depth, self.max_splits, self.usable, self.grid_values, self.grid_sizes,
             self.action_values, self.shape_masks, self.shape_ids, self.reward_bounds, rules,
-            budget, incumbent, inc_key, stats, recorded, *state,
+            shard, budget, incumbent, inc_key, stats, recorded, *state,
         )  # fmt: skip
         return bool(finished)
 
@@ -809,6 +878,8 @@ def search(
     seed: bool = True,
     recorded: np.ndarray | None = None,
     memo_nodes: int = MEMO_NODES,
+    workers: int = 1,
+    shards: tuple[int, int] | None = None,
 ) -> LazyOutcome:
     """The lazy search of ``config``'s space, seeded with the optimum of one level less.
 
@@ -818,15 +889,39 @@ def search(
     incumbent. ``recorded``, if given, receives the outcomes of the leaves
     rolled out to the end (see :func:`search_lazy`); ``memo_nodes`` sizes
     the step memo. Ctrl-C returns what was found, ``finished`` False.
+
+    ``workers`` > 1 searches the shards (:func:`_owned`) in that many worker
+    processes, which share their best tree as they go (:func:`search_shards`).
+    ``shards`` ``(count, level)`` sets the sharding (default: about
+    :data:`SHARDS_PER_WORKER` shards per worker, parted at :data:`SHARD_LEVEL`
+    choices); with one worker the shards are searched here one after another.
+    Every sharding returns the same tree and score; without rules the leaves
+    are the same too, each counted once.
     """
     rules = lazy_bits(config.rules)
     problem = LazyProblem(env, config)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise SpecError(f"workers must be an integer >= 1, got {workers!r}")
+    if shards is None:
+        shards = (1, 0) if workers == 1 else (SHARDS_PER_WORKER * workers, SHARD_LEVEL)
+    count, level = shards
+    if count < 1 or (count > 1 and level < 1):
+        raise SpecError(f"shards must be (count >= 1, level >= 1), got {shards!r}")
+    if recorded is not None and count > 1:
+        raise SpecError("recorded needs one shard")
     start = time.perf_counter()
     incumbent = np.zeros(3)
     inc_key = np.full(problem.key_length, -1, dtype=np.int64)
     stats = np.zeros(4, dtype=np.int64)
     space_size = problem.space.count()
     finished = False
+
+    def report(extra: np.ndarray | None = None) -> None:
+        if progress is not None:
+            best = float(incumbent[BEST_SCORE]) if incumbent[HAVE_BEST] else None
+            trees = int(stats[TREES]) + (0 if extra is None else int(extra[TREES]))
+            progress(Progress(trees, space_size, best, time.perf_counter() - start))
+
     try:
         if seed and config.depth >= SEED_DEPTH and rules & BOUNDS and problem.max_splits > 1:
             smaller = dataclasses.replace(
@@ -843,21 +938,24 @@ def search(
                 inc_key[: len(seed_key)] = seed_key
             if not sub.finished:
                 raise KeyboardInterrupt
-        state = problem.new_state(memo_nodes)
-        rows = np.zeros((0, 2)) if recorded is None else recorded
-
-        def report() -> None:
-            if progress is not None:
-                best = float(incumbent[BEST_SCORE]) if incumbent[HAVE_BEST] else None
-                progress(Progress(int(stats[TREES]), space_size, best, time.perf_counter() - start))
-
-        while not problem.run(rules, _BUDGET, incumbent, inc_key, stats, rows, state):
-            raise_if_pressed()
+        if workers > 1:
+            finished = search_shards(
+                problem, rules, workers, (count, level), memo_nodes, incumbent, inc_key, stats,
+                report,
+            )  # fmt: skip
+        else:
+            rows = np.zeros((0, 2)) if recorded is None else recorded
+            for index in range(count):
+                shard = np.array([count, index, level], dtype=np.int64)
+                state = problem.new_state(memo_nodes)
+                arguments = (incumbent, inc_key, stats, rows, state)
+                while not problem.run(rules, shard, _BUDGET, *arguments):
+                    raise_if_pressed()
+                    report()
+            # Once at the end too: a search done within one call reports what it did.
+            # (Before it counts as finished: a Ctrl-C there is a Ctrl-C, not lost.)
             report()
-        # Once at the end too: a search done within one call reports what it did.
-        # (Before it counts as finished: a Ctrl-C there is a Ctrl-C, not lost.)
-        report()
-        finished = True
+            finished = True
     except KeyboardInterrupt:
         pass
     key: tuple[int, ...] | None = None
@@ -874,6 +972,160 @@ def search(
         int(stats[CUT]),
         finished,
     )
+
+
+#: The default sharding of a search over worker processes: shards per worker (idle
+#: workers take the next, so that the work balances) and the choices that part them.
+SHARDS_PER_WORKER = 4
+SHARD_LEVEL = 8
+
+
+def _adopt(shared: Any, incumbent: np.ndarray, inc_key: np.ndarray) -> None:
+    """Make this process's best and the shared best the better of the two (ties: least key).
+
+    ``shared`` is ``(have, goal, score, key...)``; whichever is better is
+    copied to the other, under the shared array's lock.
+    """
+    with shared.get_lock():
+        theirs = np.array(shared[:], dtype=np.float64)
+        their_key = theirs[3:].astype(np.int64)
+        if not incumbent[HAVE_BEST]:
+            mine_better = False
+        elif not theirs[HAVE_BEST]:
+            mine_better = True
+        else:
+            mine = (bool(incumbent[BEST_GOAL]), float(incumbent[BEST_SCORE]))
+            other = (bool(theirs[BEST_GOAL]), float(theirs[BEST_SCORE]))
+            mine_better = _kernel.better(*mine, *other) or (
+                not _kernel.better(*other, *mine) and _key_less(inc_key, their_key)
+            )
+        if mine_better:
+            shared[:3] = incumbent.tolist()
+            shared[3:] = inc_key.astype(np.float64).tolist()
+        elif theirs[HAVE_BEST]:
+            incumbent[:] = theirs[:3]
+            inc_key[:] = their_key
+
+
+def search_shards(
+    problem: LazyProblem,
+    rules: int,
+    workers: int,
+    shards: tuple[int, int],
+    memo_nodes: int,
+    incumbent: np.ndarray,
+    inc_key: np.ndarray,
+    stats: np.ndarray,
+    report: Callable[[np.ndarray | None], None],
+) -> bool:
+    """Search the shards in ``workers`` processes; True if all finished (else Ctrl-C).
+
+    The processes come from a fork server, as the block kernel's
+    (:mod:`romanesco.search._parallel`), and load the kernel from the disk
+    cache. Each takes the next shard when done with one, and between kernel
+    calls trades its best tree for the shared one (:func:`_adopt`): a
+    branch cut against another shard's tree is cut against a tree of the
+    space, so the answer is the same. ``incumbent``, ``inc_key`` and
+    ``stats`` start as the seed's and end as the whole search's.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from romanesco.search import _parallel
+
+    env = problem.env
+    if not _parallel._shardable(env):
+        raise SpecError(
+            "workers > 1 need a built-in environment (one of "
+            f"{', '.join(_parallel.ENVIRONMENTS)}), got {env!r}"
+        )
+    count, level = shards
+    context = _parallel._context()
+    shared = context.Array("d", 3 + problem.key_length)
+    _adopt(shared, incumbent, inc_key)
+    counts = context.Array("q", 4 * count, lock=False)
+    executor = ProcessPoolExecutor(
+        workers, mp_context=context, initializer=_start_shard_worker,
+        initargs=(shared, counts, os.getpid()),
+    )  # fmt: skip
+    task = (env.spec.id, _parallel.compiled_kernels(env), problem.config, rules, memo_nodes)
+    seeded = stats.copy()
+    done = 0
+    try:
+        running = {executor.submit(_shard, *task, count, index, level) for index in range(count)}
+        while running:
+            finished, running = wait(running, timeout=_parallel.POLL_SECONDS * 5,
+                                     return_when=FIRST_COMPLETED)  # fmt: skip
+            for future in finished:
+                future.result()
+                done += 1
+            _adopt(shared, incumbent, inc_key)
+            report(np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0))
+        stats[:] = seeded + np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
+        report(None)
+        return True
+    except KeyboardInterrupt:
+        stats[:] = seeded + np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
+        _adopt(shared, incumbent, inc_key)
+        return False
+    finally:
+        processes = list((executor._processes or {}).values())
+        executor.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+
+
+# A worker process's shared best tree and shard counters, set by _start_shard_worker,
+# and its last problem (its kernel loaded once per process).
+_SHARED: tuple[Any, Any] | None = None
+_PROBLEM: tuple[tuple[str, bool, SearchConfig], LazyProblem] | None = None
+
+
+def _start_shard_worker(shared: Any, counts: Any, coordinator: int) -> None:
+    """Set up a worker: Ctrl-C and its end are the coordinator's business."""
+    global _SHARED
+    import signal
+    import threading
+
+    from romanesco.search import _parallel
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _SHARED = (shared, counts)
+    threading.Thread(target=_parallel._end_with, args=(coordinator,), daemon=True).start()
+
+
+def _shard(
+    env_id: str,
+    compiled: bool,
+    config: SearchConfig,
+    rules: int,
+    memo_nodes: int,
+    count: int,
+    index: int,
+    level: int,
+) -> None:
+    """Search shard ``index`` of ``count`` in a worker, trading best trees as it goes."""
+    from romanesco.envs import make
+
+    global _PROBLEM
+    assert _SHARED is not None, "worker not set up"
+    shared, counts = _SHARED
+    if _PROBLEM is None or _PROBLEM[0] != (env_id, compiled, config):
+        env = make(env_id, compiled=compiled)
+        _PROBLEM = ((env_id, compiled, config), LazyProblem(env, config))
+    problem = _PROBLEM[1]
+    incumbent = np.zeros(3)
+    inc_key = np.full(problem.key_length, -1, dtype=np.int64)
+    stats = np.zeros(4, dtype=np.int64)
+    shard = np.array([count, index, level], dtype=np.int64)
+    state = problem.new_state(memo_nodes)
+    mine = np.frombuffer(counts, dtype=np.int64)[4 * index : 4 * index + 4]
+    rows = np.zeros((0, 2))
+    _adopt(shared, incumbent, inc_key)
+    while not problem.run(rules, shard, _BUDGET, incumbent, inc_key, stats, rows, state):
+        _adopt(shared, incumbent, inc_key)
+        mine[:] = stats
+    _adopt(shared, incumbent, inc_key)
+    mine[:] = stats
 
 
 # The module generated per environment class (romanesco._compiled): the lazy

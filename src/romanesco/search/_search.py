@@ -163,9 +163,10 @@ def search_pruned(
     usually fewer trees rolled out; a tree outside the space is refused.
 
     ``strategy`` picks the algorithm: ``"blocks"`` (the default here: the
-    block kernel, which alone shards, checkpoints, records ``scores`` and
-    takes an ``incumbent``), ``"lazy"`` (:mod:`romanesco.search._lazy`, one
-    process, deciding each part of the tree when a rollout first needs it),
+    block kernel, which alone runs on Ray, checkpoints, records ``scores``
+    and takes an ``incumbent``), ``"lazy"`` (:mod:`romanesco.search._lazy`,
+    deciding each part of the tree when a rollout first needs it; sharded
+    over ``workers`` processes, and in this process alone for None),
     or ``"auto"`` (:func:`romanesco.synthesise`'s default): lazy whenever
     the call needs none of the block kernel's features and its rules are
     all on (:func:`uses_lazy`). Both return the same tree and score, and
@@ -178,7 +179,7 @@ def search_pruned(
         config, strategy, scores=scores, workers=workers, executor=executor,
         checkpoint=checkpoint, resume=resume, pool=pool, incumbent=incumbent,
     ):  # fmt: skip
-        return _search_lazy(env, config, progress)
+        return _search_lazy(env, config, progress, 1 if workers is None else workers)
     problem = Problem(env, config)
     if incumbent is not None:
         problem.known = incumbent_found(problem, incumbent)
@@ -255,7 +256,7 @@ def uses_lazy(
 
     >>> from romanesco.search import resolve_config
     >>> _, config = resolve_config("broccoli/mcc", depth=2)
-    >>> uses_lazy(config, "auto"), uses_lazy(config, "auto", workers=2)
+    >>> uses_lazy(config, "auto", workers=2), uses_lazy(config, "auto", executor="ray")
     (True, False)
     """
     if strategy not in STRATEGIES:
@@ -270,7 +271,6 @@ def uses_lazy(
         "resume": resume is not None,
         "pool": pool is not None,
         "executor 'ray'": executor != "process",
-        "workers > 1": workers not in (None, 1),
         "incumbent": incumbent is not None,
     }
     reasons = [name for name, needed in needs_blocks.items() if needed]
@@ -281,12 +281,12 @@ def uses_lazy(
 
 
 def _search_lazy(
-    env: Environment, config: SearchConfig, progress: ProgressCallback | None
+    env: Environment, config: SearchConfig, progress: ProgressCallback | None, workers: int
 ) -> Result:
     """The lazy search, as a :class:`Result` (Ctrl-C: :class:`SearchInterrupted`)."""
     start = time.perf_counter()
     with catching_ctrl_c():
-        outcome = _lazy.search(env, config, progress=progress)
+        outcome = _lazy.search(env, config, progress=progress, workers=workers)
     stats = SearchStats(outcome.trees, outcome.rollouts, outcome.steps, time.perf_counter() - start)
     result = None
     if outcome.key is not None:
