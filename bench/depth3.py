@@ -34,16 +34,11 @@ from typing import Any
 
 from romanesco._atomic import write_text_atomic
 from romanesco.experiments import PAPER, Setting, machine
-from romanesco.search import (
-    Progress,
-    SearchInterrupted,
-    _kernel,
-    _lazy,
-    resolve_config,
-    search_pruned,
-)
+from romanesco.search import Progress, SearchStats, _kernel, _lazy, resolve_config, search_pruned
+from romanesco.search._search import _result
 
 RESULTS = Path(__file__).parent / "results" / "depth3.json"
+_NO_STATS = SearchStats(0, 0, 0, 0.0)
 
 MCC = PAPER["broccoli/mcc"]
 PENC = PAPER["broccoli/penc"]
@@ -105,7 +100,7 @@ def best_possible(setting: Setting, actions: str) -> float:
     return worst
 
 
-def run(setting: Setting, actions: str, cap: float) -> dict[str, Any]:
+def run(setting: Setting, actions: str, cap: float, workers: int) -> dict[str, Any]:
     """One lazy search; stopped (``finished`` false, best tree so far) after ``cap`` seconds."""
 
     def stop_at_cap(progress: Progress) -> None:
@@ -115,31 +110,39 @@ def run(setting: Setting, actions: str, cap: float) -> dict[str, Any]:
     env, config = resolve_config(setting.env, actions=actions, **setting.search_arguments())
     load_before = os.getloadavg()[0]
     cpu = time.process_time()
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    try:
-        result = search_pruned(env, config, progress=stop_at_cap, workers=1, strategy="lazy")
-    except SearchInterrupted as interrupted:
-        assert interrupted.result is not None, "no tree decided within the cap"
-        result = interrupted.result
+    outcome = _lazy.search(env, config, progress=stop_at_cap, workers=workers)
     wall = time.perf_counter() - start
-    stats = result.stats
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert outcome.key is not None, "no tree decided within the cap"
+    tree = _lazy.LazyProblem(env, config).tree(outcome.key)
+    # The tree's result, rolled out again by the reference rollout, is the one found.
+    result = _result(env, config, tree, outcome.goal, outcome.score, _NO_STATS, True)
     row = {
-        "finished": result.proven_optimal,
+        "finished": outcome.finished,
         "score": result.score,
         "goal": result.goal,
         "tree": result.tree.to_json(),
-        "trees_considered": stats.trees_considered,
-        "rollouts": stats.rollouts,
-        "env_steps": stats.env_steps,
-        "seconds": round(stats.seconds, 3),
+        "trees_considered": outcome.trees,
+        "cut": outcome.cut,
+        "rollouts": outcome.rollouts,
+        "env_steps": outcome.steps,
+        "workers": workers,
+        "shards_done": [outcome.shards_done, outcome.shards],
         "wall_seconds": round(wall, 3),
-        "cpu_seconds": round(time.process_time() - cpu, 3),
+        "cpu_seconds": round(time.process_time() - cpu + _cpu(after) - _cpu(children), 3),
         "load_average": [round(load_before, 2), round(os.getloadavg()[0], 2)],
         "maxrss_self_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "maxrss_children_mib": round(after.ru_maxrss / 1024, 1),
     }
-    if not result.proven_optimal:
+    if not outcome.finished:
         row["bound"] = best_possible(setting, actions)
     return row
+
+
+def _cpu(usage: resource.struct_rusage) -> float:
+    return usage.ru_utime + usage.ru_stime
 
 
 def run_rust(binary: str, arguments: list[str]) -> dict[str, Any]:
@@ -184,6 +187,7 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", choices=list(CONFIGURATIONS), default=None)
     parser.add_argument("--cap", type=float, default=1800.0)
     parser.add_argument("--rust", default=None)
+    parser.add_argument("--workers", type=int, default=1, help="processes per search (1)")
     args = parser.parse_args()
     previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"runs": {}}
     runs: dict[str, Any] = dict(previous["runs"])
@@ -195,7 +199,7 @@ def main() -> None:
                             initial_states=setting.initial_states, horizon=5),
             strategy="lazy",
         )  # fmt: skip
-        row = run(setting, actions, args.cap)
+        row = run(setting, actions, args.cap, args.workers)
         row.update(
             env=setting.env, actions=actions, grid=setting.grid, depth=setting.depth,
             max_nodes=setting.max_nodes, horizon=setting.horizon,

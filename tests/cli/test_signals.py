@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -163,3 +164,52 @@ def test_sigterm_in_a_td3_search_ends_cleanly(tmp_path: Path) -> None:
     assert code == 143, rest
     assert "Traceback" not in rest and "leaked" not in rest
     assert "romanesco synth: " in rest and "interrupted" in rest
+
+
+def _processes_marked(mark: str) -> list[int]:
+    """The processes whose environment holds ``ROMANESCO_TEST_MARK=mark`` (Linux)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes()
+        except OSError:  # gone, or not ours to read
+            continue
+        if f"ROMANESCO_TEST_MARK={mark}".encode() in environ.split(b"\0"):
+            found.append(int(entry.name))
+    return found
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="reads /proc (Linux)")
+def test_sigterm_in_a_lazy_search_over_workers_leaves_no_process(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    mark = f"{os.getpid()}-{tmp_path.name}"
+    command = [
+        sys.executable, "-m", "romanesco", "synth", "--env", "broccoli/mcc", "--depth", "3",
+        "--max-nodes", "7", "--actions", "uniform:5", "--grid", "increment:0.1,0.014",
+        "--workers", "2", "--initial-states", "list:-0.5,0", "--out", str(out),
+    ]  # fmt: skip
+    env = {**ENV, "ROMANESCO_TEST_MARK": mark}
+    with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env) as process:
+        assert process.stderr is not None
+        lines: list[str] = []
+        # Past the seed (the depth-2 search, in this process): the workers count leaves.
+        while not (lines and _trees_counted(lines[-1]) > 100_000):
+            lines.append(process.stderr.readline())
+            assert lines[-1], f"synth ended before reporting progress: {lines}"
+        assert len(_processes_marked(mark)) >= 3  # synth, the fork server, the workers
+        process.send_signal(signal.SIGTERM)
+        rest = process.stderr.read()
+        code = process.wait(timeout=60)
+    assert code == 143, rest
+    assert "Traceback" not in rest and "leaked" not in rest
+    assert "interrupted; wrote the best tree so far" in rest
+    result = json.loads((out / "result.json").read_text())
+    assert result["proven_optimal"] is False and result["score"] >= 95.85
+    for _ in range(100):
+        if not _processes_marked(mark):
+            break
+        time.sleep(0.1)
+    assert _processes_marked(mark) == []

@@ -713,7 +713,9 @@ class LazyOutcome:
 
     ``key`` is the representative key (:func:`representative`) in the
     search's space, None if interrupted before any leaf; ``finished`` says
-    whether the search ran to its end (so the tree is proven optimal).
+    whether the search ran to its end (so the tree is proven optimal), and
+    ``shards_done`` how many of its ``shards`` did (how far an interrupted
+    search got).
     """
 
     key: tuple[int, ...] | None
@@ -724,6 +726,8 @@ class LazyOutcome:
     steps: int
     cut: int
     finished: bool
+    shards_done: int = 0
+    shards: int = 1
 
 
 #: :func:`search` seeds searches of this depth and more (measured: at depth 2 the
@@ -915,6 +919,7 @@ def search(
     stats = np.zeros(4, dtype=np.int64)
     space_size = problem.space.count()
     finished = False
+    done = 0
 
     def report(extra: np.ndarray | None = None) -> None:
         if progress is not None:
@@ -939,10 +944,11 @@ def search(
             if not sub.finished:
                 raise KeyboardInterrupt
         if workers > 1:
-            finished = search_shards(
+            done = search_shards(
                 problem, rules, workers, (count, level), memo_nodes, incumbent, inc_key, stats,
                 report,
             )  # fmt: skip
+            finished = done == count
         else:
             rows = np.zeros((0, 2)) if recorded is None else recorded
             for index in range(count):
@@ -952,6 +958,7 @@ def search(
                 while not problem.run(rules, shard, _BUDGET, *arguments):
                     raise_if_pressed()
                     report()
+                done += 1
             # Once at the end too: a search done within one call reports what it did.
             # (Before it counts as finished: a Ctrl-C there is a Ctrl-C, not lost.)
             report()
@@ -971,6 +978,8 @@ def search(
         int(stats[STEPS]),
         int(stats[CUT]),
         finished,
+        done,
+        count,
     )
 
 
@@ -1017,8 +1026,8 @@ def search_shards(
     inc_key: np.ndarray,
     stats: np.ndarray,
     report: Callable[[np.ndarray | None], None],
-) -> bool:
-    """Search the shards in ``workers`` processes; True if all finished (else Ctrl-C).
+) -> int:
+    """Search the shards in ``workers`` processes; how many finished (all, unless Ctrl-C).
 
     The processes come from a fork server, as the block kernel's
     (:mod:`romanesco.search._parallel`), and load the kernel from the disk
@@ -1062,16 +1071,15 @@ def search_shards(
             report(np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0))
         stats[:] = seeded + np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
         report(None)
-        return True
     except KeyboardInterrupt:
         stats[:] = seeded + np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
         _adopt(shared, incumbent, inc_key)
-        return False
     finally:
         processes = list((executor._processes or {}).values())
         executor.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             process.terminate()
+    return done
 
 
 # A worker process's shared best tree and shard counters, set by _start_shard_worker,
