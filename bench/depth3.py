@@ -27,6 +27,7 @@ import os
 import re
 import resource
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -103,9 +104,18 @@ def best_possible(setting: Setting, actions: str) -> float:
 def run(setting: Setting, actions: str, cap: float, workers: int) -> dict[str, Any]:
     """One lazy search; stopped (``finished`` false, best tree so far) after ``cap`` seconds."""
 
+    reported = [0.0]
+
     def stop_at_cap(progress: Progress) -> None:
         if progress.seconds > cap:
             raise KeyboardInterrupt
+        if progress.seconds > reported[0] + 60:
+            reported[0] = progress.seconds
+            print(
+                f"  {progress.seconds:7.0f} s: {progress.trees_considered:,} leaves, best "
+                f"{progress.best_score}, load {os.getloadavg()[0]:.2f}",
+                file=sys.stderr, flush=True,
+            )  # fmt: skip
 
     env, config = resolve_config(setting.env, actions=actions, **setting.search_arguments())
     load_before = os.getloadavg()[0]

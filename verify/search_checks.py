@@ -355,6 +355,7 @@ def _check_rules(
 LAZY_RULE_SETS: dict[str, int] = {
     "lazy, no rules": 0,
     "lazy, return bounds": search_rules.RETURN_BOUNDS,
+    "lazy, redundant leaves": search_rules.REDUNDANT_LEAVES,
     "lazy, all rules": search_rules.ALL_RULES,
 }
 

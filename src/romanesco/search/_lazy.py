@@ -71,6 +71,13 @@ way. In particular once the incumbent reaches the best possible result
 (exactly, for integer rewards), everything after it in canonical order is
 cut at its first step, without a rollout.
 
+Redundant leaves (``REDUNDANT``, the config's ``redundant-leaves``). A
+split whose two children are leaves with the same action acts everywhere
+as that leaf alone; the tree with the leaf in its place has fewer splits,
+so it comes first in canonical order, with the same result: no completion
+of a branch that gives a leaf its leaf sibling's action can be the answer,
+and the choice is skipped.
+
 Seeding. :func:`search` may start from an incumbent: a tree of the space
 with its exact result (the optimum of one level less, found by this search),
 as the best so far; it only makes cuts earlier, the answer is the same.
@@ -131,6 +138,7 @@ __all__ = [
     "ALL_RULES",
     "BOUNDS",
     "MAX_LAZY_DEPTH",
+    "REDUNDANT",
     "TIES",
     "LazyOutcome",
     "LazyProblem",
@@ -145,8 +153,8 @@ __all__ = [
 OPEN, LEAF, SPLIT = 0, 1, 2
 KIND, FEAT, LO, HI, ACT = 0, 1, 2, 3, 4
 # rules bits.
-BOUNDS, TIES = 1, 2
-ALL_RULES = BOUNDS | TIES
+BOUNDS, TIES, REDUNDANT = 1, 2, 4
+ALL_RULES = BOUNDS | TIES | REDUNDANT
 # Split positions are bits of an int64 mask: depth <= 5 (63 positions).
 MAX_LAZY_DEPTH = 5
 # ctl[] slots: the kernel's state between calls.
@@ -363,6 +371,7 @@ def search_lazy(
     n_obs = grid_values.shape[0]
     bounded = (rules & BOUNDS) != 0
     ties = (rules & TIES) != 0
+    redundant = (rules & REDUNDANT) != 0
     r_step = reward_bounds[0]
     r_term = reward_bounds[1]
     mid_checks = bounded and not mean and r_step < np.inf and r_term < np.inf
@@ -525,6 +534,15 @@ def search_lazy(
                     elsewhere = True
                     break
                 if alt < n_actions:
+                    if redundant and p > 0:
+                        sibling = p + 1 if p % 2 == 1 else p - 1
+                        if (
+                            tree[KIND, sibling] == LEAF
+                            and action_values[tree[ACT, sibling]] == action_values[alt]
+                        ):
+                            # The parent acts as this one leaf: a smaller tree, earlier.
+                            elsewhere = True
+                            break
                     tree[KIND, p] = LEAF
                     tree[ACT, p] = alt
                 else:
@@ -558,7 +576,7 @@ def search_lazy(
                     tree[LO, p] = c
                     p = 2 * p + 1
         if elsewhere:
-            # Another shard's branch: it searches it.
+            # Another shard's branch, or one the redundant-leaves rule leaves.
             ctl[C_PHASE] = BACKTRACK
             continue
         if checking and ties and dirty:
@@ -697,13 +715,15 @@ def lazy_bits(rules: int) -> int:
     ``BOUNDS`` is the return-bound rule, ``TIES`` the later-ties rule (which
     here also covers the best possible result: everything after a tree that
     reaches it is cut at its first step). ``TIES`` refines ``BOUNDS`` (a tie
-    is judged on the same bounds), so it acts only with it.
+    is judged on the same bounds), so it acts only with it. ``REDUNDANT`` is
+    the redundant-leaves rule: a leaf is never given its leaf sibling's action.
 
     >>> from romanesco.search import _rules
     >>> lazy_bits(_rules.ALL_RULES) == ALL_RULES, lazy_bits(_rules.RETURN_BOUNDS) == BOUNDS
     (True, True)
     """
     bits = BOUNDS if rules & _rules.RETURN_BOUNDS else 0
+    bits |= REDUNDANT if rules & _rules.REDUNDANT_LEAVES else 0
     return bits | (TIES if rules & _rules.LATER_TIES else 0)
 
 
