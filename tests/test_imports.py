@@ -80,3 +80,17 @@ def test_the_root_names_load_on_first_use() -> None:
         "romanesco.synthesise, romanesco.Result, romanesco.__version__\n"
     )
     assert "romanesco.discretise" in _loaded(code)
+
+
+def test_the_environments_load_no_gymnasium_until_it_is_imported() -> None:
+    loaded = _loaded("import romanesco.envs")
+    assert "gymnasium" not in loaded
+    # Importing gymnasium afterwards (or before, or through romanesco's gymnasium names)
+    # registers romanesco's IDs.
+    for code in (
+        "import romanesco.envs, gymnasium",
+        "import gymnasium, romanesco",
+        "from romanesco.envs import KernelGymEnv\nimport gymnasium",
+    ):
+        check = f"{code}\nassert 'romanesco/broccoli-mcc-v0' in gymnasium.registry"
+        assert "gymnasium" in _loaded(check)

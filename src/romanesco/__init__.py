@@ -11,7 +11,6 @@ its compiled kernels and the rest come with their first use.
 from __future__ import annotations
 
 import importlib
-import sys
 from typing import TYPE_CHECKING, Any
 
 from romanesco._after_import import after_import
@@ -57,9 +56,9 @@ def __getattr__(name: str) -> Any:
 
 
 def _register_gymnasium() -> None:
-    # romanesco.envs registers the IDs when it is imported (it imports gymnasium too).
-    if "romanesco.envs" not in sys.modules:
-        importlib.import_module("romanesco.envs")
+    # The module registers the IDs when it is imported (if gymnasium was first imported
+    # by that very module, it is imported already, and registers at its end).
+    importlib.import_module("romanesco.envs._gym_register")
 
 
 after_import("gymnasium", _register_gymnasium)

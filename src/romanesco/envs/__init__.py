@@ -35,7 +35,6 @@ from romanesco.envs._base import (
     StepResult,
 )
 from romanesco.envs._gym_adapter import GymnasiumEnvironment, from_gymnasium
-from romanesco.envs._gym_register import KernelGymEnv, gymnasium_id_of, register_gymnasium
 from romanesco.envs._initial import parse_initial_states
 from romanesco.envs._registry import ENVIRONMENTS, make
 from romanesco.envs._rollout import roll_out
@@ -59,4 +58,15 @@ __all__ = [
     "roll_out",
 ]
 
-register_gymnasium()
+
+# gymnasium's names import gymnasium (a tenth of a second or more), so they load on
+# first use; romanesco's import hook registers the IDs whenever gymnasium is imported.
+_GYMNASIUM_NAMES = ("KernelGymEnv", "gymnasium_id_of", "register_gymnasium")
+
+
+def __getattr__(name: str) -> object:
+    if name in _GYMNASIUM_NAMES:
+        from romanesco.envs import _gym_register
+
+        return getattr(_gym_register, name)
+    raise AttributeError(f"module 'romanesco.envs' has no attribute {name!r}")

@@ -4,7 +4,8 @@ Every environment whose ``gymnasium_id`` gymnasium does not know
 (``romanesco/CartPoleContinuous-v1`` and the three paper variants,
 ``romanesco/broccoli-mcc-v0``, ``-penc-v0``, ``-cpc-v0``) is registered on
 import of :mod:`romanesco`, built on the same kernels, so that teachers can be
-trained on them with stable-baselines3.
+trained on them with stable-baselines3: when this module is imported, which
+:mod:`romanesco` arranges for whenever gymnasium is.
 """
 
 from __future__ import annotations
@@ -92,3 +93,6 @@ def register_gymnasium() -> None:
             max_episode_steps=cls.spec.horizon,
             kwargs={"env_id": env_id},
         )
+
+
+register_gymnasium()

@@ -82,6 +82,21 @@ Seeding. :func:`search` may start from an incumbent: a tree of the space
 with its exact result (the optimum of one level less, found by this search),
 as the best so far; it only makes cuts earlier, the answer is the same.
 
+Shards. A branch of the search is named by its path, the choices taken
+from the root (each at a decision with more than one choice); the path is a
+function of the branch, whatever the incumbent cut elsewhere. With ``count``
+shards, a branch whose path has ``level`` choices or more belongs to the
+shard its first ``level`` choices hash to, a shorter one (a leaf reached
+sooner) to the shard its whole path hashes to (:func:`_owned`). A shard
+searches the branches above ``level`` like every shard, and leaves each one
+its ``level``-th choice gives to another; it counts only the leaves and
+cuts it owns. So the shards' leaves partition the search's: without rules
+they add up to one process's, each counted once. A shard's cuts are
+against its own incumbent, a tree of the space (traded with the other
+shards' between kernel calls, :func:`_adopt`), so each branch it cuts holds
+no completion better than a tree some shard holds, or a tie after it; the
+best of the shards' incumbents, ties to the least key, is the answer.
+
 Each branch continues from the saved rollout state (an explicit stack of
 frames: the partial tree, the initial state's index, the environment state
 and return, the aggregates so far), so work grows with the distinct traces
