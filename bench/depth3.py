@@ -142,6 +142,8 @@ def run(setting: Setting, actions: str, cap: float, workers: int) -> dict[str, A
         "shards_done": [outcome.shards_done, outcome.shards],
         "wall_seconds": round(wall, 3),
         "cpu_seconds": round(time.process_time() - cpu + _cpu(after) - _cpu(children), 3),
+        "worker_cpu_seconds": round(outcome.worker_cpu_seconds, 3),
+        "worker_peak_mib": round(outcome.worker_peak_mib, 1),
         "load_average": [round(load_before, 2), round(os.getloadavg()[0], 2)],
         "maxrss_self_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "maxrss_children_mib": round(after.ru_maxrss / 1024, 1),

@@ -25,6 +25,8 @@ Examples
 ((1, 2), False)
 """
 
+from typing import TYPE_CHECKING
+
 from romanesco.envs._base import (
     Environment,
     EnvSpec,
@@ -38,6 +40,9 @@ from romanesco.envs._gym_adapter import GymnasiumEnvironment, from_gymnasium
 from romanesco.envs._initial import parse_initial_states
 from romanesco.envs._registry import ENVIRONMENTS, make
 from romanesco.envs._rollout import roll_out
+
+if TYPE_CHECKING:
+    from romanesco.envs._gym_register import KernelGymEnv, gymnasium_id_of, register_gymnasium
 
 __all__ = [
     "ENVIRONMENTS",

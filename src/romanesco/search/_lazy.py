@@ -750,7 +750,9 @@ class LazyOutcome:
     search's space, None if interrupted before any leaf; ``finished`` says
     whether the search ran to its end (so the tree is proven optimal), and
     ``shards_done`` how many of its ``shards`` did (how far an interrupted
-    search got).
+    search got); ``worker_cpu_seconds`` is the CPU time of the worker
+    processes on the shards they finished, ``worker_peak_mib`` the largest
+    peak resident set among them.
     """
 
     key: tuple[int, ...] | None
@@ -763,6 +765,8 @@ class LazyOutcome:
     finished: bool
     shards_done: int = 0
     shards: int = 1
+    worker_cpu_seconds: float = 0.0
+    worker_peak_mib: float = 0.0
 
 
 #: :func:`search` seeds searches of this depth and more (measured: at depth 2 the
@@ -955,6 +959,7 @@ def search(
     space_size = problem.space.count()
     finished = False
     done = 0
+    cpu = [0.0, 0.0]
 
     def report(extra: np.ndarray | None = None) -> None:
         if progress is not None:
@@ -981,7 +986,7 @@ def search(
         if workers > 1:
             done = search_shards(
                 problem, rules, workers, (count, level), memo_nodes, incumbent, inc_key, stats,
-                report,
+                report, cpu,
             )  # fmt: skip
             finished = done == count
         else:
@@ -1015,6 +1020,8 @@ def search(
         finished,
         done,
         count,
+        float(cpu[0]),
+        float(cpu[1]),
     )
 
 
@@ -1061,6 +1068,7 @@ def search_shards(
     inc_key: np.ndarray,
     stats: np.ndarray,
     report: Callable[[np.ndarray | None], None],
+    cpu: list[float],
 ) -> int:
     """Search the shards in ``workers`` processes; how many finished (all, unless Ctrl-C).
 
@@ -1070,7 +1078,9 @@ def search_shards(
     calls trades its best tree for the shared one (:func:`_adopt`): a
     branch cut against another shard's tree is cut against a tree of the
     space, so the answer is the same. ``incumbent``, ``inc_key`` and
-    ``stats`` start as the seed's and end as the whole search's.
+    ``stats`` start as the seed's and end as the whole search's; ``cpu``
+    gets the workers' CPU seconds on the shards that finished and their
+    largest peak resident set (MiB).
     """
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -1100,7 +1110,9 @@ def search_shards(
             finished, running = wait(running, timeout=_parallel.POLL_SECONDS * 5,
                                      return_when=FIRST_COMPLETED)  # fmt: skip
             for future in finished:
-                future.result()
+                seconds, peak = future.result()
+                cpu[0] += seconds
+                cpu[1] = max(cpu[1], peak)
                 done += 1
             _adopt(shared, incumbent, inc_key)
             report(np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0))
@@ -1145,11 +1157,15 @@ def _shard(
     count: int,
     index: int,
     level: int,
-) -> None:
-    """Search shard ``index`` of ``count`` in a worker, trading best trees as it goes."""
+) -> tuple[float, float]:
+    """Search shard ``index`` of ``count`` in a worker, trading best trees as it goes.
+
+    Returns the CPU seconds it took and the process's peak resident set (MiB).
+    """
     from romanesco.envs import make
 
     global _PROBLEM
+    began = time.process_time()
     assert _SHARED is not None, "worker not set up"
     shared, counts = _SHARED
     if _PROBLEM is None or _PROBLEM[0] != (env_id, compiled, config):
@@ -1169,6 +1185,9 @@ def _shard(
         mine[:] = stats
     _adopt(shared, incumbent, inc_key)
     mine[:] = stats
+    import resource
+
+    return time.process_time() - began, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 # The module generated per environment class (romanesco._compiled): the lazy
