@@ -24,7 +24,7 @@ elsewhere) the paper configurations are also run by it, in the same run,
 and ``rust_seconds`` is its wall time, end to end too; ``speedup_vs_rust``
 compares the two end-to-end times.
 
-Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive] [--workers N]
+Run: ``python bench/thesis_suite.py [--only NAME ...] [--skip-naive] [--workers N] [--repeat N]
 [--rust PATH] [--cold NAME ...]``; with ``--only`` the other configurations keep
 their recorded figures, and with ``--skip-naive`` so do the naive runs.
 ``--workers`` shards the in-process searches (default 1: this process alone).
@@ -41,6 +41,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -238,9 +239,13 @@ def timed(
 
 
 def end_to_end(
-    setting: Setting, actions: str, pruned: dict[str, Any], cold: bool
+    setting: Setting, actions: str, pruned: dict[str, Any], cold: bool, repeat: int = 1
 ) -> dict[str, Any]:
-    """Fresh ``romanesco synth`` processes: warm cache (with and without self-check), cold."""
+    """Fresh ``romanesco synth`` processes: warm cache (with and without self-check), cold.
+
+    The warm ``--no-verify`` command runs ``repeat`` times; its figure is the
+    median (every wall time is kept, under ``synth_no_verify_all_seconds``).
+    """
     row: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as scratch:
         out = Path(scratch) / "out"
@@ -254,13 +259,19 @@ def end_to_end(
                 setting, actions, out, "--no-verify", "--workers", "2"
             )
         for key, command in runs.items():
-            figures = timed(command)
-            row[f"{key}_seconds"] = figures["seconds"]
-            row[f"{key}_load_average"] = figures["load_average"]
-            result = json.loads((out / "result.json").read_text())
-            # Every process finds the in-process search's tree and score.
-            assert result["score"] == pruned["score"], (key, result["score"], pruned["score"])
-            assert result["tree"] == pruned["tree"], key
+            times, loads = [], []
+            for _ in range(repeat if key == "synth_no_verify" else 1):
+                figures = timed(command)
+                times.append(figures["seconds"])
+                loads += figures["load_average"]
+                result = json.loads((out / "result.json").read_text())
+                # Every process finds the in-process search's tree and score.
+                assert result["score"] == pruned["score"], (key, result["score"], pruned["score"])
+                assert result["tree"] == pruned["tree"], key
+            row[f"{key}_seconds"] = statistics.median(times)
+            row[f"{key}_load_average"] = [min(loads), max(loads)]
+            if len(times) > 1:
+                row[f"{key}_all_seconds"] = times
         if cold:
             cache = Path(scratch) / "empty-cache"
             env = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache)}
@@ -302,6 +313,10 @@ def main() -> None:
         help="seconds before a Rust run is stopped (default: none)",
     )  # fmt: skip
     parser.add_argument(
+        "--repeat", type=int, default=1,
+        help="times the warm --no-verify synth runs; its figure is the median (1)",
+    )  # fmt: skip
+    parser.add_argument(
         "--cold", nargs="*", choices=list(CONFIGURATIONS), default=None,
         help="the configurations also run with an empty cache (default: those Rust runs)",
     )  # fmt: skip
@@ -334,7 +349,7 @@ def main() -> None:
         )
         if pruned["finished"]:
             cold = rust is not None if args.cold is None else name in args.cold
-            row.update(end_to_end(setting, actions, pruned, cold))
+            row.update(end_to_end(setting, actions, pruned, cold, args.repeat))
             line += f"  synth {row['synth_no_verify_seconds']:.2f} s"
             if "cold_seconds" in row:
                 line += f" (empty cache {row['cold_seconds']:.1f} s)"

@@ -117,3 +117,27 @@ def test_the_step_memo_shares_rollouts_across_branches() -> None:
     cramped = _lazy.search(env, config, seed=False, memo_nodes=1)
     assert (roomy.key, roomy.score, roomy.trees) == (cramped.key, cramped.score, cramped.trees)
     assert roomy.steps < 0.8 * cramped.steps
+
+
+@pytest.mark.parametrize(
+    ("env_id", "arguments"),
+    [
+        # The answer splits into two different leaves: a rule skipping the unequal
+        # sibling instead of the equal one loses it.
+        ("broccoli/mcc", dict(depth=1, actions="uniform:2", grid="count:3",
+                              initial_states="list:-0.5,0", horizon=300)),
+        # The answer holds a leaf whose cousin's parent is a leaf with its action:
+        # a rule comparing with the wrong position loses it.
+        ("broccoli/penc", dict(depth=2, actions="uniform:3", grid="count:3",
+                               initial_states="list:0.5,0", horizon=40)),
+    ],
+)  # fmt: skip
+def test_redundant_leaves_skip_only_a_split_of_two_equal_leaves(
+    env_id: str, arguments: dict[str, object]
+) -> None:
+    env, config = resolve_config(env_id, **arguments)  # type: ignore[arg-type]
+    check_lazy_equals_naive(Instance(env, config))
+    alone = dataclasses.replace(config, rules=_rules.REDUNDANT_LEAVES)
+    without = dataclasses.replace(config, rules=0)
+    # The rule skips something on these cases, and loses nothing.
+    assert _lazy.search(env, alone, seed=False).trees < _lazy.search(env, without, seed=False).trees
