@@ -9,7 +9,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import pytest
 
@@ -121,6 +121,14 @@ def _trees_counted(line: str) -> int:
     return int(before.rsplit(" ", 1)[-1].replace(",", ""))
 
 
+def _read_until_trees(stderr: IO[str], minimum: int) -> None:
+    """Read synth's progress lines until one counts more than ``minimum`` trees."""
+    lines: list[str] = []
+    while not (lines and _trees_counted(lines[-1]) > minimum):
+        lines.append(stderr.readline())
+        assert lines[-1], f"synth ended before reporting progress: {lines}"
+
+
 @pytest.mark.slow
 def test_sigterm_in_a_sharded_search_writes_the_best_tree_and_a_checkpoint(tmp_path: Path) -> None:
     out = tmp_path / "out"
@@ -131,10 +139,7 @@ def test_sigterm_in_a_sharded_search_writes_the_best_tree_and_a_checkpoint(tmp_p
     ]  # fmt: skip
     with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=ENV) as process:
         assert process.stderr is not None
-        lines: list[str] = []
-        while not (lines and _trees_counted(lines[-1]) > 0):
-            lines.append(process.stderr.readline())
-            assert lines[-1], f"synth ended before reporting progress: {lines}"
+        _read_until_trees(process.stderr, 0)
         process.send_signal(signal.SIGTERM)
         rest = process.stderr.read()
         code = process.wait(timeout=60)
@@ -194,11 +199,8 @@ def test_sigterm_in_a_lazy_search_over_workers_leaves_no_process(tmp_path: Path)
     env = {**ENV, "ROMANESCO_TEST_MARK": mark}
     with subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env) as process:
         assert process.stderr is not None
-        lines: list[str] = []
         # Past the seed (the depth-2 search, in this process): the workers count leaves.
-        while not (lines and _trees_counted(lines[-1]) > 100_000):
-            lines.append(process.stderr.readline())
-            assert lines[-1], f"synth ended before reporting progress: {lines}"
+        _read_until_trees(process.stderr, 100_000)
         assert len(_processes_marked(mark)) >= 3  # synth, the fork server, the workers
         process.send_signal(signal.SIGTERM)
         rest = process.stderr.read()

@@ -1104,6 +1104,11 @@ def search_shards(
     task = (env.spec.id, _parallel.compiled_kernels(env), problem.config, rules, memo_nodes)
     seeded = stats.copy()
     done = 0
+
+    def counted() -> np.ndarray:
+        """The leaves, rollouts, steps and cuts the shards have counted so far."""
+        return np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
+
     try:
         running = {executor.submit(_shard, *task, count, index, level) for index in range(count)}
         while running:
@@ -1115,11 +1120,11 @@ def search_shards(
                 cpu[1] = max(cpu[1], peak)
                 done += 1
             _adopt(shared, incumbent, inc_key)
-            report(np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0))
-        stats[:] = seeded + np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
+            report(counted())
+        stats[:] = seeded + counted()
         report(None)
     except KeyboardInterrupt:
-        stats[:] = seeded + np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
+        stats[:] = seeded + counted()
         _adopt(shared, incumbent, inc_key)
     finally:
         processes = list((executor._processes or {}).values())
