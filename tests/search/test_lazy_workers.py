@@ -90,6 +90,23 @@ def test_ctrl_c_stops_the_workers_with_the_best_tree_so_far() -> None:
     assert reports[-1].trees_considered > reports[0].trees_considered
 
 
+def test_a_stopped_search_counts_the_workers_cpu_on_unfinished_shards() -> None:
+    env, config = resolve_config(
+        "broccoli/mcc", depth=3, max_nodes=7, actions="uniform:5", grid="increment:0.1,0.014",
+        initial_states="list:-0.5,0",
+    )  # fmt: skip
+
+    def stop(progress: Progress) -> None:
+        if progress.seconds > 4.0:
+            raise KeyboardInterrupt
+
+    outcome = _lazy.search(env, config, progress=stop, workers=2)
+    assert not outcome.finished and outcome.shards_done < outcome.shards == 8
+    # Both workers ran shards that did not finish; their time and memory still count.
+    assert outcome.worker_cpu_seconds > 1.0
+    assert outcome.worker_peak_mib > 10.0
+
+
 def test_workers_need_an_environment_a_worker_can_rebuild() -> None:
     class Renamed(type(make("broccoli/mcc"))):  # type: ignore[misc]
         pass

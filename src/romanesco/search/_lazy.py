@@ -750,9 +750,9 @@ class LazyOutcome:
     search's space, None if interrupted before any leaf; ``finished`` says
     whether the search ran to its end (so the tree is proven optimal), and
     ``shards_done`` how many of its ``shards`` did (how far an interrupted
-    search got); ``worker_cpu_seconds`` is the CPU time of the worker
-    processes on the shards they finished, ``worker_peak_mib`` the largest
-    peak resident set among them.
+    search got); ``worker_cpu_seconds`` is the CPU time the worker
+    processes spent on the shards (a stopped shard's up to its last kernel
+    call), ``worker_peak_mib`` the largest peak resident set among them.
     """
 
     key: tuple[int, ...] | None
@@ -1079,8 +1079,9 @@ def search_shards(
     branch cut against another shard's tree is cut against a tree of the
     space, so the answer is the same. ``incumbent``, ``inc_key`` and
     ``stats`` start as the seed's and end as the whole search's; ``cpu``
-    gets the workers' CPU seconds on the shards that finished and their
-    largest peak resident set (MiB).
+    gets the workers' CPU seconds on the shards, finished or not (each
+    shard's up to its last kernel call), and their largest peak resident
+    set (MiB).
     """
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -1096,7 +1097,7 @@ def search_shards(
     context = _parallel._context()
     shared = context.Array("d", 3 + problem.key_length)
     _adopt(shared, incumbent, inc_key)
-    counts = context.Array("q", 4 * count, lock=False)
+    counts = context.Array("q", _COUNTED * count, lock=False)
     executor = ProcessPoolExecutor(
         workers, mp_context=context, initializer=_start_shard_worker,
         initargs=(shared, counts, os.getpid()),
@@ -1105,9 +1106,11 @@ def search_shards(
     seeded = stats.copy()
     done = 0
 
+    table = np.frombuffer(counts, dtype=np.int64).reshape(count, _COUNTED)
+
     def counted() -> np.ndarray:
         """The leaves, rollouts, steps and cuts the shards have counted so far."""
-        return np.frombuffer(counts, dtype=np.int64).reshape(count, 4).sum(axis=0)
+        return table[:, :4].sum(axis=0)
 
     try:
         running = {executor.submit(_shard, *task, count, index, level) for index in range(count)}
@@ -1115,9 +1118,7 @@ def search_shards(
             finished, running = wait(running, timeout=_parallel.POLL_SECONDS * 5,
                                      return_when=FIRST_COMPLETED)  # fmt: skip
             for future in finished:
-                seconds, peak = future.result()
-                cpu[0] += seconds
-                cpu[1] = max(cpu[1], peak)
+                future.result()
                 done += 1
             _adopt(shared, incumbent, inc_key)
             report(counted())
@@ -1131,7 +1132,14 @@ def search_shards(
         executor.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             process.terminate()
+        cpu[0] = float(table[:, 4].sum()) / 1e6
+        cpu[1] = float(table[:, 5].max(initial=0)) / 1024
     return done
+
+
+# A shard's row of the shared counters: leaves, rollouts, steps, cuts, then the
+# CPU microseconds its worker spent on it and the worker's peak resident set (KiB).
+_COUNTED = 6
 
 
 # A worker process's shared best tree and shard counters, set by _start_shard_worker,
@@ -1162,11 +1170,14 @@ def _shard(
     count: int,
     index: int,
     level: int,
-) -> tuple[float, float]:
+) -> None:
     """Search shard ``index`` of ``count`` in a worker, trading best trees as it goes.
 
-    Returns the CPU seconds it took and the process's peak resident set (MiB).
+    After each kernel call its row of the shared counters gets its counts,
+    the CPU time it has taken and the process's peak resident set.
     """
+    import resource
+
     from romanesco.envs import make
 
     global _PROBLEM
@@ -1182,17 +1193,20 @@ def _shard(
     stats = np.zeros(4, dtype=np.int64)
     shard = np.array([count, index, level], dtype=np.int64)
     state = problem.new_state(memo_nodes)
-    mine = np.frombuffer(counts, dtype=np.int64)[4 * index : 4 * index + 4]
+    mine = np.frombuffer(counts, dtype=np.int64)[_COUNTED * index : _COUNTED * (index + 1)]
     rows = np.zeros((0, 2))
+
+    def account() -> None:
+        mine[:4] = stats
+        mine[4] = int((time.process_time() - began) * 1e6)
+        mine[5] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
     _adopt(shared, incumbent, inc_key)
     while not problem.run(rules, shard, _BUDGET, incumbent, inc_key, stats, rows, state):
         _adopt(shared, incumbent, inc_key)
-        mine[:] = stats
+        account()
     _adopt(shared, incumbent, inc_key)
-    mine[:] = stats
-    import resource
-
-    return time.process_time() - began, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    account()
 
 
 # The module generated per environment class (romanesco._compiled): the lazy
