@@ -16,7 +16,8 @@ it, in the same session, and record its printed runtime, trees and
 environment calls and its CPU seconds.
 
 Run: ``python bench/depth3.py [--only NAME ...] [--cap SECONDS] [--rust PATH]``;
-with ``--only`` the other configurations keep their recorded figures.
+with ``--only`` the other configurations keep their recorded figures (two runs
+at once each add their own rows).
 """
 
 from __future__ import annotations
@@ -201,8 +202,6 @@ def main() -> None:
     parser.add_argument("--rust", default=None)
     parser.add_argument("--workers", type=int, default=1, help="processes per search (1)")
     args = parser.parse_args()
-    previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {"runs": {}}
-    runs: dict[str, Any] = dict(previous["runs"])
     for name in args.only or list(CONFIGURATIONS):
         setting, actions, rust = CONFIGURATIONS[name]
         # Compile the kernel for this environment outside the timed run.
@@ -219,8 +218,10 @@ def main() -> None:
         )  # fmt: skip
         if rust is not None and args.rust is not None:
             row["rust"] = run_rust(args.rust, rust)
-        runs[name] = row
         print(name, json.dumps({k: v for k, v in row.items() if k != "tree"}), flush=True)
+        # Read again: another run of this script may have recorded its rows meanwhile.
+        runs = json.loads(RESULTS.read_text())["runs"] if RESULTS.exists() else {}
+        runs[name] = row
         write_text_atomic(
             RESULTS, json.dumps({"machine": machine(), "runs": runs}, indent=2) + "\n"
         )

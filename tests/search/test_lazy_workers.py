@@ -101,7 +101,8 @@ def test_a_stopped_search_counts_the_workers_cpu_on_unfinished_shards() -> None:
             raise KeyboardInterrupt
 
     outcome = _lazy.search(env, config, progress=stop, workers=2)
-    assert not outcome.finished and outcome.shards_done < outcome.shards == 8
+    assert not outcome.finished
+    assert outcome.shards_done < outcome.shards == 2 * _lazy.SHARDS_PER_WORKER
     # Both workers ran shards that did not finish; their time and memory still count.
     assert outcome.worker_cpu_seconds > 1.0
     assert outcome.worker_peak_mib > 10.0

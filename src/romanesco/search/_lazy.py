@@ -1027,7 +1027,9 @@ def search(
 
 #: The default sharding of a search over worker processes: shards per worker (idle
 #: workers take the next, so that the work balances) and the choices that part them.
-SHARDS_PER_WORKER = 4
+#: Measured on penc with 9 actions, 2 workers: 16 shards 1.2 to 1.95 times one
+#: process, 8 shards 1.3 to 1.55 (a noisy machine; the same tree and score).
+SHARDS_PER_WORKER = 8
 SHARD_LEVEL = 8
 
 
