@@ -41,7 +41,9 @@ class _Finder(importlib.abc.MetaPathFinder):
             return None
         for finder in sys.meta_path:
             find = getattr(finder, "find_spec", None)
-            spec = None if finder is self or find is None else find(fullname, path, target)
+            # Not another one waiting for this module: each would ask the other again.
+            waiting = isinstance(finder, _Finder) and finder.name == fullname
+            spec = None if waiting or find is None else find(fullname, path, target)
             if spec is not None:
                 if spec.loader is not None:
                     spec.loader = _Loader(spec.loader, self)
@@ -49,10 +51,12 @@ class _Finder(importlib.abc.MetaPathFinder):
         return None
 
     def done(self) -> None:
-        """The module ran: stop looking for it and call ``then``."""
-        if self in sys.meta_path:
-            sys.meta_path.remove(self)
-        self.then()
+        """The module ran: stop looking for it, and call ``then`` and every other waiter's."""
+        waiting = [f for f in sys.meta_path if isinstance(f, _Finder) and f.name == self.name]
+        for finder in waiting:
+            sys.meta_path.remove(finder)
+        for finder in [self, *(f for f in waiting if f is not self)]:
+            finder.then()
 
 
 class _Loader(importlib.abc.Loader):

@@ -24,12 +24,12 @@ empty cache, 10 s with the cache warm (the same search, the same tree); the
 search kernel itself loads in 0.4 s and each of the environment's kernels
 in well under that. What remains of a warm start is numba's own: importing
 it and setting up its compiler's target (which imports scipy), paid once
-per process whatever is cached; the worker processes skip it by forking
-from a server that did it once (:mod:`romanesco.search._forkserver`).
-numba's ahead-of-time path (``numba.pycc``) would skip that too, but it is
-deprecated, wants every signature spelled out (named tuples of arrays are
-not expressible) and builds a C extension, so a first run would need a C
-toolchain; it was not pursued.
+per process whatever is cached; so each generated module is also built once
+per machine ahead of time (:mod:`romanesco._aot`): a C extension,
+compiled by numba from the same source, that imports without numba. A
+process whose kernels all come from such extensions never imports numba.
+Where one cannot be built (no C compiler; ``ROMANESCO_AOT=0`` turns them
+off) the reason is recorded beside it and numba's cache serves, as before.
 
 Where a first compile goes, and what was cut. Measured by
 ``bench/compile_time.py`` (numba's compile events and CPU time, the
@@ -64,7 +64,10 @@ folder whose files do not match it (stale, truncated, corrupt) is emptied
 and compiled again. Compiling and checking happen under an exclusive lock
 on the folder, so two processes filling an empty cache at once do not
 break each other: the second waits, then loads what the first wrote. The
-generated module itself is written once, atomically.
+generated module itself is written once, atomically. The extension
+lives in the folder's ``aot/`` with a manifest of its own, checked the
+same way; building it needs no JIT compile (numba compiles the functions
+once, ahead of time), so an empty cache costs one compile either way.
 
 The folder is ``$ROMANESCO_CACHE_DIR`` if set, else
 ``$XDG_CACHE_HOME/romanesco``, else ``~/.cache/romanesco``; deleting it is
@@ -99,7 +102,9 @@ from typing import Any
 from romanesco.errors import SpecError
 
 __all__ = [
+    "AOT_ENV",
     "CACHE_ENV",
+    "aot_enabled",
     "cache_dir",
     "compile_counts",
     "kernel_imports",
@@ -109,11 +114,16 @@ __all__ = [
 
 #: The environment variable that moves the cache folder.
 CACHE_ENV = "ROMANESCO_CACHE_DIR"
+#: The environment variable that turns the ahead-of-time extensions off ("0").
+AOT_ENV = "ROMANESCO_AOT"
 # Bump to orphan every folder written by an earlier layout of this module.
-_LAYOUT = "1"
+_LAYOUT = "2"
 _MANIFEST = "manifest.json"
+# In a module's folder: its extension's folder, and why it could not be built.
+_AOT = "aot"
+_AOT_FAILED = "failed.txt"
 # The generated modules loaded in this process, by folder.
-_LOADED: dict[Path, ModuleType] = {}
+_LOADED: dict[Path, Any] = {}
 # Threads of one process load one module at a time (the file lock orders processes).
 _THREADS = threading.RLock()
 
@@ -127,19 +137,27 @@ def cache_dir() -> Path:
     return Path(base) / "romanesco"
 
 
+def aot_enabled() -> bool:
+    """Whether kernels are built and loaded ahead of time (``ROMANESCO_AOT`` is not "0")."""
+    return os.environ.get(AOT_ENV, "1").strip() != "0"
+
+
 def load_module(
     name: str,
     source: str,
     depends_on: Sequence[ModuleType],
     signatures: Mapping[str, Sequence[tuple[Any, ...]]],
-) -> ModuleType:
+) -> Any:
     """The generated module ``source``, its functions compiled for ``signatures``.
 
     ``depends_on`` are the modules whose source the compiled code depends
     on beyond romanesco's environments and search kernel. ``signatures``
     maps each ``cache=True`` function of the module to sample argument
     tuples; the function is compiled (or loaded from the cache) for the
-    numba types of each, under the folder's lock.
+    numba types of each, under the folder's lock. With one sample per
+    function, the functions come from the module's extension
+    (:class:`romanesco._aot.AheadOfTime`), built the first time, unless
+    :func:`aot_enabled` says no or it cannot be built.
     """
     folder = cache_dir() / f"{name}-{_digest(source, depends_on)}"
     with _THREADS:
@@ -148,7 +166,7 @@ def load_module(
             return module
         try:
             folder.mkdir(parents=True, exist_ok=True)
-            with _locked(folder / "lock"):
+            with locked(folder / "lock"):
                 module = _prepare(folder, name, source, signatures)
         except OSError as error:
             raise SpecError(
@@ -162,24 +180,51 @@ def load_module(
 def compile_counts() -> dict[str, int]:
     """Per generated module loaded here: how many signatures this process compiled.
 
-    Zero for a module entirely loaded from the disk cache.
+    Zero for a module entirely loaded from the disk cache (its extension or
+    numba's files).
     """
+    from romanesco._aot import AheadOfTime
+
     counts = {}
     for folder, module in _LOADED.items():
-        counts[folder.name] = sum(
-            sum(function.stats.cache_misses.values()) for function in _dispatchers(module)
+        jit = module
+        built = 0
+        if isinstance(module, AheadOfTime):
+            jit, built = module.jit_module, module.built
+        counts[folder.name] = built + sum(
+            sum(function.stats.cache_misses.values()) for function in _dispatchers(jit)
         )
     return counts
 
 
+def loaded_from_extension() -> dict[str, bool]:
+    """Per generated module loaded here: whether its functions come from its extension."""
+    from romanesco._aot import AheadOfTime
+
+    return {folder.name: isinstance(module, AheadOfTime) for folder, module in _LOADED.items()}
+
+
 def _prepare(
     folder: Path, name: str, source: str, signatures: Mapping[str, Sequence[tuple[Any, ...]]]
-) -> ModuleType:
+) -> Any:
     path = folder / f"{name.replace('-', '_')}.py"
-    intact = _read(path) == source and _intact(folder)
-    if not intact:
-        _clear(folder)
+    if _read(path) != source:
+        clear(folder)
         _write_atomic(path, source)
+    if aot_enabled() and all(len(samples) == 1 for samples in signatures.values()):
+        extension = _extension(folder, path, signatures)
+        if extension is not None:
+            return extension
+    return _jit_module(folder, path, signatures)
+
+
+def _jit_module(
+    folder: Path, path: Path, signatures: Mapping[str, Sequence[tuple[Any, ...]]]
+) -> ModuleType:
+    """The module compiled by numba (its cache files in ``__pycache__``, checked)."""
+    if not _intact(folder):
+        shutil.rmtree(folder / "__pycache__", ignore_errors=True)
+        (folder / _MANIFEST).unlink(missing_ok=True)
     module = _import(path, f"romanesco._generated.{folder.name.replace('-', '_')}")
     compiled = False
     for function_name, samples in signatures.items():
@@ -187,9 +232,49 @@ def _prepare(
         for sample in samples:
             function.compile(_signature(sample))
         compiled |= sum(function.stats.cache_misses.values()) > 0
-    if compiled or not intact:
-        _write_manifest(folder)
+    if compiled or not (folder / _MANIFEST).exists():
+        write_manifest(folder, list(_numba_files(folder)))
     return module
+
+
+def _extension(
+    folder: Path, path: Path, signatures: Mapping[str, Sequence[tuple[Any, ...]]]
+) -> Any:
+    """The module's functions from its extension, built if need be; None if it cannot be."""
+    from romanesco import _aot
+
+    samples = {name: tuple(found[0]) for name, found in signatures.items()}
+    aot = folder / _AOT
+    output = aot / f"{_aot.MODULE_NAME}{_extension_suffix()}"
+    if (aot / _AOT_FAILED).exists():
+        return None
+    key = folder.name.replace("-", "_")
+
+    def jit() -> ModuleType:
+        with _THREADS, locked(folder / "lock"):
+            return _jit_module(folder, path, signatures)
+
+    built = 0
+    if not recorded(aot, [output]):
+        if aot.is_dir():
+            clear(aot)
+        aot.mkdir(exist_ok=True)
+        module = _import(path, f"romanesco._generated.{key}")
+        try:
+            _aot.build(module, samples, output, cache_dir() / "aot-runtime")
+        except Exception as error:
+            clear(aot)
+            _write_atomic(aot / _AOT_FAILED, f"{type(error).__name__}: {error}\n")
+            return None
+        write_manifest(aot, [output])
+        built = len(samples)
+    return _aot.AheadOfTime(_aot.load(output, key), samples, jit, built)
+
+
+def _extension_suffix() -> str:
+    import importlib.machinery
+
+    return importlib.machinery.EXTENSION_SUFFIXES[0]
 
 
 def _signature(sample: tuple[Any, ...]) -> tuple[Any, ...]:
@@ -198,7 +283,9 @@ def _signature(sample: tuple[Any, ...]) -> tuple[Any, ...]:
     return tuple(typeof(value) for value in sample)
 
 
-def _dispatchers(module: ModuleType) -> list[Any]:
+def _dispatchers(module: ModuleType | None) -> list[Any]:
+    if module is None:
+        return []
     return [value for value in vars(module).values() if hasattr(value, "stats")]
 
 
@@ -213,22 +300,39 @@ def _numba_files(folder: Path) -> Iterator[Path]:
 
 def _intact(folder: Path) -> bool:
     """Whether numba's files in ``folder`` are exactly those the manifest records."""
+    return recorded(folder, list(_numba_files(folder)))
+
+
+def recorded(folder: Path, paths: Sequence[Path]) -> bool:
+    """Whether ``folder``'s manifest records exactly ``paths``, each as it is now."""
+    manifest = read_manifest(folder)
+    return manifest is not None and manifest == digests(paths)
+
+
+def read_manifest(folder: Path) -> dict[str, str] | None:
+    """The file digests ``folder``'s manifest records; None if it has none or it is unreadable."""
     try:
         recorded = json.loads((folder / _MANIFEST).read_text())
     except (OSError, ValueError):
-        return False
-    if not isinstance(recorded, dict):
-        return False
-    present = {path.name: _file_digest(path) for path in _numba_files(folder)}
-    return present == recorded
+        return None
+    return recorded if isinstance(recorded, dict) else None
 
 
-def _write_manifest(folder: Path) -> None:
-    present = {path.name: _file_digest(path) for path in _numba_files(folder)}
+def digests(paths: Sequence[Path]) -> dict[str, str] | None:
+    """Each file's SHA-256 by name; None if one is missing."""
+    try:
+        return {path.name: _file_digest(path) for path in paths}
+    except OSError:
+        return None
+
+
+def write_manifest(folder: Path, paths: Sequence[Path]) -> None:
+    """Record the digests of ``paths`` (files in ``folder``) in its manifest."""
+    present = digests(paths) or {}
     _write_atomic(folder / _MANIFEST, json.dumps(present, indent=1, sort_keys=True) + "\n")
 
 
-def _clear(folder: Path) -> None:
+def clear(folder: Path) -> None:
     """Remove everything but the lock: the next compile starts from nothing."""
     for path in folder.iterdir():
         if path.name == "lock":
@@ -273,7 +377,7 @@ def _file_digest(path: Path) -> str:
 
 
 @contextlib.contextmanager
-def _locked(path: Path) -> Iterator[None]:
+def locked(path: Path) -> Iterator[None]:
     """An exclusive lock on ``path`` (created if need be) while the block runs."""
     with open(path, "a+b") as handle:
         fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
@@ -294,25 +398,38 @@ def _digest(source: str, depends_on: Sequence[ModuleType]) -> str:
 
 @functools.cache
 def _base_digest() -> str:
-    import llvmlite  # type: ignore[import-untyped]
-    import numba
     import numpy
 
     from romanesco._version import __version__
 
     root = Path(__file__).parent
     digest = hashlib.sha256()
-    for part in (_LAYOUT, __version__, numba.__version__, llvmlite.__version__,
-                 numpy.__version__, sys.version, sys.platform):  # fmt: skip
+    for part in (_LAYOUT, __version__, numpy.__version__, sys.version, sys.platform):
         digest.update(part.encode() + b"\0")
+    # numba's and llvmlite's versions, read without importing them (0.6 s).
+    for package in ("numba", "llvmlite"):
+        digest.update(_version_file(package) + b"\0")
     for path in [*sorted((root / "envs").glob("*.py")), *_search_sources(root)]:
         digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
 
 
+def _version_file(package: str) -> bytes:
+    """The bytes of ``package``'s ``_version.py`` (found, not imported); empty if none."""
+    spec = importlib.util.find_spec(package)
+    if spec is None or spec.origin is None:
+        return b""
+    try:
+        return (Path(spec.origin).parent / "_version.py").read_bytes()
+    except OSError:
+        return b""
+
+
 def _search_sources(root: Path) -> list[Path]:
     return [root / "search" / name for name in ("_kernel.py", "_rules.py", "_lazy.py")] + [
-        Path(__file__)
+        Path(__file__),
+        root / "_aot.py",
+        root / "_jit.py",
     ]
 
 

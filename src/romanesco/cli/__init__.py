@@ -61,11 +61,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Importing the command's module loads numpy, numba and the rest: seconds of
         # start-up in which a Ctrl-C must end the command as quietly as later.
         parser = _parser(command)
-        if "numba" in sys.modules:
-            # A command that runs kernels: spare it numba's scipy import.
-            from romanesco import _compiled
+        # A command whose kernels need numba (not only their compiled extensions):
+        # spare it numba's scipy import, whenever numba comes.
+        from romanesco import _compiled
+        from romanesco._after_import import after_import
 
-            _compiled.numba_without_blas_probe()
+        after_import("numba", _compiled.numba_without_blas_probe)
     except KeyboardInterrupt:
         print(f"{' '.join(filter(None, ('romanesco', command)))}: interrupted", file=sys.stderr)
         return interrupted_code()

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
 
 from romanesco.envs import kernel
 from romanesco.envs._initial import parse_initial_states
@@ -461,6 +460,8 @@ class KernelEnvironment(Environment):
 
 def _compile_here(cls: type[KernelEnvironment]) -> Kernels:
     """Kernels compiled in this process only: for a class whose kernels have no importable name."""
+    from numba import njit
+
     step_one = njit(cls.step_one)
     observe_one = njit(cls.observe_one)
     start_one = njit(cls.start_one)

@@ -11,8 +11,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
 
+from romanesco._jit import register_jitable
 from romanesco.envs._base import EnvSpec, KernelEnvironment
 from romanesco.envs.cartpole import CartPoleParams, cartpole_dynamics
 from romanesco.envs.kernel import fmod, within

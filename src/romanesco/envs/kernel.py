@@ -20,9 +20,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numba.extending import register_jitable
 
 from romanesco._broccoli import TOLERANCE
+from romanesco._jit import register_jitable
 
 __all__ = [
     "BROCCOLI_TOLERANCE",

@@ -6,8 +6,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
 
+from romanesco._jit import register_jitable
 from romanesco.envs._base import EnvSpec, GymnasiumReplay, KernelEnvironment
 from romanesco.envs.kernel import POW_TWO, f32, fmod, pow32, pow64
 

@@ -150,9 +150,8 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
-from numba.extending import register_jitable
 
+from romanesco._jit import njit, register_jitable
 from romanesco.search._rules import (
     ALL_RULES,
     BEST_POSSIBLE,

@@ -137,9 +137,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
-from numba.extending import register_jitable
 
+from romanesco._jit import njit, register_jitable
 from romanesco.envs import Environment, KernelEnvironment
 from romanesco.errors import SpecError
 from romanesco.search import _kernel, _rules
