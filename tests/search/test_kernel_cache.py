@@ -2,7 +2,9 @@
 
 Each process here is a fresh interpreter with its own ``ROMANESCO_CACHE_DIR``,
 so that what it compiles and what it loads is known; numba's dispatcher
-statistics (:func:`romanesco._compiled.compile_counts`) say which.
+statistics and the extensions built (:func:`romanesco._compiled.compile_counts`)
+say which. Each test runs with the ahead-of-time extensions (``aot``) and
+with numba's cache alone (``jit``, ``ROMANESCO_AOT=0``).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 import romanesco
@@ -35,12 +38,16 @@ found = [romanesco.synthesise("broccoli/mcc", depth=1, actions="uniform:3",
 print(json.dumps({"score": [r.score.hex() for r in found],
                   "tree": [r.tree.to_json() for r in found],
                   "trees": [r.stats.trees_considered for r in found],
-                  "compiled": _compiled.compile_counts()}))
+                  "compiled": _compiled.compile_counts(),
+                  "extension": _compiled.loaded_from_extension(),
+                  "numba": "numba" in sys.modules}))
 """
+MODES = ["aot", "jit"]
 
 
-def _start(cache: Path) -> subprocess.Popen[str]:
-    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache)}
+def _start(cache: Path, mode: str = "aot", **extra: str) -> subprocess.Popen[str]:
+    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache), **extra}
+    environment["ROMANESCO_AOT"] = "1" if mode == "aot" else "0"
     return subprocess.Popen(
         [sys.executable, "-c", _SEARCH], env=environment, stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True,
@@ -65,67 +72,125 @@ def _package_files() -> set[Path]:
     return {path for folder in folders for path in folder.rglob("*") if path.is_file()}
 
 
-@pytest.fixture(scope="module")
-def warm_cache(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    """A cache filled by one process, and what that process found and compiled."""
-    cache = tmp_path_factory.mktemp("kernels")
+@pytest.fixture(scope="module", params=MODES)
+def warm_cache(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> tuple[Path, dict[str, Any], str]:
+    """A cache filled by one process, what that process found and compiled, and the mode."""
+    mode = request.param
+    cache = tmp_path_factory.mktemp(f"kernels-{mode}")
     before = _package_files()
-    first = _finish(_start(cache))
+    first = _finish(_start(cache, mode))
     # Compiling wrote nothing into the package (numba's files go to the cache folder).
     assert {p for p in _package_files() - before if p.suffix != ".pyc"} == set()
-    return cache, first
+    return cache, first, mode
 
 
 def test_the_first_process_compiles_and_a_second_only_loads(
-    warm_cache: tuple[Path, dict[str, Any]],
+    warm_cache: tuple[Path, dict[str, Any], str],
 ) -> None:
-    cache, first = warm_cache
+    cache, first, mode = warm_cache
     assert first["compiled"] and all(n > 0 for n in first["compiled"].values())
     # The environment's kernels, the block kernel and the lazy kernel: one module each.
     assert sorted(name.split("-")[0] for name in first["compiled"]) == ["env", "lazy", "search"]
     # Both strategies find the same tree.
     assert first["score"][0] == first["score"][1] and first["tree"][0] == first["tree"][1]
-    second = _finish(_start(cache))
+    second = _finish(_start(cache, mode))
     assert set(second["compiled"]) == set(first["compiled"])
     assert all(n == 0 for n in second["compiled"].values()), second["compiled"]
     assert (second["score"], second["tree"], second["trees"]) == (
         first["score"], first["tree"], first["trees"],
     )  # fmt: skip
+    # Ahead of time, every kernel comes from its extension and numba is never imported.
+    assert set(second["extension"].values()) == {mode == "aot"}
+    assert second["numba"] is (mode == "jit")
+
+
+def _corrupt(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
 
 
 @pytest.mark.parametrize("kernel", ["search", "lazy"])
 def test_a_corrupt_cache_file_is_rebuilt_with_the_same_result(
-    warm_cache: tuple[Path, dict[str, Any]], kernel: str
+    warm_cache: tuple[Path, dict[str, Any], str], kernel: str
 ) -> None:
-    cache, first = warm_cache
+    cache, first, mode = warm_cache
     (folder,) = cache.glob(f"{kernel}-*")
-    compiled = sorted((folder / "__pycache__").glob("*.nbc"))
+    pattern = "aot/*.so" if mode == "aot" else "__pycache__/*.nbc"
+    compiled = sorted(folder.glob(pattern))
     assert compiled
-    data = bytearray(compiled[0].read_bytes())
-    data[len(data) // 2] ^= 0xFF
-    compiled[0].write_bytes(bytes(data))
-    again = _finish(_start(cache))
+    _corrupt(compiled[0])
+    again = _finish(_start(cache, mode))
     assert _search_counts(again, kernel) == [1]
     assert (again["score"], again["tree"], again["trees"]) == (
         first["score"], first["tree"], first["trees"],
     )  # fmt: skip
     # Rebuilt and recorded: the next process loads it again.
-    assert _search_counts(_finish(_start(cache)), kernel) == [0]
+    assert _search_counts(_finish(_start(cache, mode)), kernel) == [0]
 
 
-def test_a_truncated_index_is_rebuilt(warm_cache: tuple[Path, dict[str, Any]]) -> None:
-    cache, first = warm_cache
+def test_a_truncated_index_is_rebuilt(warm_cache: tuple[Path, dict[str, Any], str]) -> None:
+    cache, first, mode = warm_cache
     (folder,) = cache.glob("env-*")
-    index = sorted((folder / "__pycache__").glob("*.nbi"))[0]
-    index.write_bytes(index.read_bytes()[:10])
-    again = _finish(_start(cache))
+    if mode == "aot":
+        (recorded,) = folder.glob("aot/manifest.json")
+    else:
+        recorded = sorted((folder / "__pycache__").glob("*.nbi"))[0]
+    recorded.write_bytes(recorded.read_bytes()[:10])
+    again = _finish(_start(cache, mode))
     assert again["score"] == first["score"]
     assert all(n > 0 for name, n in again["compiled"].items() if name.startswith("env-"))
 
 
-def test_two_processes_filling_an_empty_cache_both_succeed(tmp_path: Path) -> None:
+def test_an_extension_that_cannot_be_built_leaves_the_jit_and_says_why(tmp_path: Path) -> None:
+    cache = tmp_path / "no-compiler"
+    # No C compiler: numba's runtime objects cannot be compiled, so no extension.
+    first = _finish(_start(cache, "aot", CC="/nonexistent/cc"))
+    assert set(first["extension"].values()) == {False} and first["numba"]
+    reasons = sorted(cache.glob("*/aot/failed.txt"))
+    assert len(reasons) == 3 and all("cc" in path.read_text() for path in reasons)
+    # Recorded: the next process does not try again, and loads numba's cache.
+    second = _finish(_start(cache, "aot"))
+    assert set(second["compiled"].values()) == {0}
+    assert (second["score"], second["tree"]) == (first["score"], first["tree"])
+
+
+def test_a_call_of_other_types_goes_to_the_jit_with_the_same_result(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from romanesco import _aot, _compiled
+    from romanesco.envs import make
+
+    # The extension, loaded afresh whatever this process loaded before.
+    monkeypatch.setenv("ROMANESCO_AOT", "1")
+    monkeypatch.setattr(_compiled, "_LOADED", {})
+    env = make("broccoli/mcc")
+    kernels = env._compile()
+    (module,) = _compiled._LOADED.values()
+    assert isinstance(module, _aot.AheadOfTime)
+    states = np.array([[-0.5, 0.0], [0.0, 0.0], [-0.3, 0.01], [0.1, -0.02]])
+    expected = np.empty((4, 2))
+    kernels.observe_batch(states, env.params, expected)
+    assert module.jit_module is None  # the extension's types: no JIT
+    # Every other row: not contiguous, which the extension was not compiled for.
+    strided = np.empty((8, 2))
+    strided[::2] = states
+    out = np.empty((4, 2))
+    kernels.observe_batch(strided[::2], env.params, out)
+    assert module.jit_module is not None
+    assert out.tobytes() == expected.tobytes()
+    # float32 observations: numba types them float32, the extension would read garbage.
+    low = np.empty((4, 2), dtype=np.float32)
+    kernels.observe_batch(states, env.params, low)
+    assert low.tolist() == expected.astype(np.float32).tolist()
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_two_processes_filling_an_empty_cache_both_succeed(tmp_path: Path, mode: str) -> None:
     cache = tmp_path / "empty"
-    runs = [_finish(p) for p in [_start(cache), _start(cache)]]
+    runs = [_finish(p) for p in [_start(cache, mode), _start(cache, mode)]]
     assert runs[0]["score"] == runs[1]["score"] and runs[0]["tree"] == runs[1]["tree"]
     # The lock: one compiled, the other waited and loaded what it wrote.
     for kernel in ("search", "lazy"):
