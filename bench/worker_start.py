@@ -1,8 +1,8 @@
 """How long a worker process takes to be ready, with the kernel cache warm.
 
-A worker is forked from the fork server (which imported romanesco and set
-numba up once) and loads its environment's kernels from the disk cache
-before its first unit. This starts a two-process pool as the sharded search
+A worker is forked from the fork server (which imported romanesco; with
+``ROMANESCO_AOT=0`` it also set numba up) and loads its environment's
+kernels from the disk cache before its first unit. This starts a two-process pool as the sharded search
 does, and records for each worker the seconds from the pool's start to its
 first (empty) task and the seconds its :func:`problem_for` took (building
 the problem and loading the kernels), with the load average, into

@@ -268,7 +268,14 @@ def _extension(
             return None
         write_manifest(aot, [output])
         built = len(samples)
-    return _aot.AheadOfTime(_aot.load(output, key), samples, jit, built)
+    try:
+        extension = _aot.load(output, key)
+    except ImportError as error:
+        # Built but not loadable here (a library it links to is gone, say): the JIT serves.
+        clear(aot)
+        _write_atomic(aot / _AOT_FAILED, f"{type(error).__name__}: {error}\n")
+        return None
+    return _aot.AheadOfTime(extension, samples, jit, built)
 
 
 def _extension_suffix() -> str:
