@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import os
 import platform
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from romanesco import __version__
+from romanesco import __version__, _compiled
 
 __all__ = ["machine", "machine_text"]
 
@@ -31,6 +32,10 @@ def machine() -> dict[str, Any]:
         "python": platform.python_version(),
         "numpy": np.__version__,
         "romanesco": __version__,
+        # What a fresh process's start-up depends on: Python's bytecode cache written
+        # (PYTHONDONTWRITEBYTECODE unset) and the kernels' extensions (ROMANESCO_AOT).
+        "bytecode_cache": not sys.dont_write_bytecode,
+        "kernel_extensions": _compiled.aot_enabled(),
     }
 
 
