@@ -1,10 +1,10 @@
-"""The installed version of romanesco (a module of its own: every part may import it)."""
+"""The version of romanesco (a module of its own: every part may import it).
 
-from importlib.metadata import PackageNotFoundError, version
+The one place it is written: ``pyproject.toml`` reads it from here
+(``[tool.setuptools.dynamic]``), so the installed metadata says the same
+without a fresh process paying ``importlib.metadata``'s import (60 ms).
+"""
 
 __all__ = ["__version__"]
 
-try:
-    __version__ = version("romanesco")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0+unknown"
+__version__ = "0.1.0"
