@@ -25,6 +25,18 @@ elements of a tuple, as numba's ``typeof`` would tell them apart) and any
 other call goes to the JIT-compiled function, as numba's dispatcher would
 compile a new specialisation.
 
+Measured (17 December 2026, this 2-core machine, load 2 to 3.7, Python
+writing its bytecode cache): a warm ``romanesco synth --no-verify`` of the
+paper's mcc with 4 actions took 0.49 s (median of 5) against 2.07 s with
+numba's cache (16 December, load 1.7); ``romanesco envs``, which loads
+every environment's kernels, 0.29 s against 1.04 s. The search itself is
+as fast: the same machine code, within the noise (mcc with 4 actions, one
+process, two calls each: 0.12 and 0.11 s from the extension, 0.15 and
+0.11 s from the JIT). With an empty cache the first run of mcc with 9
+actions took 24.7 s (17.6 s with the JIT alone, 16 December): the
+extension costs one numba compile, as the JIT does, plus its link, plus,
+once per machine, numba's runtime objects.
+
 Build time. ``pycc`` compiles, besides the module's own code, six C and
 C++ files of numba's runtime with the system's compiler (5.5 s here), the
 same for every module but their module name macro. Every extension here is

@@ -262,8 +262,14 @@ def _extension(
         module = _import(path, f"romanesco._generated.{key}")
         try:
             _aot.build(module, samples, output, cache_dir() / "aot-runtime")
-        except Exception as error:
+        except Exception as error:  # any failure: numba's cache serves instead
             clear(aot)
+            # A Ctrl-C that killed the C compiler is no reason to give the extension up.
+            from romanesco.search._ctrl_c import raise_if_pressed
+
+            raise_if_pressed()
+            if getattr(error, "returncode", 0) < 0:
+                raise KeyboardInterrupt from error
             _write_atomic(aot / _AOT_FAILED, f"{type(error).__name__}: {error}\n")
             return None
         write_manifest(aot, [output])

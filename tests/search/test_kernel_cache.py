@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -155,6 +157,34 @@ def test_an_extension_that_cannot_be_built_leaves_the_jit_and_says_why(tmp_path:
     second = _finish(_start(cache, "aot"))
     assert set(second["compiled"].values()) == {0}
     assert (second["score"], second["tree"]) == (first["score"], first["tree"])
+
+
+def test_ctrl_c_during_the_first_build_is_not_taken_for_a_failure(tmp_path: Path) -> None:
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache), "ROMANESCO_AOT": "1"}
+    command = [
+        sys.executable, "-m", "romanesco", "synth", "--quiet", "--no-verify",
+        "--env", "broccoli/mcc", "--actions", "uniform:3", "--out", str(out),
+    ]  # fmt: skip
+    # Its own process group: Ctrl-C reaches the C compiler too, as in a terminal.
+    process = subprocess.Popen(
+        command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 600
+    while not list(cache.glob("**/.build-*")):
+        assert process.poll() is None and time.monotonic() < deadline, process.communicate()
+        time.sleep(0.02)
+    time.sleep(0.5)  # well into the build: numba compiling, or the C compiler
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=600)
+    assert process.returncode == 130, err
+    assert not list(cache.glob("**/failed.txt"))
+    assert not out.exists() or not any(out.iterdir())
+    # The next run builds both extensions and uses them.
+    again = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=900)
+    assert again.returncode == 0, again.stderr
+    assert len(list(cache.glob("*/aot/*.so"))) == 2 and not list(cache.glob("**/failed.txt"))
 
 
 def test_a_call_of_other_types_goes_to_the_jit_with_the_same_result(
