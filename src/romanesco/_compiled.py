@@ -265,7 +265,7 @@ def _extension(
         except Exception as error:  # any failure: numba's cache serves instead
             clear(aot)
             # A Ctrl-C that killed the C compiler is no reason to give the extension up.
-            from romanesco.search._ctrl_c import raise_if_pressed
+            from romanesco.search import raise_if_pressed
 
             raise_if_pressed()
             if getattr(error, "returncode", 0) < 0:
