@@ -2,11 +2,11 @@
 
 A worker is forked from the fork server (which imported romanesco; with
 ``ROMANESCO_AOT=0`` it also set numba up) and loads its environment's
-kernels from the disk cache before its first unit. This starts a two-process pool as the sharded search
-does, and records for each worker the seconds from the pool's start to its
-first (empty) task and the seconds its :func:`problem_for` took (building
-the problem and loading the kernels), with the load average, into
-``bench/results/worker_start.json``.
+kernels from the disk cache before its first unit. This starts a
+two-process pool as the sharded search does, and records for each worker
+the seconds from the pool's start to its first (empty) task and the
+seconds its :func:`problem_for` took (building the problem and loading
+the kernels), with the load average, into ``bench/results/worker_start.json``.
 
 Run: ``python bench/worker_start.py [--env broccoli/penc]`` (after a search
 of that environment has filled the cache).
