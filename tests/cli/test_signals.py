@@ -215,3 +215,68 @@ def test_sigterm_in_a_lazy_search_over_workers_leaves_no_process(tmp_path: Path)
             break
         time.sleep(0.1)
     assert _processes_marked(mark) == []
+
+
+def _swallowed_ctrl_c() -> None:
+    """A real SIGINT whose KeyboardInterrupt is dropped, as numba's compiler drops it.
+
+    numba compiles through llvmlite's ctypes callbacks, and Python prints and
+    forgets an exception raised in one; catching it here is the same loss.
+    """
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1)  # the handler raises KeyboardInterrupt here, at once
+    except KeyboardInterrupt:
+        return
+    raise AssertionError("SIGINT raised no KeyboardInterrupt")
+
+
+def _swallowing_first(function: Any) -> Any:
+    """``function``, its first call preceded by a swallowed Ctrl-C."""
+    calls = []
+
+    def wrapped(*args: Any, **kwargs: Any) -> Any:
+        if not calls:
+            calls.append(1)
+            _swallowed_ctrl_c()
+        return function(*args, **kwargs)
+
+    return wrapped
+
+
+def test_a_ctrl_c_swallowed_while_the_kernels_load_ends_synth_with_130_writing_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # resolve_config builds the environment's compiled kernels: numba's compile, the first time.
+    monkeypatch.setattr(_synth, "resolve_config", _swallowing_first(_synth.resolve_config))
+    out = tmp_path / "out"
+    assert main([*SMALL, "--out", str(out), "--no-verify"]) == 130
+    assert capsys.readouterr().err == "romanesco synth: interrupted\n"
+    assert not out.exists()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_ctrl_c_swallowed_while_the_lazy_kernel_loads_is_an_interrupted_search(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The lazy search loads its kernel as it starts, then finishes within one kernel call.
+    from romanesco.search import _lazy
+
+    monkeypatch.setattr(_lazy, "LazyProblem", _swallowing_first(_lazy.LazyProblem))
+    out = tmp_path / "out"
+    assert main([*SMALL, "--out", str(out), "--no-verify", "--strategy", "lazy"]) == 130
+    assert "interrupted; wrote the best tree so far" in capsys.readouterr().err
+    assert json.loads((out / "result.json").read_text())["proven_optimal"] is False
+
+
+def test_any_command_that_returns_after_a_swallowed_ctrl_c_exits_130(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from romanesco.cli import _envs
+
+    monkeypatch.setattr(_envs, "run", _swallowing_first(_envs.run))
+    assert main(["envs"]) == 130
+    captured = capsys.readouterr()
+    assert "broccoli/mcc" in captured.out  # the command ran to its end
+    assert captured.err == "romanesco envs: interrupted\n"
+    assert main(["envs"]) == 0  # the next command in this process starts afresh

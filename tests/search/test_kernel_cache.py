@@ -171,9 +171,8 @@ def test_ctrl_c_during_the_first_build_is_not_taken_for_a_failure(tmp_path: Path
         command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True,
     )  # fmt: skip
-    # Wait for the C compiler's part of the build (numba's runtime objects): a Ctrl-C
-    # while numba itself compiles can be swallowed in its ctypes callbacks (an open
-    # defect outside the search's Ctrl-C catching), which this test does not cover.
+    # Wait for the C compiler's part of the build (numba's runtime objects); a Ctrl-C
+    # while numba itself compiles is the next test's.
     deadline = time.monotonic() + 600
     while not list(cache.glob("aot-runtime/*/.build-*")):
         assert process.poll() is None and time.monotonic() < deadline, process.communicate()
@@ -188,6 +187,30 @@ def test_ctrl_c_during_the_first_build_is_not_taken_for_a_failure(tmp_path: Path
     again = subprocess.run(command, env=environment, capture_output=True, text=True, timeout=900)
     assert again.returncode == 0, again.stderr
     assert len(list(cache.glob("*/aot/*.so"))) == 2 and not list(cache.glob("**/failed.txt"))
+
+
+def test_ctrl_c_while_numba_compiles_exits_130_with_nothing_written(tmp_path: Path) -> None:
+    # Sent while numba compiles the environment's kernels (the first is done, the next
+    # compiling). It may land in one of llvmlite's ctypes callbacks, which drop it: a
+    # window too short to hit at will, so tests/cli/test_signals.py drops one on purpose.
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache), "ROMANESCO_AOT": "0"}
+    command = [
+        sys.executable, "-m", "romanesco", "synth", "--quiet", "--no-verify",
+        "--env", "broccoli/mcc", "--actions", "uniform:3", "--out", str(out),
+    ]  # fmt: skip
+    process = subprocess.Popen(
+        command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    deadline = time.monotonic() + 600
+    while not list(cache.glob("env-*/__pycache__/*.nbc")):
+        assert process.poll() is None and time.monotonic() < deadline, process.communicate()
+        time.sleep(0.01)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=600)
+    assert process.returncode == 130, err
+    assert err == "romanesco synth: interrupted\n"
+    assert not out.exists() or not any(out.iterdir())
 
 
 def test_a_call_of_other_types_goes_to_the_jit_with_the_same_result(

@@ -16,6 +16,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from romanesco._ctrl_c import catching_ctrl_c, raise_if_pressed
 from romanesco.cli._common import COMMAND_HELP, COMMANDS, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from romanesco.cli._signals import handling_sigterm, interrupted_code
 from romanesco.errors import RomanescoError
@@ -75,8 +76,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     try:
-        with handling_sigterm():
+        with handling_sigterm(), catching_ctrl_c():
             code: int = args.run(args)
+            if code != EXIT_INTERRUPTED:
+                # A Ctrl-C swallowed where nothing asked after it (romanesco._ctrl_c).
+                raise_if_pressed()
     except KeyboardInterrupt:
         # Commands that can keep something catch it themselves; here nothing is left to keep.
         print(f"romanesco {args.command}: interrupted", file=sys.stderr)

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from romanesco._atomic import write_text_atomic
+from romanesco._ctrl_c import raise_if_pressed
 from romanesco.cli._budget import check_size
 from romanesco.cli._common import (
     COMMAND_HELP,
@@ -190,6 +191,9 @@ def run(args: argparse.Namespace) -> int:
             aggregate=args.aggregate,
         )
         check_initial_states(env, config.initial_state_array, "--initial-states", "synth")
+        # The environment's kernels are loaded (compiled, the first time): a Ctrl-C
+        # swallowed by the compiler ends the command here (romanesco._ctrl_c).
+        raise_if_pressed()
         if args.checkpoint_every is None:
             # The lazy search keeps no checkpoint; the block kernel's every minute.
             lazy = config.prune and uses_lazy(
@@ -274,6 +278,8 @@ def _search(
         return EXIT_INTERRUPTED
     if bar is not None:
         bar.close()
+    # Nothing is written after a Ctrl-C, even one swallowed in a callback.
+    raise_if_pressed()
     _report(result, out, args)
     if writer is not None or resume is not None or args.force:
         # The result replaces the checkpoint it was resumed from or wrote, or was

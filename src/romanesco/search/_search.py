@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from romanesco.envs import Environment
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import _kernel, _lazy, _parallel
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
-from romanesco.search._ctrl_c import catching_ctrl_c
+from romanesco.search._ctrl_c import catching_ctrl_c, raise_if_pressed
 from romanesco.search._incumbent import incumbent_found
 from romanesco.search._parallel import Outcome, ShardPool
 from romanesco.search._problem import Found, Position, Problem, found_from, merge
@@ -287,6 +287,12 @@ def _search_lazy(
     start = time.perf_counter()
     with catching_ctrl_c():
         outcome = _lazy.search(env, config, progress=progress, workers=workers)
+        try:
+            # A search done within its first kernel call asks no more after a Ctrl-C
+            # that its kernel's compiler swallowed (romanesco._ctrl_c): ask here.
+            raise_if_pressed()
+        except KeyboardInterrupt:
+            outcome = replace(outcome, finished=False)
     stats = SearchStats(outcome.trees, outcome.rollouts, outcome.steps, time.perf_counter() - start)
     result = None
     if outcome.key is not None:
