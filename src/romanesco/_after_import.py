@@ -11,12 +11,17 @@ Examples
 
 from __future__ import annotations
 
-import importlib.abc
 import importlib.machinery
 import sys
 from collections.abc import Callable, Sequence
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from importlib.abc import Loader
+
+# The finder and loader follow importlib's protocols without its abstract base classes,
+# whose module imports importlib.resources, pathlib and tempfile (20 ms of every start).
 
 __all__ = ["after_import"]
 
@@ -29,7 +34,7 @@ def after_import(name: str, then: Callable[[], None]) -> None:
         sys.meta_path.insert(0, _Finder(name, then))
 
 
-class _Finder(importlib.abc.MetaPathFinder):
+class _Finder:
     def __init__(self, name: str, then: Callable[[], None]) -> None:
         self.name = name
         self.then = then
@@ -59,10 +64,10 @@ class _Finder(importlib.abc.MetaPathFinder):
             finder.then()
 
 
-class _Loader(importlib.abc.Loader):
+class _Loader:
     """The module's own loader, and then the finder's ``then()`` once the module has run."""
 
-    def __init__(self, loader: importlib.abc.Loader, finder: _Finder) -> None:
+    def __init__(self, loader: Loader, finder: _Finder) -> None:
         self.loader = loader
         self.finder = finder
 

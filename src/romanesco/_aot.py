@@ -47,13 +47,10 @@ and linked into each module.
 
 from __future__ import annotations
 
-import hashlib
 import importlib.machinery
 import importlib.util
 import os
-import shutil
 import sys
-import tempfile
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -167,6 +164,9 @@ def build(
     compiled for the types of its sample arguments. ``runtime`` is the
     folder of numba's runtime objects, compiled there the first time.
     """
+    import shutil
+    import tempfile
+
     from numba import typeof
     from numba.core import typing
 
@@ -197,6 +197,10 @@ def build(
 
 def _runtime(compiler: Any, folder: Path) -> list[str]:
     """numba's runtime objects for ``compiler``'s flags, compiled into ``folder`` once."""
+    import hashlib
+    import shutil
+    import tempfile
+
     from romanesco import _compiled
 
     sources = compiler._get_mixin_sources()

@@ -90,15 +90,14 @@ import importlib.util
 import inspect
 import json
 import os
-import shutil
 import sys
-import tempfile
 import threading
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
+from romanesco._ctrl_c import raise_if_pressed
 from romanesco.errors import SpecError
 
 __all__ = [
@@ -223,6 +222,8 @@ def _jit_module(
 ) -> ModuleType:
     """The module compiled by numba (its cache files in ``__pycache__``, checked)."""
     if not _intact(folder):
+        import shutil
+
         shutil.rmtree(folder / "__pycache__", ignore_errors=True)
         (folder / _MANIFEST).unlink(missing_ok=True)
     module = _import(path, f"romanesco._generated.{folder.name.replace('-', '_')}")
@@ -264,24 +265,24 @@ def _extension(
             _aot.build(module, samples, output, cache_dir() / "aot-runtime")
         except Exception as error:  # any failure: numba's cache serves instead
             clear(aot)
-            # A Ctrl-C that killed the C compiler is no reason to give the extension up.
-            from romanesco.search import raise_if_pressed
-
+            # A Ctrl-C that killed the C compiler (and was remembered, romanesco._ctrl_c)
+            # is no reason to give the extension up.
             raise_if_pressed()
-            if getattr(error, "returncode", 0) < 0:
-                raise KeyboardInterrupt from error
-            _write_atomic(aot / _AOT_FAILED, f"{type(error).__name__}: {error}\n")
-            return None
+            return _give_up(aot, error)
         write_manifest(aot, [output])
         built = len(samples)
     try:
         extension = _aot.load(output, key)
     except ImportError as error:
         # Built but not loadable here (a library it links to is gone, say): the JIT serves.
-        clear(aot)
-        _write_atomic(aot / _AOT_FAILED, f"{type(error).__name__}: {error}\n")
-        return None
+        return _give_up(aot, error)
     return _aot.AheadOfTime(extension, samples, jit, built)
+
+
+def _give_up(aot: Path, error: Exception) -> None:
+    """No extension in ``aot`` on this machine: why, for every later process to read."""
+    clear(aot)
+    _write_atomic(aot / _AOT_FAILED, f"{type(error).__name__}: {error}\n")
 
 
 def _extension_suffix() -> str:
@@ -351,6 +352,8 @@ def clear(folder: Path) -> None:
         if path.name == "lock":
             continue
         if path.is_dir():
+            import shutil
+
             shutil.rmtree(path, ignore_errors=True)
         else:
             path.unlink(missing_ok=True)
@@ -374,6 +377,8 @@ def _read(path: Path) -> str | None:
 
 def _write_atomic(path: Path, text: str) -> None:
     # Not romanesco._atomic: this one must not fsync the folder on every kernel.
+    import tempfile
+
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as file:

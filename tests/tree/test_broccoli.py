@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from romanesco.errors import SpecError
-from romanesco.tree import Leaf, Split, broccoli_ge, broccoli_split, broccoli_threshold
+from romanesco.tree import Leaf, Split, _broccoli, broccoli_ge, broccoli_split, broccoli_threshold
 
 from .strategies import exactly
 
@@ -84,11 +85,28 @@ def test_canonical_split_decides_as_broccoli(threshold: float, randoms: list[flo
 @example(0.0)
 @example(5e-324)
 @example(-MAX / 2)
+@example(math.nextafter(-MAX, 0.0))
+@example(MAX)
+@example(1e-6)
+@example(-1e-6)
+@example(2e-6)
 def test_canonical_threshold_is_the_tightest(threshold: float) -> None:
     """c fails and the next float passes: with monotonicity, c is the exact boundary."""
     canonical = broccoli_threshold(threshold)
     assert not broccoli_ge(canonical, threshold)
     assert broccoli_ge(math.nextafter(canonical, math.inf), threshold)
+
+
+@given(thresholds)
+@example(0.5)
+@example(math.nextafter(-MAX, 0.0))
+@example(5e-324)
+def test_the_walk_from_the_guess_and_the_bisection_agree(threshold: float) -> None:
+    # broccoli_threshold walks from t - TOLERANCE and bisects only if the walk is too long.
+    walked = broccoli_threshold(threshold)
+    with mock.patch.object(_broccoli, "_WALK", 0):
+        bisected = broccoli_threshold(threshold)
+    assert walked.hex() == bisected.hex()
 
 
 @given(thresholds, st.floats(allow_nan=False), st.floats(allow_nan=False))

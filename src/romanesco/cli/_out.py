@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
-import secrets
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -63,7 +62,7 @@ def check_output_file(path: Path, flag: str) -> None:
 
 
 def _probe(directory: Path, flag: str, shown: str) -> None:
-    probe = directory / f".romanesco-probe.{secrets.token_hex(8)}"
+    probe = directory / f".romanesco-probe.{os.urandom(8).hex()}"
     try:
         probe.write_bytes(b"")
     except OSError as error:

@@ -831,6 +831,10 @@ class LazyProblem:
         rows = max(memo_nodes, n_initial + frames + 2)
         fl = np.array([0.0, 0.0, np.inf])
         tree = np.zeros((5, self.n_positions), dtype=np.int64)
+        # The kernel clears every other row as it takes it; filling them all (20 MB)
+        # took longer than a whole small search.
+        memo_child = np.empty((rows, len(self.action_values)), dtype=np.int32)
+        memo_child[:n_initial] = -1
         return (
             ctl,
             fl,
@@ -840,7 +844,7 @@ class LazyProblem:
             np.zeros((frames, N_FRAME_INT), dtype=np.int64),
             np.zeros((frames, 3)),
             np.zeros((frames, n_state)),
-            np.full((rows, len(self.action_values)), -1, dtype=np.int32),
+            memo_child,
             np.empty((rows, n_state)),
             np.empty(rows),
             np.empty(rows, dtype=np.uint8),

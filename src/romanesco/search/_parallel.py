@@ -30,17 +30,15 @@ units as Ray tasks (:mod:`romanesco.search._ray`).
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
 import threading
 import time
 from collections import deque
 from collections.abc import Iterable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -61,6 +59,13 @@ from romanesco.search._problem import (
 )
 from romanesco.search._result import SearchConfig
 from romanesco.search._tracker import Tracker
+
+if TYPE_CHECKING:
+    import multiprocessing.context
+    from concurrent.futures import Future
+
+# multiprocessing and concurrent.futures are imported where processes start: a search
+# in one process (most of them) spares its start-up their 40 ms.
 
 __all__ = [
     "AUTO_MIN_TREES",
@@ -288,6 +293,8 @@ class ShardPool:
         self.workers = workers
         self.search_here = search_here
         self.processes = workers - 1 if search_here else workers
+        from concurrent.futures import ProcessPoolExecutor
+
         context = _context()
         self.bound = context.Array("d", 6)
         self.searches = 0
@@ -430,6 +437,8 @@ def _compile_in_thread(problem: Problem) -> threading.Event:
 
 
 def _context() -> multiprocessing.context.BaseContext:
+    import multiprocessing
+
     if "forkserver" in multiprocessing.get_all_start_methods():
         context = multiprocessing.get_context("forkserver")
         # The fork server imports romanesco and sets up numba once; each worker forked
@@ -482,6 +491,8 @@ def _search_pool(
     and looks after it, so that it reports progress (and notices Ctrl-C)
     meanwhile; it searches units of its own once the kernel is compiled.
     """
+    from concurrent.futures import FIRST_COMPLETED, wait
+
     search = pool.begin(tracker.prefix.found)
     _offer(pool.bound, search, problem.known)  # a warm start's tree (None: no warm start)
     merger = Merger(tracker, plan_units(problem, tracker, pool.workers, unit_trees))

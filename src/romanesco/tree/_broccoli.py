@@ -20,6 +20,8 @@ from romanesco.tree._nodes import Node, Split, finite_float_or_none
 __all__ = ["broccoli_ge", "broccoli_split", "broccoli_threshold"]
 
 _MAGNITUDE = 0x7FFF_FFFF_FFFF_FFFF
+# Floats :func:`broccoli_threshold` walks from its guess before it bisects.
+_WALK = 64
 
 
 def broccoli_ge(value: float, threshold: float) -> bool:
@@ -57,7 +59,26 @@ def broccoli_threshold(threshold: float) -> float:
     number = finite_float_or_none(threshold)
     if number is None:
         raise SpecError(f"threshold must be a finite float, got {threshold!r}")
-    # Invariant: the float at key `failing` fails Broccoli's test, the one at `passing` passes.
+    # The test is monotone in x (x > t, or t - x, which falls as x rises, below the
+    # tolerance), so the answer is the greatest float that fails it. It lies within a
+    # few floats of t - TOLERANCE: walk there from that guess.
+    guess = number - TOLERANCE
+    for _ in range(_WALK):
+        if not math.isfinite(guess) or broccoli_ge(guess, number):
+            break
+        above = math.nextafter(guess, math.inf)
+        if broccoli_ge(above, number):
+            return guess
+        guess = above
+    for _ in range(_WALK):
+        below = math.nextafter(guess, -math.inf)
+        if not math.isfinite(below) or not broccoli_ge(guess, number):
+            break
+        if not broccoli_ge(below, number):
+            return below
+        guess = below
+    # Otherwise bisect. Invariant: the float at key `failing` fails the test, the one at
+    # `passing` passes.
     failing, passing = _key(-math.inf), _key(number)
     while passing - failing > 1:
         middle = (failing + passing) // 2
