@@ -23,7 +23,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from romanesco._atomic import write_text_atomic
 from romanesco._ctrl_c import raise_if_pressed
@@ -52,8 +52,6 @@ from romanesco.search import (
     CHECKPOINT_NAME,
     EXECUTORS,
     STRATEGIES,
-    Checkpoint,
-    CheckpointWriter,
     Progress,
     Result,
     SearchConfig,
@@ -64,6 +62,10 @@ from romanesco.search import (
     uses_lazy,
 )
 from romanesco.tree import Node, format_tree, read_tree
+
+if TYPE_CHECKING:
+    # Imported where used: a search without checkpoints needs neither (nor the block kernel).
+    from romanesco.search import Checkpoint
 
 DEFAULT_ENV = "MountainCarContinuous-v0"
 DEFAULT_ACTIONS = "uniform:3"
@@ -215,6 +217,8 @@ def run(args: argparse.Namespace) -> int:
             what = "--oracle" if args.oracle else f"the searching discretiser {args.actions!r}"
             return _usage(f"--resume works with a single pruned search, not {what}")
         try:
+            from romanesco.search import Checkpoint
+
             resume = Checkpoint.read(out)
             resume.require_config(config)
         except SpecError as error:
@@ -241,6 +245,8 @@ def _search(
     """Search, write the result, check it (``run``'s second half, with ``out`` locked)."""
     writer = None
     if args.checkpoint_every > 0 and not staged:
+        from romanesco.search import CheckpointWriter
+
         writer = CheckpointWriter(out, args.checkpoint_every)
     try:
         incumbent = _incumbent(args, env.spec.features, staged)

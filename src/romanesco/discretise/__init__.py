@@ -14,19 +14,38 @@ Examples
 (-1.0, -0.5, 0.0, 0.5, 1.0)
 """
 
-from romanesco.discretise._api import synthesise
-from romanesco.discretise._cheap_trees import CheapTrees
-from romanesco.discretise._critic import CriticActions, FacilityChoice, facility_location
-from romanesco.discretise._registry import (
-    DISCRETISERS,
-    Discretiser,
-    SearchingDiscretiser,
-    StaticDiscretiser,
-    actions_for,
-    resolve_discretiser,
-)
-from romanesco.discretise._td3 import TD3Sets, dedupe, draw_representative_sets
-from romanesco.search import geo_progression_actions, geo_recession_actions, parse_parameters
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from romanesco._lazy_names import lazy_names
+
+if TYPE_CHECKING:
+    from romanesco.discretise._api import (
+        synthesise,
+    )
+    from romanesco.discretise._cheap_trees import (
+        CheapTrees,
+    )
+    from romanesco.discretise._critic import (
+        CriticActions,
+        FacilityChoice,
+        facility_location,
+    )
+    from romanesco.discretise._registry import (
+        DISCRETISERS,
+        Discretiser,
+        SearchingDiscretiser,
+        StaticDiscretiser,
+        actions_for,
+        resolve_discretiser,
+    )
+    from romanesco.discretise._td3 import (
+        TD3Sets,
+        dedupe,
+        draw_representative_sets,
+    )
+    from romanesco.search import geo_progression_actions, geo_recession_actions, parse_parameters
 
 __all__ = [
     "DISCRETISERS",
@@ -47,3 +66,26 @@ __all__ = [
     "resolve_discretiser",
     "synthesise",
 ]
+
+# Each name's module, imported when the name is first asked for: a static action set
+# needs none of the searching discretisers (romanesco._lazy_names).
+_WHERE = {
+    "synthesise": "_api",
+    "CheapTrees": "_cheap_trees",
+    "CriticActions": "_critic",
+    "FacilityChoice": "_critic",
+    "facility_location": "_critic",
+    "DISCRETISERS": "_registry",
+    "Discretiser": "_registry",
+    "SearchingDiscretiser": "_registry",
+    "StaticDiscretiser": "_registry",
+    "actions_for": "_registry",
+    "resolve_discretiser": "_registry",
+    "TD3Sets": "_td3",
+    "dedupe": "_td3",
+    "draw_representative_sets": "_td3",
+    "geo_progression_actions": "romanesco.search",
+    "geo_recession_actions": "romanesco.search",
+    "parse_parameters": "romanesco.search",
+}
+__getattr__, __dir__ = lazy_names(__name__, globals(), _WHERE)

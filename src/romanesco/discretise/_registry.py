@@ -6,9 +6,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, TypeAlias, runtime_checkable
 
-from romanesco.discretise._cheap_trees import CheapTrees
-from romanesco.discretise._critic import CriticActions
-from romanesco.discretise._td3 import TD3Sets
 from romanesco.envs import Environment, EnvSpec
 from romanesco.errors import SpecError
 from romanesco.search import ACTION_SPECS, ActionSet, ProgressCallback, Result, SearchConfig
@@ -106,11 +103,24 @@ def resolve_discretiser(spec: str) -> Discretiser:
     return factory(spec, body)
 
 
+def _searching(module: str, name: str) -> Callable[[str, str], Discretiser]:
+    """The factory of a searching discretiser, whose module is imported when it is asked for."""
+
+    def parse(spec: str, body: str) -> Discretiser:
+        import importlib
+
+        found = getattr(importlib.import_module(f"romanesco.discretise.{module}"), name)
+        parsed: Discretiser = found.parse(spec, body)
+        return parsed
+
+    return parse
+
+
 # Name -> factory of (whole spec, the text after "name:") giving the discretiser:
 # the static action sets of the search's one registry, then the searching ones.
 DISCRETISERS: dict[str, Callable[[str, str], Discretiser]] = {
     **{name: _static(name) for name in ACTION_SPECS},
-    "cheap-trees": CheapTrees.parse,
-    "td3": TD3Sets.parse,
-    "critic": CriticActions.parse,
+    "cheap-trees": _searching("_cheap_trees", "CheapTrees"),
+    "td3": _searching("_td3", "TD3Sets"),
+    "critic": _searching("_critic", "CriticActions"),
 }

@@ -12,31 +12,70 @@ Examples
 (True, True)
 """
 
-from romanesco.search._actions import (
-    ACTION_SPECS,
-    ActionSet,
-    geo_progression_actions,
-    geo_recession_actions,
-    parse_parameters,
-)
-from romanesco.search._api import resolve_config
-from romanesco.search._checkpoint import CHECKPOINT_NAME, Checkpoint, CheckpointWriter
-from romanesco.search._ctrl_c import catching_ctrl_c, raise_if_pressed
-from romanesco.search._grid import PredicateGrid
-from romanesco.search._kernel import better
-from romanesco.search._parallel import AUTO_MIN_TREES, EXECUTORS, ShardPool
-from romanesco.search._result import RESULT_FORMAT, Result, SearchConfig, SearchStats
-from romanesco.search._rollout import Evaluation, aggregate, evaluate
-from romanesco.search._search import (
-    STRATEGIES,
-    Progress,
-    ProgressCallback,
-    SearchInterrupted,
-    search_naive,
-    search_pruned,
-    uses_lazy,
-)
-from romanesco.search._space import SearchSpace, Shape, shapes
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from romanesco._lazy_names import lazy_names
+
+if TYPE_CHECKING:
+    from romanesco.search._actions import (
+        ACTION_SPECS,
+        ActionSet,
+        geo_progression_actions,
+        geo_recession_actions,
+        parse_parameters,
+    )
+    from romanesco.search._api import (
+        resolve_config,
+    )
+    from romanesco.search._checkpoint import (
+        Checkpoint,
+        CheckpointWriter,
+    )
+    from romanesco.search._ctrl_c import (
+        catching_ctrl_c,
+        raise_if_pressed,
+    )
+    from romanesco.search._grid import (
+        PredicateGrid,
+    )
+    from romanesco.search._kernel import (
+        better,
+    )
+    from romanesco.search._parallel import (
+        ShardPool,
+    )
+    from romanesco.search._progress import (
+        AUTO_MIN_TREES,
+        CHECKPOINT_NAME,
+        EXECUTORS,
+        Progress,
+        ProgressCallback,
+    )
+    from romanesco.search._result import (
+        RESULT_FORMAT,
+        Result,
+        SearchConfig,
+        SearchStats,
+    )
+    from romanesco.search._rollout import (
+        Evaluation,
+        aggregate,
+        evaluate,
+    )
+    from romanesco.search._search import (
+        STRATEGIES,
+        SearchInterrupted,
+        search_naive,
+        search_pruned,
+        uses_lazy,
+    )
+    from romanesco.search._space import (
+        SearchSpace,
+        Shape,
+        shapes,
+    )
 
 __all__ = [
     "ACTION_SPECS",
@@ -73,3 +112,45 @@ __all__ = [
     "shapes",
     "uses_lazy",
 ]
+
+# Each public name's module, imported when the name is first asked for (PEP 562): a
+# command that runs the lazy search in one process never imports the block kernel's
+# machinery, nor the processes' (10 to 30 ms of every start).
+_WHERE = {
+    "ACTION_SPECS": "_actions",
+    "ActionSet": "_actions",
+    "geo_progression_actions": "_actions",
+    "geo_recession_actions": "_actions",
+    "parse_parameters": "_actions",
+    "resolve_config": "_api",
+    "Checkpoint": "_checkpoint",
+    "CheckpointWriter": "_checkpoint",
+    "catching_ctrl_c": "_ctrl_c",
+    "raise_if_pressed": "_ctrl_c",
+    "PredicateGrid": "_grid",
+    "better": "_kernel",
+    "ShardPool": "_parallel",
+    "AUTO_MIN_TREES": "_progress",
+    "CHECKPOINT_NAME": "_progress",
+    "EXECUTORS": "_progress",
+    "Progress": "_progress",
+    "ProgressCallback": "_progress",
+    "RESULT_FORMAT": "_result",
+    "Result": "_result",
+    "SearchConfig": "_result",
+    "SearchStats": "_result",
+    "Evaluation": "_rollout",
+    "aggregate": "_rollout",
+    "evaluate": "_rollout",
+    "STRATEGIES": "_search",
+    "SearchInterrupted": "_search",
+    "search_naive": "_search",
+    "search_pruned": "_search",
+    "uses_lazy": "_search",
+    "SearchSpace": "_space",
+    "Shape": "_space",
+    "shapes": "_space",
+}
+
+
+__getattr__, __dir__ = lazy_names(__name__, globals(), _WHERE)

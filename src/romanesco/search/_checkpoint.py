@@ -31,6 +31,7 @@ from romanesco._documents import Reader, check_format, load
 from romanesco._version import __version__
 from romanesco.errors import CheckpointFormatError, SpecError
 from romanesco.search._problem import Found, Position
+from romanesco.search._progress import CHECKPOINT_NAME
 from romanesco.search._result import SearchConfig
 
 __all__ = [
@@ -42,8 +43,6 @@ __all__ = [
 ]
 
 CHECKPOINT_FORMAT = "romanesco.checkpoint/1"
-#: The checkpoint's file name in the output directory.
-CHECKPOINT_NAME = "checkpoint"
 _KEYS = ("format", "version", "config_digest", "config", "next", "best", "stats")
 
 

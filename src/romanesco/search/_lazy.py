@@ -143,9 +143,9 @@ from romanesco.envs import Environment, KernelEnvironment
 from romanesco.errors import SpecError
 from romanesco.search import _kernel, _rules
 from romanesco.search._ctrl_c import raise_if_pressed
+from romanesco.search._progress import Progress, ProgressCallback
 from romanesco.search._result import SearchConfig
 from romanesco.search._space import SearchSpace, Shape
-from romanesco.search._tracker import Progress, ProgressCallback
 from romanesco.tree import Node
 
 __all__ = [

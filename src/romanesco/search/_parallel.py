@@ -57,6 +57,7 @@ from romanesco.search._problem import (
     found_from,
     merge,
 )
+from romanesco.search._progress import AUTO_MIN_TREES, EXECUTORS
 from romanesco.search._result import SearchConfig
 from romanesco.search._tracker import Tracker
 
@@ -84,10 +85,6 @@ __all__ = [
     "search_sharded",
 ]
 
-EXECUTORS = ("process", "ray")
-#: ``workers=None`` searches spaces of fewer trees (before pruning) in this process alone:
-#: starting and compiling worker processes would cost more than they save.
-AUTO_MIN_TREES = 5_000_000
 _UNITS_PER_WORKER = 64
 _MAX_UNIT_TREES = 2_000_000
 # Units queued per worker process, so that none waits for the next.

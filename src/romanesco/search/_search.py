@@ -2,8 +2,10 @@
 
 Both walk the canonical order of :mod:`romanesco.search._space` and keep
 the first tree that no later tree beats, so they return the same tree. The
-pruned search runs in this process or sharded (:mod:`romanesco.search._parallel`),
-and can write checkpoints and resume from them (:mod:`romanesco.search._checkpoint`).
+pruned search is the lazy search (:mod:`romanesco.search._lazy`) or the
+block kernel's (:mod:`romanesco.search._blocks`), which runs in this process
+or sharded (:mod:`romanesco.search._parallel`), and can write checkpoints
+and resume from them (:mod:`romanesco.search._checkpoint`).
 """
 
 from __future__ import annotations
@@ -11,24 +13,25 @@ from __future__ import annotations
 import itertools
 import time
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from romanesco._version import __version__
 from romanesco.envs import Environment
 from romanesco.errors import RomanescoError, SpecError
-from romanesco.search import _kernel, _lazy, _parallel
-from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
+from romanesco.search import _kernel, _lazy
 from romanesco.search._ctrl_c import catching_ctrl_c, raise_if_pressed
-from romanesco.search._incumbent import incumbent_found
-from romanesco.search._parallel import Outcome, ShardPool
-from romanesco.search._problem import Found, Position, Problem, found_from, merge
+from romanesco.search._progress import Progress, ProgressCallback
 from romanesco.search._result import Result, SearchConfig, SearchStats
 from romanesco.search._rollout import aggregate, evaluate_block, evaluate_tree, first_best
 from romanesco.search._rules import ALL_RULES
 from romanesco.search._space import SearchSpace, Shape
-from romanesco.search._tracker import Prefix, Progress, ProgressCallback, Tracker
 from romanesco.tree import Node, TreeDocument
+
+if TYPE_CHECKING:
+    from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
+    from romanesco.search._parallel import ShardPool
 
 __all__ = ["Progress", "ProgressCallback", "SearchInterrupted", "search_naive", "search_pruned"]
 
@@ -180,55 +183,12 @@ def search_pruned(
         checkpoint=checkpoint, resume=resume, pool=pool, incumbent=incumbent,
     ):  # fmt: skip
         return _search_lazy(env, config, progress, 1 if workers is None else workers)
-    problem = Problem(env, config)
-    if incumbent is not None:
-        problem.known = incumbent_found(problem, incumbent)
-    if resume is not None:
-        resume.require_config(config)
-    tracker = Tracker(problem, progress, checkpoint, resume)
-    if pool is not None:
-        workers, executor = pool.workers, "process"
-    count = _parallel.resolve_workers(workers, executor, problem, tracker.prefix.position)
-    if scores is not None and (count > 1 or executor != "process"):
-        raise SpecError(
-            f"scores needs workers=1 and executor='process', got workers={workers!r} "
-            f"and executor={executor!r}"
-        )
-    with catching_ctrl_c():
-        if executor == "process" and count == 1:
-            outcome = _search_here(problem, tracker, scores)
-        else:
-            outcome = _parallel.search_sharded(problem, tracker, count, executor, unit_trees, pool)
-    if outcome.interrupted:
-        tracker.checkpoint()
-    prefix = tracker.prefix
-    trees, rollouts, steps = outcome.extra_stats
-    stats = SearchStats(
-        prefix.trees + trees, prefix.rollouts + rollouts, prefix.steps + steps, tracker.seconds()
-    )
-    best = merge(prefix.found, outcome.extra_found)
-    _check_known(problem, best, outcome.interrupted)
-    result = None
-    if best is not None:
-        tree = problem.tree(best)
-        result = _result(env, config, tree, best.goal, best.score, stats, not outcome.interrupted)
-    if outcome.interrupted:
-        raise SearchInterrupted(result)
-    assert result is not None  # every space holds the single-leaf trees
-    return result
+    from romanesco.search._blocks import search_blocks
 
-
-def _check_known(problem: Problem, best: Found | None, interrupted: bool) -> None:
-    """A finished search's best is at least the known tree's result, which the space holds."""
-    known = problem.known
-    if known is None or interrupted:
-        return
-    if best is None or _kernel.better(known.goal, known.score, best.goal, best.score):
-        found = None if best is None else (best.goal, best.score)
-        raise RomanescoError(
-            f"internal error: the search's best {found!r} is worse than the incumbent's "
-            f"{(known.goal, known.score)!r}, a tree of the same space"
-        )
+    return search_blocks(
+        env, config, progress, scores, workers, executor, checkpoint, resume, unit_trees, pool,
+        incumbent,
+    )  # fmt: skip
 
 
 #: The values of :func:`search_pruned`'s ``strategy``.
@@ -302,55 +262,6 @@ def _search_lazy(
         raise SearchInterrupted(result)
     assert result is not None  # a finished search decided at least one leaf
     return result
-
-
-def _search_here(
-    problem: Problem, tracker: Tracker, scores: list[tuple[bool, float]] | None
-) -> Outcome:
-    """The search in this process, in canonical order, from the tracker's prefix on."""
-    prefix = tracker.prefix
-    incumbent = np.zeros(3)
-    found: Found | None = prefix.found
-    if found is not None:
-        incumbent[:] = (1.0, float(found.goal), found.score)
-    stats = np.array([prefix.trees, prefix.rollouts, prefix.steps], dtype=np.int64)
-    recorded = np.zeros((problem.size() if scores is not None else 0, 2))
-    try:
-        for block, first in problem.blocks_from(prefix.position):
-            best_codes = np.zeros(1 + block.shape.size, dtype=np.int64)
-            state = problem.new_block_state(block)
-            code, chunk = first, 1
-            while code < block.n_codes:
-                stop = min(block.n_codes, code + chunk)
-                began = time.perf_counter()
-                # One process: the incumbent is the bound (the best tree so far).
-                improved = problem.run(
-                    block, code, stop, incumbent, best_codes, stats, recorded, incumbent, state
-                )
-                if improved:
-                    found = found_from(incumbent, block, best_codes)
-                if problem.decided(incumbent):
-                    # Best possible: every later tree can at best tie the first best so far.
-                    tracker.advance(Prefix(problem.end, found, *(int(v) for v in stats)))
-                    tracker.tick()
-                    return Outcome(False)
-                code = stop
-                chunk = _parallel.next_chunk(chunk, time.perf_counter() - began)
-                tracker.advance(
-                    Prefix(Position(block.index, code), found, *(int(v) for v in stats))
-                )
-                tracker.tick()
-    except KeyboardInterrupt:
-        return Outcome(True)
-    finally:
-        if scores is not None:
-            count = int(stats[_kernel.TREES])
-            scores.extend(
-                (bool(goal), float(score))
-                for goal, score in recorded[prefix.trees : count]
-                if goal != _kernel.ABANDONED
-            )
-    return Outcome(False)
 
 
 def _space(config: SearchConfig) -> SearchSpace:

@@ -9,28 +9,15 @@ checkpoints.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 from romanesco.errors import SpecError
 from romanesco.search._checkpoint import Checkpoint, CheckpointWriter
 from romanesco.search._ctrl_c import raise_if_pressed
 from romanesco.search._problem import Found, Position, Problem, UnitResult, merge
+from romanesco.search._progress import Progress, ProgressCallback
 
 __all__ = ["Prefix", "Progress", "ProgressCallback", "Tracker"]
-
-
-@dataclass(frozen=True, slots=True)
-class Progress:
-    """A progress report: trees rolled out so far out of the space's size, best score, seconds."""
-
-    trees_considered: int
-    space_size: int
-    best_score: float | None
-    seconds: float
-
-
-ProgressCallback = Callable[[Progress], None]
 
 
 @dataclass(frozen=True, slots=True)
