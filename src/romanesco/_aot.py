@@ -166,6 +166,7 @@ def build(
     """
     import shutil
     import tempfile
+    from concurrent.futures import Future, ThreadPoolExecutor
 
     from numba import typeof
     from numba.core import typing
@@ -176,12 +177,20 @@ def build(
         from numba.pycc import CC
 
     class Compiler(CC):
+        objects: Future[list[str]]
+
         def _compile_mixins(self, build_dir: str) -> list[str]:
-            return _runtime(self, runtime)
+            return self.objects.result()
 
     scratch = Path(tempfile.mkdtemp(dir=output.parent, prefix=".build-"))
+    # The runtime objects (the first time: seconds of the C compiler, in subprocesses)
+    # are built while numba compiles the functions, on the other cores. Whatever
+    # happens, they are done with before the scratch folder goes: no compiler is left
+    # writing into the cache.
+    background = ThreadPoolExecutor(1, thread_name_prefix="romanesco-runtime")
     try:
         compiler = Compiler(MODULE_NAME, source_module=module)
+        compiler.objects = background.submit(_runtime, compiler, runtime)
         compiler.output_dir = str(scratch)
         for name, sample in samples.items():
             function = getattr(module, name).py_func
@@ -192,6 +201,7 @@ def build(
             compiler.compile()
         os.replace(scratch / compiler.output_file, output)
     finally:
+        background.shutdown(wait=True)
         shutil.rmtree(scratch, ignore_errors=True)
 
 
@@ -220,16 +230,38 @@ def _runtime(compiler: Any, folder: Path) -> list[str]:
         _compiled.clear(target)
         scratch = Path(tempfile.mkdtemp(dir=target, prefix=".build-"))
         try:
-            built = compiler._toolchain.compile_objects(
-                sources, str(scratch), include_dirs=compiler._toolchain.get_python_include_dirs(),
-                macros=compiler._get_mixin_defines(), extra_cflags=compiler._get_extra_cflags(),
-            )  # fmt: skip
+            built = _compile_each(compiler, sources, scratch)
             for index, path in enumerate(built):
                 os.replace(path, target / f"{index:02d}-{Path(path).name}")
         finally:
             shutil.rmtree(scratch, ignore_errors=True)
         _compiled.write_manifest(target, _objects(target))
         return [str(path) for path in _objects(target)]
+
+
+def _compile_each(compiler: Any, sources: Sequence[str], scratch: Path) -> list[str]:
+    """Each source compiled into an object of its own, as many at once as there are cores.
+
+    The C compiler runs in a subprocess, so threads suffice; the objects come
+    back in the order of ``sources``. A failure of any is raised.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    toolchain = compiler._toolchain
+    flags = {
+        "include_dirs": toolchain.get_python_include_dirs(),
+        "macros": compiler._get_mixin_defines(),
+        "extra_cflags": compiler._get_extra_cflags(),
+    }
+
+    def one(index: int) -> str:
+        folder = scratch / f"{index:02d}"
+        folder.mkdir()
+        (built,) = toolchain.compile_objects([sources[index]], str(folder), **flags)
+        return str(built)
+
+    with ThreadPoolExecutor(max(1, min(len(sources), os.cpu_count() or 1))) as pool:
+        return list(pool.map(one, range(len(sources))))
 
 
 def _objects(folder: Path) -> Sequence[Path]:
