@@ -328,7 +328,10 @@ def main() -> None:
         romanesco.synthesise(setting.env, depth=1, actions="uniform:2", grid="count:1",
                              horizon=5, initial_states=setting.initial_states)  # fmt: skip
     previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
-    rows = previous.get("configurations", {}) if args.only else {}
+    # Each configuration run replaces its row: the others (--only), and the naive runs
+    # (--skip-naive), keep their figures, even when this run is stopped.
+    rows = {name: row for name, row in previous.get("configurations", {}).items()
+            if name in CONFIGURATIONS}  # fmt: skip
     for name, (setting, actions, naive, rust) in CONFIGURATIONS.items():
         if args.only and name not in args.only:
             continue
