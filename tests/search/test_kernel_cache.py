@@ -159,24 +159,38 @@ def test_an_extension_that_cannot_be_built_leaves_the_jit_and_says_why(tmp_path:
     assert (second["score"], second["tree"]) == (first["score"], first["tree"])
 
 
-def test_ctrl_c_during_the_first_build_is_not_taken_for_a_failure(tmp_path: Path) -> None:
+def _synth_until(
+    tmp_path: Path, aot: str, building: str, **popen: Any
+) -> tuple[subprocess.Popen[str], list[str], dict[str, str]]:
+    """A first ``synth`` (empty cache) started, once a file matching ``building`` is there.
+
+    Returns the process, its command and its environment.
+    """
     cache, out = tmp_path / "cache", tmp_path / "out"
-    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache), "ROMANESCO_AOT": "1"}
+    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache), "ROMANESCO_AOT": aot}
     command = [
         sys.executable, "-m", "romanesco", "synth", "--quiet", "--no-verify",
         "--env", "broccoli/mcc", "--actions", "uniform:3", "--out", str(out),
     ]  # fmt: skip
-    # Its own process group: Ctrl-C reaches the C compiler too, as in a terminal.
     process = subprocess.Popen(
         command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        start_new_session=True,
+        **popen,
     )  # fmt: skip
-    # Wait for the C compiler's part of the build (numba's runtime objects); a Ctrl-C
-    # while numba itself compiles is the next test's.
     deadline = time.monotonic() + 600
-    while not list(cache.glob("aot-runtime/*/.build-*")):
+    while not list(cache.glob(building)):
         assert process.poll() is None and time.monotonic() < deadline, process.communicate()
-        time.sleep(0.02)
+        time.sleep(0.01)
+    return process, command, environment
+
+
+def test_ctrl_c_during_the_first_build_is_not_taken_for_a_failure(tmp_path: Path) -> None:
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    # Its own process group: Ctrl-C reaches the C compiler too, as in a terminal. Sent
+    # in the C compiler's part of the build (numba's runtime objects); a Ctrl-C while
+    # numba itself compiles is the next test's.
+    process, command, environment = _synth_until(
+        tmp_path, "1", "aot-runtime/*/.build-*", start_new_session=True
+    )
     time.sleep(0.5)  # the C compiler is running
     os.killpg(process.pid, signal.SIGINT)
     _, err = process.communicate(timeout=600)
@@ -193,19 +207,8 @@ def test_ctrl_c_while_numba_compiles_exits_130_with_nothing_written(tmp_path: Pa
     # Sent while numba compiles the environment's kernels (the first is done, the next
     # compiling). It may land in one of llvmlite's ctypes callbacks, which drop it: a
     # window too short to hit at will, so tests/cli/test_signals.py drops one on purpose.
-    cache, out = tmp_path / "cache", tmp_path / "out"
-    environment = {**os.environ, "ROMANESCO_CACHE_DIR": str(cache), "ROMANESCO_AOT": "0"}
-    command = [
-        sys.executable, "-m", "romanesco", "synth", "--quiet", "--no-verify",
-        "--env", "broccoli/mcc", "--actions", "uniform:3", "--out", str(out),
-    ]  # fmt: skip
-    process = subprocess.Popen(
-        command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    deadline = time.monotonic() + 600
-    while not list(cache.glob("env-*/__pycache__/*.nbc")):
-        assert process.poll() is None and time.monotonic() < deadline, process.communicate()
-        time.sleep(0.01)
+    out = tmp_path / "out"
+    process, _, _ = _synth_until(tmp_path, "0", "env-*/__pycache__/*.nbc")
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=600)
     assert process.returncode == 130, err
