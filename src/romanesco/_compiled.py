@@ -59,7 +59,7 @@ therefore lives in a folder named by a digest of everything the machine
 code depends on: the source of romanesco's environments and search kernel,
 the source file of the environment class, the generated text itself, and
 the versions of romanesco, numba, llvmlite, numpy and Python. After
-compiling, a manifest records the SHA-256 of every file numba wrote; a
+compiling, a manifest records the digest (BLAKE2b) of every file numba wrote; a
 folder whose files do not match it (stale, truncated, corrupt) is emptied
 and compiled again. Compiling and checking happen under an exclusive lock
 on the folder, so two processes filling an empty cache at once do not
@@ -68,6 +68,9 @@ generated module itself is written once, atomically. The extension
 lives in the folder's ``aot/`` with a manifest of its own, checked the
 same way; building it needs no JIT compile (numba compiles the functions
 once, ahead of time), so an empty cache costs one compile either way.
+A file's digest is taken once and remembered by its ``stat``
+(:mod:`romanesco._file_digests`): a fresh process hashed about 20 ms of
+sources and extensions before.
 
 The folder is ``$ROMANESCO_CACHE_DIR`` if set, else
 ``$XDG_CACHE_HOME/romanesco``, else ``~/.cache/romanesco``; deleting it is
@@ -85,7 +88,6 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import functools
-import hashlib
 import importlib.util
 import inspect
 import json
@@ -98,6 +100,7 @@ from types import ModuleType
 from typing import Any
 
 from romanesco._ctrl_c import raise_if_pressed
+from romanesco._file_digests import FileDigests, digest_of
 from romanesco.errors import SpecError
 
 __all__ = [
@@ -118,6 +121,8 @@ AOT_ENV = "ROMANESCO_AOT"
 # Bump to orphan every folder written by an earlier layout of this module.
 _LAYOUT = "2"
 _MANIFEST = "manifest.json"
+# In the cache folder: the digests of files hashed before (romanesco._file_digests).
+_FILE_DIGESTS = "file-digests.json"
 # In a module's folder: its extension's folder, and why it could not be built.
 _AOT = "aot"
 _AOT_FAILED = "failed.txt"
@@ -158,8 +163,8 @@ def load_module(
     (:class:`romanesco._aot.AheadOfTime`), built the first time, unless
     :func:`aot_enabled` says no or it cannot be built.
     """
-    folder = cache_dir() / f"{name}-{_digest(source, depends_on)}"
     with _THREADS:
+        folder = cache_dir() / f"{name}-{_digest(source, depends_on)}"
         module = _LOADED.get(folder)
         if module is not None:
             return module
@@ -172,6 +177,7 @@ def load_module(
                 f"the kernel cache folder must be writable (set {CACHE_ENV} to move it), "
                 f"got {str(folder.parent)!r}: {error.strerror or error}"
             ) from None
+        _file_digests(folder.parent).save()
         _LOADED[folder] = module
         return module
 
@@ -333,7 +339,7 @@ def read_manifest(folder: Path) -> dict[str, str] | None:
 
 
 def digests(paths: Sequence[Path]) -> dict[str, str] | None:
-    """Each file's SHA-256 by name; None if one is missing."""
+    """Each file's digest (``_file_digests.digest_of``) by name; None if one is missing."""
     try:
         return {path.name: _file_digest(path) for path in paths}
     except OSError:
@@ -391,7 +397,13 @@ def _write_atomic(path: Path, text: str) -> None:
 
 
 def _file_digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    return _file_digests(cache_dir()).digest(path)
+
+
+@functools.cache
+def _file_digests(folder: Path) -> FileDigests:
+    """The digests of files remembered in the cache folder ``folder``."""
+    return FileDigests(folder / _FILE_DIGESTS)
 
 
 @contextlib.contextmanager
@@ -407,11 +419,8 @@ def locked(path: Path) -> Iterator[None]:
 
 def _digest(source: str, depends_on: Sequence[ModuleType]) -> str:
     """A digest of what the compiled ``source`` depends on (see the module docstring)."""
-    digest = hashlib.sha256(_base_digest().encode())
-    digest.update(source.encode("utf-8"))
-    for module in depends_on:
-        digest.update((_source_of(module) or "").encode("utf-8"))
-    return digest.hexdigest()[:24]
+    parts = [_base_digest(), source, *(_source_of(module) or "" for module in depends_on)]
+    return digest_of("\0".join(parts).encode("utf-8"))[:24]
 
 
 @functools.cache
@@ -421,15 +430,15 @@ def _base_digest() -> str:
     from romanesco._version import __version__
 
     root = Path(__file__).parent
-    digest = hashlib.sha256()
-    for part in (_LAYOUT, __version__, numpy.__version__, sys.version, sys.platform):
-        digest.update(part.encode() + b"\0")
+    parts = [part.encode() for part in (_LAYOUT, __version__, numpy.__version__, sys.version)]
+    parts.append(sys.platform.encode())
     # numba's and llvmlite's versions, read without importing them (0.6 s).
-    for package in ("numba", "llvmlite"):
-        digest.update(_version_file(package) + b"\0")
-    for path in [*sorted((root / "envs").glob("*.py")), *_search_sources(root)]:
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
+    parts += [_version_file(package) for package in ("numba", "llvmlite")]
+    environments = sorted(name for name in os.listdir(root / "envs") if name.endswith(".py"))
+    files = _file_digests(cache_dir())
+    for path in [*(root / "envs" / name for name in environments), *_search_sources(root)]:
+        parts.append(f"{path.name}\0{files.digest(path)}".encode())
+    return digest_of(b"\0".join(parts))
 
 
 def _version_file(package: str) -> bytes:
