@@ -108,6 +108,18 @@ def test_plain_install_of_the_wheel_imports_both(wheel: Path, tmp_path: Path) ->
     assert Path(exporters_file) == site / "romanesco" / "exporters" / "__init__.py"
     assert Path(verify_file) == site / "romanesco" / "verify" / "__init__.py"
     assert documented == "True"
+    # The installed program (romanesco.cli.run) exits with the command's code.
+    program = str(target / "bin" / "romanesco")
+    shown = subprocess.run(
+        [program, "--version"], capture_output=True, text=True, cwd=tmp_path, env=env
+    )
+    assert (shown.returncode, shown.stdout.split()[0]) == (0, "romanesco")
+    refused = subprocess.run(
+        [program, "synth", "--env", "nope", "--out", str(tmp_path / "out")],
+        capture_output=True, text=True, cwd=tmp_path, env=env,
+    )  # fmt: skip
+    assert refused.returncode == 2, refused.stderr
+    assert "nope" in refused.stderr and not (tmp_path / "out").exists()
 
 
 def test_this_environment_imports_them_from_the_source_folders() -> None:

@@ -1,5 +1,5 @@
 """``python -m romanesco`` runs the command line."""
 
-from romanesco.cli import main
+from romanesco.cli import run
 
-raise SystemExit(main())
+raise SystemExit(run())

@@ -11,6 +11,7 @@ uses and nothing more.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import sys
@@ -21,7 +22,7 @@ from romanesco.cli._common import COMMAND_HELP, COMMANDS, EXIT_INTERRUPTED, EXIT
 from romanesco.cli._signals import handling_sigterm, interrupted_code
 from romanesco.errors import RomanescoError
 
-__all__ = ["main"]
+__all__ = ["main", "run"]
 
 
 def _parser(command: str) -> argparse.ArgumentParser:
@@ -93,3 +94,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
     return interrupted_code() if code == EXIT_INTERRUPTED else code
+
+
+def run() -> int:
+    """The ``romanesco`` program (and ``python -m romanesco``): :func:`main`, then its exit.
+
+    The process ends right after: every object it made is frozen
+    (``gc.freeze``), so that the interpreter's shutdown frees them without
+    one more pass of the cycle collector over all of them and numpy's. It
+    took 40 to 45 ms of a ``romanesco synth`` of half a second here. Exit
+    handlers (``atexit``) still run, and everything still alive is freed
+    as before; only garbage in cycles at the very end is left to the
+    operating system.
+    """
+    code = main()
+    gc.freeze()
+    return code
