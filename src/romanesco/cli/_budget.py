@@ -24,8 +24,8 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 from romanesco.discretise import parse_parameters
 from romanesco.envs import EnvSpec
@@ -48,12 +48,12 @@ _BYTES_PER_BLOCK = 250
 _COUNTED_SPLITS = 64
 
 
-@dataclass(frozen=True, slots=True)
-class Budget:
+class Budget(NamedTuple):
     """Sizes of a search space: thresholds per feature, actions, shapes, blocks, trees, bytes.
 
     ``at_least`` is True when the shapes (and so everything after) were
-    counted only up to :data:`_COUNTED_SPLITS` splits.
+    counted only up to :data:`_COUNTED_SPLITS` splits. (A named tuple: its
+    class is made in a sixth of a frozen dataclass's time, at every start.)
     """
 
     thresholds: tuple[int, ...]

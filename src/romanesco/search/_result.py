@@ -7,18 +7,23 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from romanesco._atomic import write_text_atomic
-from romanesco._documents import Reader, check_format, load, show
 from romanesco.errors import DocumentError, ResultFormatError, RomanescoError, SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._rollout import aggregate
 from romanesco.search._rules import ALL_RULES, check_rules, rule_bits, rule_names
 from romanesco.tree import TreeDocument, dumps_tree
+
+if TYPE_CHECKING:
+    from romanesco._documents import Reader
+
+# Reading documents (romanesco._documents) is imported where a document is read: a search
+# that writes its result never does.
 
 __all__ = ["RESULT_FORMAT", "Result", "SearchConfig", "SearchStats"]
 
@@ -95,6 +100,8 @@ class SearchConfig:
         ResultFormatError
             (or ``reader``'s error) naming the JSON path of the first bad value.
         """
+        from romanesco._documents import Reader
+
         reader = reader or Reader(ResultFormatError, "search config")
         config = reader.fields(data, path, required=_CONFIG_KEYS, optional=("rules",))
         grid = reader.fields(config["grid"], f"{path}.grid", required=("spec", "thresholds"))
@@ -254,6 +261,8 @@ class Result:
         ...
         romanesco.errors.ResultFormatError: result: $: missing key 'version'
         """
+        from romanesco._documents import Reader, check_format, show
+
         reader = Reader(ResultFormatError, name)
         check_format(reader, data, RESULT_FORMAT)
         document = reader.fields(data, "$", required=_RESULT_KEYS, optional=("discretiser",))
@@ -312,6 +321,8 @@ class Result:
     @classmethod
     def read(cls, path: str | os.PathLike[str]) -> Result:
         """Read and check a ``result.json`` (see :meth:`from_json`); errors name the file."""
+        from romanesco._documents import load
+
         reader, data = load(path, RESULT_FORMAT, ResultFormatError, "result")
         return cls.from_json(data, name=reader.name)
 

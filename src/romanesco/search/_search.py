@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from dataclasses import replace
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -54,8 +54,7 @@ class SearchInterrupted(KeyboardInterrupt):
         self.reason = reason
 
 
-@dataclass(slots=True)
-class _Best:
+class _Best(NamedTuple):
     goal: bool
     score: float
     shape: Shape

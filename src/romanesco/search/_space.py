@@ -20,6 +20,7 @@ import itertools
 from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -34,12 +35,12 @@ __all__ = ["SearchSpace", "Shape", "shapes"]
 _Nested = tuple["_Nested", "_Nested"] | None
 
 
-@dataclass(frozen=True, slots=True)
-class Shape:
+class Shape(NamedTuple):
     """A tree skeleton in preorder.
 
     ``le[j]`` and ``gt[j]`` are the children of split ``j``: a split index
     ``>= 0``, or ``-(i + 1)`` for leaf ``i`` (leaves numbered left to right).
+    (A named tuple: its class is made in a sixth of a frozen dataclass's time.)
     """
 
     le: tuple[int, ...]
