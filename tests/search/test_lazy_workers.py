@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
+from unittest import mock
 
+import numpy as np
 import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
 
 from romanesco.envs import make
 from romanesco.errors import SpecError
@@ -22,7 +28,8 @@ from romanesco.search import (
     search_naive,
     search_pruned,
 )
-from romanesco.verify.search_checks import check_same_result
+from romanesco.search._kernel import better
+from romanesco.verify.search_checks import Instance, check_same_result, deep_instances, instances
 
 CONFIGS = {
     "mcc": dict(
@@ -145,3 +152,123 @@ def test_synth_with_two_workers_writes_the_one_process_tree(tmp_path: Path) -> N
         )  # fmt: skip
         trees.append(json.loads((out / "tree.json").read_text()))
     assert trees[0] == trees[1]
+
+
+def _shard_alone(
+    problem: _lazy.LazyProblem, rules: int, shard: tuple[int, int, int]
+) -> tuple[bool, float, tuple[int, ...]] | None:
+    """One shard searched by itself, from no incumbent: its best ``(goal, score, key)``, if any."""
+    incumbent = np.zeros(3)
+    inc_key = np.full(problem.key_length, -1, dtype=np.int64)
+    stats = np.zeros(4, dtype=np.int64)
+    state = problem.new_state()
+    arguments = (incumbent, inc_key, stats, np.zeros((0, 2)), state)
+    while not problem.run(rules, np.array(shard, dtype=np.int64), 10**6, *arguments):
+        pass
+    if not incumbent[_lazy.HAVE_BEST]:
+        return None
+    size = problem.shapes[int(inc_key[0])].size
+    key = tuple(int(v) for v in inc_key[: 3 * size + 2])
+    return (bool(incumbent[_lazy.BEST_GOAL]), float(incumbent[_lazy.BEST_SCORE]), key)
+
+
+@settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(
+    instance=instances() | deep_instances(),
+    count=st.integers(2, 6),
+    level=st.integers(1, 4),
+)
+def test_shards_pruning_apart_still_own_every_leaf(
+    instance: Instance, count: int, level: int
+) -> None:
+    """A branch's shard is a function of its path alone, not of what the shard cut before.
+
+    Searched apart, each shard prunes with the best of its own leaves only, so
+    each explores a different part of the space above the level that parts
+    them. Every leaf still has exactly one owner, so the best of the shards'
+    bests (goal, then score, then the least key) is the one-shard search's.
+    """
+    config = dataclasses.replace(instance.config, rules=_rules.ALL_RULES)
+    env = instance.env
+    alone = _lazy.search(env, config, seed=False)
+    problem = _lazy.LazyProblem(env, config)
+    rules = _lazy.lazy_bits(config.rules)
+    found = [_shard_alone(problem, rules, (count, index, level)) for index in range(count)]
+    bests = [best for best in found if best is not None]
+    event(f"shards that own a leaf: {'all' if len(bests) == count else 'some'}")
+    best = bests[0]
+    for goal, score, key in bests[1:]:
+        if better(goal, score, best[0], best[1]) or (
+            not better(best[0], best[1], goal, score) and key < best[2]
+        ):
+            best = (goal, score, key)
+    goal, score, key = best
+    assert (goal, key) == (alone.goal, alone.key)
+    assert score == alone.score or (math.isnan(score) and math.isnan(alone.score))
+
+
+@settings(
+    max_examples=25,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(
+    instance=instances(max_trees=400),
+    count=st.integers(2, 5),
+    level=st.integers(1, 4),
+    ruled=st.booleans(),
+)
+def test_a_branch_belongs_to_the_shard_its_first_choices_hash_to(
+    instance: Instance, count: int, level: int, ruled: bool
+) -> None:
+    """:func:`_lazy._owned`'s contract, checked at every decision of the plain-Python kernel.
+
+    The test follows the path of choices itself (a backtrack restores the
+    path's length, and the choice it forces is the next one taken) and
+    hashes it with :func:`_lazy._path_hash` from the start: each time the
+    kernel decides whether this shard owns the branch it is on, its verdict
+    must be that of the path's first ``level`` choices.
+    """
+    env = make(instance.config.env, compiled=False)
+    config = dataclasses.replace(instance.config, rules=_rules.ALL_RULES if ruled else 0)
+    path: list[int] = []
+    verdicts = [0]
+    choosing = [False]
+    real_choose, real_owned = _lazy._choose, _lazy._owned
+
+    def owner_by_path(ctl: np.ndarray, shard: np.ndarray) -> bool:
+        hashed = 0
+        for alt in path[: ctl[_lazy.C_PATH]]:
+            hashed = _lazy._path_hash(hashed, alt)
+        verdicts[0] += 1
+        return hashed % shard[_lazy.S_COUNT] == shard[_lazy.S_INDEX]
+
+    def choose(*arguments: Any) -> int:
+        ctl, shard = arguments[0], arguments[-1]
+        before = int(ctl[_lazy.C_PATH])
+        del path[before:]
+        taken = int(ctl[_lazy.C_FORCED]) if ctl[_lazy.C_FORCED] >= 0 else 0
+        choosing[0] = True  # its own call of _owned is checked here, once the path has it
+        choice = int(real_choose(*arguments))
+        choosing[0] = False
+        if ctl[_lazy.C_PATH] == before + 1:
+            path.append(taken)
+            if before + 1 == shard[_lazy.S_LEVEL]:
+                assert (choice >= 0) == owner_by_path(ctl, shard), path
+        return choice
+
+    def owned(ctl: np.ndarray, shard: np.ndarray) -> bool:
+        verdict = bool(real_owned(ctl, shard))
+        if shard[_lazy.S_COUNT] > 1 and not choosing[0]:
+            assert verdict == owner_by_path(ctl, shard), path[: ctl[_lazy.C_PATH]]
+        return verdict
+
+    with mock.patch.object(_lazy, "_choose", choose), mock.patch.object(_lazy, "_owned", owned):
+        sharded = _lazy.search(env, config, seed=False, shards=(count, level))
+    assert verdicts[0] > 0
+    alone = _lazy.search(env, config, seed=False)
+    assert (sharded.key, sharded.goal) == (alone.key, alone.goal)
