@@ -29,7 +29,6 @@ from typing import Any
 import romanesco
 from romanesco._atomic import write_text_atomic
 from romanesco.experiments import machine
-from romanesco.search import resolve_config, search_pruned
 from thesis_suite import CONFIGURATIONS, rust_arguments, synth_command, timed
 
 RESULTS = Path(__file__).parent / "results" / "head_to_head.json"
@@ -56,8 +55,8 @@ def main() -> None:
         parser.error(f"--runs must be >= 1, got {args.runs}")
     setting, actions, _, rust = CONFIGURATIONS[args.config]
     assert rust is not None
-    env, config = resolve_config(setting.env, actions=actions, **setting.search_arguments())
-    expected = search_pruned(env, config).score
+    search = romanesco.synthesise(setting.env, actions=actions, **setting.search_arguments())
+    expected = search.score
     with tempfile.TemporaryDirectory() as scratch:
         out = Path(scratch) / "out"
         ours_command = synth_command(setting, actions, out, "--no-verify")
