@@ -44,11 +44,12 @@ Examples
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import time
 from pathlib import Path
+
+from romanesco._atomic import write_text_atomic
 
 try:
     from _blake2 import blake2b
@@ -106,13 +107,9 @@ class FileDigests:
             return
         kept = dict(list(self.files.items())[-self.limit :])
         text = json.dumps({"format": FORMAT, "files": kept}, separators=(",", ":"))
-        temporary = self.store.with_name(f".{self.store.name}.{os.getpid()}")
         try:
-            temporary.write_text(text + "\n", encoding="utf-8")
-            os.replace(temporary, self.store)
+            write_text_atomic(self.store, text + "\n")
         except OSError:
-            with contextlib.suppress(OSError):
-                temporary.unlink()
             return
         self.files = kept
         self.changed = False
