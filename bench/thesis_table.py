@@ -1,7 +1,8 @@
-"""Print the README's speed table from ``bench/results/thesis_suite.json``.
+"""The speed table of ``bench/results/thesis_suite.json``.
 
-Run: ``python bench/thesis_table.py`` after ``python bench/thesis_suite.py``;
-paste its output into the README's Speed section. "search" is the
+Run: ``python bench/thesis_table.py`` after ``python bench/thesis_suite.py``
+to print it; the manual's Speed page renders the same cells
+(:func:`cells`) at build time (``docs/hooks/figures.py``). "search" is the
 in-process search time, "synth" the wall time of a fresh ``romanesco synth
 --no-verify`` process with the kernel cache warm and "empty cache" the same
 command's first run on a machine (compiling its kernels); "Rust" is the
@@ -23,7 +24,15 @@ def _seconds(value: float | None) -> str:
     return "-" if value is None else f"{value:.2f} s"
 
 
-def row(name: str, data: dict[str, Any]) -> str:
+#: The table's columns.
+HEADER = (
+    "configuration", "score", "trees rolled out (of the space)", "search",
+    "synth (end to end)", "empty cache", "Rust (end to end)", "peak memory", "naive",
+)  # fmt: skip
+
+
+def cells(name: str, data: dict[str, Any]) -> list[str]:
+    """One configuration's row of the table, a cell per column of :data:`HEADER`."""
     pruned = data["pruned"]
     search = f"{pruned['seconds']:.2f} s" + ("" if pruned["finished"] else " (stopped)")
     synth = _seconds(data.get("synth_no_verify_seconds"))
@@ -43,22 +52,19 @@ def row(name: str, data: dict[str, Any]) -> str:
         naive = f"~{data['naive_seconds_estimated']:,.0f} s (x{data['speedup_vs_naive']:,.0f})"
     else:
         naive = "-"
-    return (
-        f"| {name} | {pruned['score']!r} | {pruned['trees_considered']:,} of "
-        f"{data['space_trees']:,} | {search} | {synth} | {_seconds(data.get('cold_seconds'))} | "
-        f"{versus_rust} | {pruned['peak_rss_mib']:.0f} MiB | {naive} |"
-    )
+    return [
+        name, repr(pruned["score"]), f"{pruned['trees_considered']:,} of {data['space_trees']:,}",
+        search, synth, _seconds(data.get("cold_seconds")), versus_rust,
+        f"{pruned['peak_rss_mib']:.0f} MiB", naive,
+    ]  # fmt: skip
 
 
 def main() -> None:
     document = json.loads(RESULTS.read_text())
-    print(
-        "| configuration | score | trees rolled out (of the space) | search | synth "
-        "(end to end) | empty cache | Rust (end to end) | peak memory | naive |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| " + " | ".join(HEADER) + " |")
+    print("|" + "---|" * len(HEADER))
     for name, data in document["configurations"].items():
-        print(row(name, data))
+        print("| " + " | ".join(cells(name, data)) + " |")
     totals = [
         (data["synth_no_verify_seconds"], data["rust_seconds"])
         for data in document["configurations"].values()
