@@ -43,7 +43,7 @@ _LAZY_SEARCH_MODULES = {
 
 
 #: The modules (or groups) that take longest, longest first: each a few minutes of CI.
-_FIRST = ("lazy-search", "tests/test_readme_tour.py", "tests/verify/test_reach.py")
+_FIRST = ("lazy-search", "tests/test_docs_tour.py", "tests/verify/test_reach.py")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
