@@ -1,6 +1,13 @@
 site_name: romanesco
 site_description: Provably optimal decision-tree policies for continuous control, exported as code proved to compute the tree's function.
 strict: true
+# Under --strict each of these stops the build: a page left out of the nav, a broken link
+# or anchor.
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
 
 theme:
   name: material

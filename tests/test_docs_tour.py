@@ -6,8 +6,10 @@ runs) come first, then every code block of the manual's tour pages
 command (a line, with its ``\\`` continuations) runs in ``bash`` as a user
 types it, each ``python`` block as a script, all in one temporary folder,
 so a command finds exactly the files that the commands before it wrote.
-``text`` blocks (what a command prints, a layout) are not run; a block in
-any other language stops the test. A command exits 0 unless its comment
+``text`` blocks are not run: one right after an ``sh`` block is what that
+block's last command prints, its lines found in order in the command's
+output (``...`` standing for anything), and any other shows a layout. A
+block in any other language stops the test. A command exits 0 unless its comment
 says ``exits N``. The installed ``romanesco`` and ``python`` come first on
 the ``PATH``, as in the activated ``.venv`` the README's install makes;
 the kernel cache is the session's.
@@ -19,7 +21,7 @@ import os
 import re
 import subprocess
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pytest
@@ -50,6 +52,8 @@ class Step:
     language: str
     code: str
     where: str
+    #: Lines the command prints, in order (``...`` for anything), from the text block after it.
+    shows: tuple[str, ...] = ()
 
     @property
     def expected_code(self) -> int:
@@ -86,13 +90,32 @@ def tour_steps(text: str, name: str, *, skip: int = 0) -> list[Step]:
     [('romanesco a \\\\\\n  --b  # exits 1', 'x.md line 2', 1)]
     """
     steps: list[Step] = []
+    previous = ""
     for language, block in code_blocks(text, name)[skip:]:
         assert language in _RUN + _SHOWN, f"{name}: a block in {language!r}: say how to run it"
         if language == "python":
             steps.append(Step("python", "\n".join(line for _, line in block), _at(name, block)))
         elif language == "sh":
             steps.extend(_commands(block, name))
+        elif previous == "sh":
+            steps[-1] = replace(steps[-1], shows=tuple(line for _, line in block))
+        previous = language
     return steps
+
+
+def shown_in(shows: tuple[str, ...], output: str) -> str | None:
+    r"""The first line of ``shows`` not found, in order, among the lines of ``output``.
+
+    >>> shown_in(("score 94.7", "... trees in ... s"), "x\nscore 94.7\n3 trees in 0.2 s\n")
+    >>> shown_in(("b", "a"), "a\nb\n")
+    'a'
+    """
+    lines = iter(output.splitlines())
+    for wanted in shows:
+        pattern = re.compile(".*?".join(map(re.escape, wanted.rstrip().split("..."))))
+        if not any(pattern.fullmatch(line.rstrip()) for line in lines):
+            return wanted
+    return None
 
 
 def _at(name: str, block: list[tuple[int, str]]) -> str:
@@ -146,6 +169,7 @@ def test_every_command_of_the_tour_is_read() -> None:
         assert command in commands
     readme = [step for step in steps if step.where.startswith("README.md")]
     assert sum(step.language == "sh" for step in readme) == 5  # the front page's five
+    assert sum(bool(step.shows) for step in readme) == 2  # two say what they print
 
 
 @pytest.mark.slow
@@ -166,4 +190,9 @@ def test_every_command_of_the_tour_runs_as_written(tmp_path: Path) -> None:
         assert done.returncode == step.expected_code, (
             f"{step.where}: {step.code}\nexit {done.returncode}, "
             f"expected {step.expected_code}\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
+        )
+        missing = shown_in(step.shows, done.stdout)
+        assert missing is None, (
+            f"{step.where}: {step.code}\ndoes not print {missing!r} where the page says\n"
+            f"{done.stdout[-3000:]}"
         )

@@ -181,7 +181,7 @@ def _teachers(record: Record) -> Rendered:
     ]  # fmt: skip
     header = ["teacher", "steps", "training", "mean return (`gym-seeds:0-9`)", "worst",
               "goal", "file"]  # fmt: skip
-    return header, rows, record["machine"]["note"]
+    return header, rows, f"load not recorded ({record['machine']['note']})"
 
 
 def _teacher_trees(record: Record) -> Rendered:
@@ -191,7 +191,7 @@ def _teacher_trees(record: Record) -> Rendered:
         for env, data in record["envs"].items()
     ]  # fmt: skip
     header = ["environment", "`uniform:5`", "`critic:k=5`", "`td3` (best set)"]
-    return header, rows, record["note"]
+    return header, rows, f"load not recorded ({record['note']})"
 
 
 def _optimal_vs_distilled(record: Record) -> Rendered:
@@ -238,8 +238,12 @@ def _mcu(record: Record) -> Rendered:
             for (tree, variant), by in cells.items()]  # fmt: skip
     header = ["tree", "variant", "Cortex-M0 .text", "Cortex-M0 undefined", "AVR .text",
               "AVR undefined"]  # fmt: skip
-    compilers = "; ".join(record["compilers"].values())
-    return header, rows, f"sizes, not timings; {compilers}; flags `{' '.join(record['flags'])}`"
+    compilers = "; ".join(record["compilers"].values()) + f"; flags `{' '.join(record['flags'])}`"
+    return (
+        header,
+        rows,
+        f"sizes, not timings: the load does not change them; {compilers}",
+    )
 
 
 def _misra(record: Record) -> Rendered:
@@ -248,7 +252,12 @@ def _misra(record: Record) -> Rendered:
         where = [variant for variant, found in record["findings"].items()
                  if any(finding.startswith(f"{rule} ") for finding in found)]  # fmt: skip
         rows.append([rule, why, ", ".join(where)])
-    return ["MISRA C:2012 rule", "deviation", "variants"], rows, f"{record['cppcheck']}"
+    header = ["MISRA C:2012 rule", "deviation", "variants"]
+    return (
+        header,
+        rows,
+        f"{record['cppcheck']}'s findings, not timings: the load does not change them",
+    )
 
 
 def _mutations(record: Record) -> Rendered:
