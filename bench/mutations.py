@@ -6,8 +6,16 @@ readers (a preprocessor block only some compilers see, a macro redefining a
 keyword, literals beyond their type, code in a Python annotation or
 assignment target, a comparison without ``float()``, a second SMT-LIB
 definition behind a string, ``define-fun-rec``, a DOT node ``n01``, ...) and
-equivalent hand edits (decimal literals, ``!(x <= t)`` with the branches
-swapped, ternaries, ``elif``, quoted DOT IDs). A wrong artifact is killed
+equivalent hand edits (exact decimal literals, ``!(x <= t)`` with the
+branches swapped, ternaries, ``elif``, ``if 0:``, quoted DOT IDs, CRLF line
+ends, ``Float64`` for ``(_ FloatingPoint 11 53)``). Issue 26's classes are
+among the wrong ones: a guard without its ``#error`` lines, a compiler's or
+``<float.h>``'s macro defined, the single-precision-constant probe removed,
+a decimal constant that is not a double (x87), ``0x8000`` (unsigned where
+``int`` has 16 bits), ``obs[N]`` or ``NAME_N_FEATURES`` beyond the tree's,
+coding cookies and lone carriage returns, a doubled SMT-LIB parameter,
+``?:`` mixing int and float, ``-(-2147483647 - 1)``, a fixed-point
+comparison with a float, a K&R definition, ``/`` by zero and quantifiers. A wrong artifact is killed
 when the proof does not say "proved" (refused by the grammar or refuted with
 a counterexample); an equivalent one must be proved. Prints the kill rate
 per target and writes ``bench/results/mutations.json``.
@@ -39,7 +47,7 @@ def _c(c_type: str = "double", compare: str = "fp") -> str:
 
 def c_cases() -> tuple[dict[str, tuple[str, str]], dict[str, tuple[str, str]]]:
     """(wrong, equivalent) C artifacts: name -> (c_type, text)."""
-    double, fixed, bits = _c(), _c("fixed:Q16.16"), _c("double", "bits")
+    double, fixed, bits, single = _c(), _c("fixed:Q16.16"), _c("double", "bits"), _c("float")
     guard = "#ifndef ROMANESCO_POLICY_H\n#define ROMANESCO_POLICY_H\n"
     body = double[double.index("static inline") : double.index("\n#endif")]
     wrong = {
@@ -127,22 +135,90 @@ def c_cases() -> tuple[dict[str, tuple[str, str]], dict[str, tuple[str, str]]]:
             "double",
             bits.replace("UINT64_C(0xbfb999999999999a)", "UINT64_C(0xbfb999999999999b)"),
         ),
+        # Issue 26, class 1: builds that change the constants.
+        "single-precision-constant probe removed": (
+            "double",
+            "\n".join(
+                line for line in double.split("\n") if not line.startswith(("typedef", "/* Stops"))
+            ),
+        ),
+        "decimal literal, not a double (x87 keeps 0.1 in long double)": (
+            "double",
+            double.replace("0x1.999999999999ap-4", "0.1"),
+        ),
+        "fixed point compared with a double constant, no probe": (
+            "fixed:Q16.16",
+            fixed.replace("<= 6553)", "<= 6553.0)"),
+        ),
+        # Class 2: guards present but toothless.
+        "guard without its #error lines": (
+            "double",
+            "\n".join(line for line in double.split("\n") if not line.startswith("#error")),
+        ),
+        "__FINITE_MATH_ONLY__ defined through the constant allowance": (
+            "double",
+            double.replace("policy(", "__finite_math_only_(")
+            .replace("#define POLICY_N_FEATURES 2", "#define __FINITE_MATH_ONLY__ 0")
+            .replace("POLICY_NEEDS", "__FINITE_MATH_ONLY__NEEDS"),
+        ),
+        "DBL_MANT_DIG defined through the constant allowance": (
+            "double",
+            double.replace("policy(", "dbl(")
+            .replace("#define POLICY_N_FEATURES 2", "#define DBL_MANT_DIG 53")
+            .replace("POLICY_NEEDS", "DBL_NEEDS"),
+        ),
+        # Class 3: integer constants whose type depends on int's width.
+        "0x8000 (unsigned where int has 16 bits)": (
+            "fixed:Q16.16",
+            fixed.replace("return -65536;", "return -0x8000 - 0x8000;"),
+        ),
+        # Class 4: interfaces.
+        "obs[N] beyond the tree's features": ("double", double.replace("obs[2])", "obs[3])")),
+        "N_FEATURES beyond the tree's": (
+            "double",
+            double.replace("POLICY_N_FEATURES 2", "POLICY_N_FEATURES 3"),
+        ),
+        # Class 7: what only the differential build's warnings caught.
+        "?: mixing int and float": (
+            "float",
+            single.replace("return -0x1p+0f;", "return obs[0] <= 0 ? 16777217 : -0x1p+0f;"),
+        ),
+        "-(-2147483647 - 1)": (
+            "fixed:Q16.16",
+            fixed.replace("return -65536;", "return -(-2147483647 - 1);"),
+        ),
+        "fixed point compared with a float (rounds)": (
+            "fixed:Q16.16",
+            fixed.replace("<= 6553)", "<= 6553.0f)"),
+        ),
+        # Class 8: once a traceback.
+        "K&R definition": (
+            "double",
+            double.replace("policy(const double obs[2])", "policy(obs) const double obs[2];"),
+        ),
     }
-    decimal = double.replace("0x1.999999999999ap-4", "0.1").replace("-0x1p+0", "-1.0")
     ternary = double.replace(
         body,
         "static inline double policy(const double obs[2])\n{\n"
-        "    return obs[0] <= 0.1 ? -1.0 : (obs[1] <= -0.0 ? -0.0 : 0.25);\n}",
+        "    return obs[0] <= 0x1.999999999999ap-4 ? -1.0 : (obs[1] <= -0.0 ? -0.0 : 0.25);\n}",
     )
     equivalent = {
-        "decimal literals": ("double", decimal),
+        "exact decimal literals": (
+            "double",
+            double.replace("-0x1p+0", "-1.0").replace("0x1p-2", "0.25"),
+        ),
+        "CRLF line ends": ("double", double.replace("\n", "\r\n")),
+        "dead if (0) branch": (
+            "double",
+            double.replace("    if (obs[0]", "    if (0) { return 5.0; }\n    if (obs[0]"),
+        ),
         "ternary return": ("double", ternary),
         "!(x <= t) with the branches swapped": (
             "double",
             double.replace(
                 body,
                 "static inline double policy(const double obs[2])\n{\n"
-                "    if (!(obs[0] <= 0.1)) {\n"
+                "    if (!(obs[0] <= 0x1.999999999999ap-4)) {\n"
                 "        return !(obs[1] <= 0.0) ? 0.25 : -0.0;\n"
                 "    }\n"
                 "    return -1.0;\n}",
@@ -153,7 +229,7 @@ def c_cases() -> tuple[dict[str, tuple[str, str]], dict[str, tuple[str, str]]]:
             double.replace(
                 body,
                 "static inline double policy(const double obs[2])\n{\n"
-                "    if (0.1 >= obs[0]) return -1.0;\n"
+                "    if (0x1.999999999999ap-4 >= obs[0]) return -1.0;\n"
                 "    else if (-0.0 >= obs[1]) return -0.0;\n"
                 "    else return 0.25;\n}",
             ),
@@ -188,6 +264,11 @@ def python_cases() -> tuple[dict[str, str], dict[str, str]]:
             "float(obs[0]) <= 0.1", "not float(obs[0]) > 0.1"
         ),
         "threshold one ulp down": text.replace("<= 0.1", "<= 0.09999999999999999"),
+        # Issue 26, class 5: import decodes other text than the reader sees.
+        "utf-7 coding cookie": "# -*- coding: utf-7 -*-\n" + text,
+        "unicode_escape coding cookie": "# coding: unicode_escape\n" + text,
+        "raw_unicode_escape coding cookie": "# coding=raw_unicode_escape\n" + text,
+        "lone carriage return": text.replace("  # 'x'\n", "  # 'x'\r", 1),
     }
     equivalent = {
         "elif and ternary": (
@@ -202,6 +283,10 @@ def python_cases() -> tuple[dict[str, str], dict[str, str]]:
             "        return 0.25 if not float(obs[1]) <= 0.0 else -0.0\n"
             "    return -1.0\n"
         ),
+        "dead if 0: branch": text.replace(
+            "    if float(obs[0])", "    if 0:\n        return 5.0\n    if float(obs[0])"
+        ),
+        "CRLF line ends": text.replace("\n", "\r\n"),
         "swapped operands, integer literal": (
             "FEATURES = ('x', 'y')\n\ndef policy(obs):\n"
             "    if 0.1 >= float(obs[0]):\n        return -1.0\n"
@@ -214,6 +299,8 @@ def python_cases() -> tuple[dict[str, str], dict[str, str]]:
 
 def smt_cases() -> tuple[dict[str, tuple[str, str]], dict[str, tuple[str, str]]]:
     real, fp = str(export(DOCUMENT, "smtlib")), str(export(DOCUMENT, "smtlib-fp"))
+    rules = str(export(DOCUMENT, "smtlib-rules"))
+    real_head = "(define-fun policy ((obs_0 Real) (obs_1 Real)) Real"
     hidden = '(set-info :source "a;") (define-fun policy ((a Real)) Real 5.0) ; "\n'
     wrong = {
         "define-fun hidden behind a string": ("smtlib", hidden + real),
@@ -228,6 +315,23 @@ def smt_cases() -> tuple[dict[str, tuple[str, str]], dict[str, tuple[str, str]]]
             "smtlib",
             real.replace("3602879701896397 36028797018963968", "1 10"),
         ),
+        # Issue 26, class 5: a lone CR ends a comment for a universal-newline reader only.
+        "lone CR ending a comment": ("smtlib", real.replace("; 'x' <= 0.1\n", "; 'x' <= 0.1\r", 1)),
+        # Class 6: SMT-LIB requires distinct parameters; solvers disagree on which binds.
+        "parameter declared twice": (
+            "smtlib",
+            real.replace("(obs_1 Real)", "(obs_0 Real)").replace("obs_1", "obs_0"),
+        ),
+        # Class 8: once a traceback; unspecified in SMT-LIB.
+        "division by zero": ("smtlib", real_head + " (/ obs_0 0.0))\n"),
+        "quantifier": ("smtlib", real_head + " (ite (exists ((z Real)) (> z obs_0)) 1.0 0.0))\n"),
+        "fp.min of zeros": (
+            "smtlib-fp",
+            fp.replace(
+                "(fp #b1 #b00000000000 #x0000000000000)  ; -0.0",
+                "(fp.min (_ -zero 11 53) (_ +zero 11 53))",
+            ),
+        ),
     }
     equivalent = {
         "not fp.leq with the branches swapped": (
@@ -239,6 +343,13 @@ def smt_cases() -> tuple[dict[str, tuple[str, str]], dict[str, tuple[str, str]]]
             "    (fp #b1 #b01111111111 #x0000000000000)))\n",
         ),
         "a string in a comment": ("smtlib", '; a "quoted ; thing\n' + real),
+        "Float64 output sort in rules": (
+            "smtlib-rules",
+            rules.replace(
+                "(declare-const policy (_ FloatingPoint 11 53))", "(declare-const policy Float64)"
+            ),
+        ),
+        "CRLF line ends": ("smtlib-fp", fp.replace("\n", "\r\n")),
     }
     return wrong, equivalent
 
@@ -255,6 +366,7 @@ def dot_cases() -> tuple[dict[str, str], dict[str, str]]:
         "node named with a trailing space": text.replace("n0 -> n1 ", '"n1 " -> n1 '),
         "label escape": text.replace('label="-1.0"', 'label="\\N"'),
         "threshold changed": text.replace("x <= 0.1", "x <= 0.2"),
+        "lone carriage return": text.replace("\n", "\r", 2),
     }
     equivalent = {
         "quoted IDs and no semicolons": text.replace("n1 [", '"n1" [').replace("];", "]"),

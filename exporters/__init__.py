@@ -45,7 +45,7 @@ from ._numbers import (
     parse_c_type,
 )
 from ._target import C_COMPARES, ExportOptions, Target
-from .c import GUARD_CONDITIONS, bits_prelude
+from .c import GUARD_CONDITIONS, bits_prelude, constant_probe
 
 __all__ = [
     "C_COMPARES",
@@ -58,6 +58,7 @@ __all__ = [
     "Target",
     "bits_prelude",
     "check_name",
+    "constant_probe",
     "export",
     "fixed_action",
     "fixed_threshold",

@@ -52,6 +52,7 @@ __all__ = [
     "bits_prelude",
     "c_input_count",
     "c_macro_prefix",
+    "constant_probe",
     "render_c",
     "variant_label",
 ]
@@ -112,6 +113,22 @@ _WORD_ORDER_ERROR = (
     '#error "romanesco: floating-point words are not stored in the byte order of the integers '
     'on this target, so the bits variant cannot read them. Export --c-compare fp instead"'
 )
+
+
+def constant_probe(prefix: str) -> list[str]:
+    """The double variant's check that an unsuffixed floating constant is a double.
+
+    ``gcc -fsingle-precision-constant`` gives such constants the type float
+    (``0x1.999999999999ap-4`` becomes ``0x1.99999ap-4``) and defines no macro
+    that says so, so no ``#if`` can refuse it: this typedef's array size is
+    then -1 and the build stops. The C reader compares an artifact's probe
+    with this text.
+    """
+    return [
+        "/* Stops the build where floating constants are not double"
+        " (gcc -fsingle-precision-constant). */",
+        f"typedef char {prefix}_NEEDS_DOUBLE_CONSTANTS[sizeof(0x1p+0) == sizeof(double) ? 1 : -1];",
+    ]
 
 
 def _guard(*branches: tuple[str, str]) -> list[str]:
@@ -242,7 +259,9 @@ def render_c(document: TreeDocument, options: ExportOptions) -> str:
             f" * {q} value.",
         ]
 
+    probe = constant_probe(c_macro_prefix(options)) if c_type.kind == "double" else []
     if options.c_compare == "bits":
+        probe = []
         width = 64 if c_type.kind == "double" else 32
         includes = ["#include <float.h>", "#include <stdint.h>"]
         guard = _guard(
@@ -298,6 +317,7 @@ def render_c(document: TreeDocument, options: ExportOptions) -> str:
         f"#define {prefix}_N_FEATURES {n}",
         "",
         *guard,
+        *probe,
         f"static inline {scalar} {options.name}(const {scalar} obs[{n}])",
         "{",
         *body,

@@ -45,7 +45,8 @@ from typing import Any, Literal
 from pycparser import c_ast, c_parser
 
 from romanesco.errors import ExportError
-from romanesco.exporters import GUARD_CONDITIONS, bits_prelude
+from romanesco.exporters import GUARD_CONDITIONS, bits_prelude, constant_probe
+from romanesco.exporters._numbers import c_hex
 
 from ._domain import Domain, float_of_fraction
 from ._program import (
@@ -75,6 +76,12 @@ _INT32_MAX = 2**31 - 1
 _INT16_MAX = 2**15 - 1
 _INCLUDES = ("float.h", "stdint.h")
 _GUARDS = {" ".join(condition.split()): condition for condition in GUARD_CONDITIONS}
+_GUARD_NAMES = frozenset(
+    word for condition in GUARD_CONDITIONS for word in re.findall(r"[A-Za-z_]\w*", condition)
+)
+#: Names <float.h> and <stdint.h> reserve (C99 7.7, 7.18, 7.26.8).
+_HEADER_PREFIXES = ("FLT_", "DBL_", "LDBL_", "DECIMAL_DIG", "INT", "UINT", "PTRDIFF_", "SIZE_",
+                    "SIG_ATOMIC_", "WCHAR_", "WINT_")  # fmt: skip
 _DIGRAPHS = re.compile(r"<:|:>|<%|%>|%:")
 _TRIGRAPH = re.compile(r"\?\?[=(/)'<!>-]")
 _CONTINUATION = re.compile(r"\\[ \t\f\v\r]*\n")
@@ -87,7 +94,9 @@ class CPolicy:
     ``name``, the ``obs`` array's element domain and length, the result's
     domain and the decision ``program``; ``guards`` holds the format guard's
     conditions (empty without one); ``bits`` is 64 or 32 for the bits
-    variant (then ``program`` compares keys and returns bit patterns), else 0.
+    variant (then ``program`` compares keys and returns bit patterns), else 0;
+    ``probe`` is whether the exporter's :func:`~romanesco.exporters.constant_probe`
+    is there; ``n_features_macro`` is the value of ``NAME_N_FEATURES`` if defined.
     """
 
     name: str
@@ -97,6 +106,8 @@ class CPolicy:
     program: Program
     guards: tuple[str, ...] = ()
     bits: int = 0
+    probe: bool = False
+    n_features_macro: int | None = None
 
 
 def _fail(node: Any, message: str) -> ExportError:
@@ -171,7 +182,7 @@ class _Directives:
 
     code: str
     bare: str
-    macros: tuple[tuple[str, int], ...]
+    macros: tuple[tuple[str, int, int], ...]  # name, value, line
     guards: tuple[str, ...]
 
 
@@ -201,7 +212,7 @@ def _preprocess(text: str) -> _Directives:
     if first.startswith("#") and _words(first)[:1] == ["ifndef"]:
         words = _words(first)
         guard = words[1] if len(words) == 2 else ""
-        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", guard) or re.match(r"_[A-Z_]", guard):
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", guard) or _reserved(guard):
             raise _line_error(used[0], f"{first!r} is not an include guard (#ifndef NAME)")
         if len(used) < 3 or _words(lines[used[1] - 1].strip()) != ["define", guard]:
             raise _line_error(
@@ -212,9 +223,10 @@ def _preprocess(text: str) -> _Directives:
                 used[-1], f"the include guard #ifndef {guard} must end with the file's last line"
             )
         handled = {used[0], used[1], used[-1]}
-    macros: list[tuple[str, int]] = []
+    macros: list[tuple[str, int, int]] = []
     guards: list[str] = []
     state = "top"  # "top", "error" (an #if or #elif branch), "code" (its #else), "done"
+    errors = 0  # the #error lines of the current branch
     out = list(lines)
     for number in used:
         if number in handled:
@@ -235,23 +247,29 @@ def _preprocess(text: str) -> _Directives:
                 continue
         elif directive == "define" and state in ("top", "done"):
             macro = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)\s+([0-9]+)", rest)
-            if macro and int(macro.group(2)) <= _INT32_MAX:
-                macros.append((macro.group(1), number))
+            value = macro.group(2) if macro else ""
+            if macro and re.fullmatch(r"0|[1-9][0-9]*", value) and int(value) <= _INT32_MAX:
+                macros.append((macro.group(1), int(macro.group(2)), number))
                 continue
         elif directive in ("if", "elif") and (
             (directive == "if" and state == "top") or (directive == "elif" and state == "error")
         ):
             condition = " ".join(rest.split())
+            if directive == "elif" and errors != 1:
+                raise _missing_error(number, guards[-1])
             if condition in _GUARDS and (directive == "if" or guards):
                 guards.append(_GUARDS[condition])
-                state = "error"
+                state, errors = "error", 0
                 continue
             raise _line_error(
                 number, f"#{directive} {rest} is not one of the exporter's guard conditions"
             )
-        elif directive == "error" and state == "error":
+        elif directive == "error" and state == "error" and errors == 0:
+            errors = 1
             continue
         elif directive == "else" and state == "error" and not rest:
+            if errors != 1:
+                raise _missing_error(number, guards[-1])
             state = "code"
             continue
         elif directive == "endif" and state == "code" and not rest:
@@ -268,6 +286,28 @@ def _preprocess(text: str) -> _Directives:
     return _Directives("\n".join(out), "\n".join(code_only), tuple(macros), tuple(guards))
 
 
+def _missing_error(number: int, condition: str) -> ExportError:
+    return _line_error(
+        number,
+        f"the guard's branch #if {condition} must hold exactly one #error (the exporter's "
+        "guard refuses those builds; without it they compile)",
+    )
+
+
+def _reserved(name: str) -> bool:
+    """A name the implementation or the included headers own, or that a guard tests.
+
+    Defining one (``#define __FINITE_MATH_ONLY__ 0``, ``#define DBL_MANT_DIG 53``) could
+    silence a guard, so no macro, include guard or function may be named so.
+    """
+    return (
+        name.startswith("_")
+        or name.startswith(_HEADER_PREFIXES)
+        or name in _GUARD_NAMES
+        or name == "defined"
+    )
+
+
 def _words(directive: str) -> list[str]:
     return directive[1:].split()
 
@@ -280,6 +320,11 @@ def read_c(text: str) -> CPolicy:
     ExportError
         On a parse error or anything outside the grammar, naming the line.
     """
+    text = text.replace("\r\n", "\n")  # a compiler's line end too
+    if "\r" in text:
+        raise _line_error(
+            _line_of(text, text.index("\r")), "a carriage return not before a line feed"
+        )
     directives = _preprocess(text)
     code = _PRELUDE + directives.code  # the prelude shares line 1, so lines keep their numbers
     try:
@@ -287,13 +332,14 @@ def read_c(text: str) -> CPolicy:
     except c_parser.ParseError as error:
         raise ExportError(f"c artifact: cannot parse: {error}") from error
     items = unit.ext[_PRELUDE_ITEMS:]
-    others = [item for item in items if not isinstance(item, c_ast.FuncDef)]
-    if others:
-        raise _fail(others[0], f"unsupported top-level {type(others[0]).__name__}")
-    if len(items) != 1:
-        raise ExportError(f"c artifact must define exactly one function, got {len(items)}")
-    function = items[0]
+    functions = [item for item in items if isinstance(item, c_ast.FuncDef)]
+    if len(functions) != 1:
+        raise ExportError(f"c artifact must define exactly one function, got {len(functions)}")
+    function = functions[0]
     declaration = function.decl
+    if not isinstance(declaration.name, str) or _reserved(declaration.name):
+        raise _fail(declaration, f"the function's name {declaration.name} is a reserved name")
+    probe = _probe(items, function, declaration.name.upper())
     function_type = declaration.type
     if not isinstance(function_type, c_ast.FuncDecl):
         raise _fail(declaration, "expected a function")
@@ -304,12 +350,13 @@ def read_c(text: str) -> CPolicy:
     _check_macros(directives, declaration.name)
     output_domain = _scalar(function_type.type, "the return type")
     parameters = function_type.args.params if function_type.args else []
-    if len(parameters) != 1:
+    if len(parameters) != 1 or function.param_decls:
         raise _fail(declaration, f"{declaration.name} must take one parameter, const T obs[N]")
     parameter = parameters[0]
-    array = parameter.type
+    array = getattr(parameter, "type", None)  # an identifier list (K&R) has none
     if (
-        parameter.name != "obs"
+        not isinstance(parameter, c_ast.Decl)
+        or parameter.name != "obs"
         or not isinstance(array, c_ast.ArrayDecl)
         or not isinstance(array.type, c_ast.TypeDecl)
         or array.type.quals != ["const"]
@@ -328,6 +375,16 @@ def read_c(text: str) -> CPolicy:
     if bits:
         statements = reader.prelude(statements, function.body)
     program = reader.block(statements, function.body)
+    if reader.unsuffixed is not None and not probe:
+        raise _fail(
+            reader.unsuffixed,
+            f"the double constant {reader.unsuffixed.value} needs the exporter's typedef "
+            f"{declaration.name.upper()}_NEEDS_DOUBLE_CONSTANTS: gcc "
+            "-fsingle-precision-constant makes it a float, and no macro says so",
+        )
+    features = [
+        value for macro, value, _ in directives.macros if macro == _n_features(declaration.name)
+    ]
     return CPolicy(
         declaration.name,
         input_domain,
@@ -336,18 +393,54 @@ def read_c(text: str) -> CPolicy:
         program,
         directives.guards,
         bits,
+        probe,
+        features[0] if features else None,
     )
+
+
+def _n_features(name: str) -> str:
+    return f"{name.upper()}_N_FEATURES"
+
+
+def _probe(items: list[Any], function: Any, prefix: str) -> bool:
+    """Whether ``items`` hold the exporter's probe, and nothing else, before ``function``."""
+    others = [item for item in items if item is not function]
+    if not others:
+        return False
+    model = c_parser.CParser().parse(
+        _PRELUDE + _scan("\n".join(constant_probe(prefix)))[0], filename="probe"
+    )
+    expected = model.ext[_PRELUDE_ITEMS]
+    stray = [
+        item
+        for item in others
+        if not (_same_tree(item, expected) and items.index(item) < items.index(function))
+    ]
+    if stray or len(others) > 1:
+        wrong = stray[0] if stray else others[1]
+        raise _fail(
+            wrong,
+            f"unsupported top-level {type(wrong).__name__} (the only one is the exporter's "
+            f"typedef {prefix}_NEEDS_DOUBLE_CONSTANTS, once, before the function)",
+        )
+    return True
 
 
 def _check_macros(directives: _Directives, name: str) -> None:
     """Each macro must be a ``NAME_*`` constant that the code never uses (so it changes nothing)."""
     prefix = name.upper() + "_"
     identifiers = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", directives.bare))
-    for macro, number in directives.macros:
+    seen: set[str] = set()
+    for macro, _, number in directives.macros:
         if not macro.startswith(prefix):
             raise _line_error(number, f"#define {macro}: the only macros are {prefix}* constants")
+        if _reserved(macro):
+            raise _line_error(number, f"#define {macro}: the name is reserved (C99 7.1.3)")
         if macro in identifiers:
             raise _line_error(number, f"#define {macro}: the code uses the macro")
+        if macro in seen:
+            raise _line_error(number, f"#define {macro}: defined twice")
+        seen.add(macro)
 
 
 def _bits_width(statements: list[Any], input_domain: Domain, output_domain: Domain) -> int:
@@ -429,6 +522,14 @@ def _float_literal(text: str, node: Any) -> tuple[float, Domain]:
     rounded = float_of_fraction(value, "f32" if domain == "f32" else "f64")
     if rounded in (float("inf"), float("-inf")) or (rounded == 0 and value != 0):
         raise _fail(node, f"floating constant {text} is out of the range of its type")
+    if Fraction(rounded) != value:
+        exact = c_hex(rounded) + suffix
+        raise _fail(
+            node,
+            f"floating constant {text} is not exactly a {'float' if suffix else 'double'}: "
+            "where FLT_EVAL_METHOD is not 0 (x87, gcc -m32 -mfpmath=387) C keeps it with more "
+            f"precision; write the value it rounds to, {exact}",
+        )
     return rounded, domain
 
 
@@ -462,6 +563,7 @@ class _FunctionReader:
         self.output_domain = output_domain
         self.n_inputs = n_inputs
         self.bits = bits
+        self.unsuffixed: Any = None  # the first floating constant without f: a double
 
     def prelude(self, statements: list[Any], owner: Any) -> list[Any]:
         """Check the bits variant's key prelude against the exporter's; return what follows."""
@@ -523,6 +625,8 @@ class _FunctionReader:
 
     def value(self, node: Any) -> Program:
         if isinstance(node, c_ast.TernaryOp):
+            if not self.bits:
+                self.value_type(node)
             return Choose(
                 self.condition(node.cond), self.value(node.iftrue), self.value(node.iffalse)
             )
@@ -530,6 +634,25 @@ class _FunctionReader:
             return Action(self.word(node))
         constant, domain = self.constant(node)
         return Action(self.convert(constant, domain, node))
+
+    def value_type(self, node: Any) -> Domain:
+        """The type of a returned ``c ? a : b``, whose branches must share one type.
+
+        C converts both to their common type before the result is converted
+        to the return type (``c ? 16777217 : 0.5f`` is a float, 16777216), so a
+        mixed pair is outside the subset rather than modelled twice.
+        """
+        if not isinstance(node, c_ast.TernaryOp):
+            return self.constant(node)[1]
+        sides = (self.value_type(node.iftrue), self.value_type(node.iffalse))
+        if sides[0] != sides[1]:
+            spelled = {"f64": "double", "f32": "float", "i32": "int"}
+            raise _fail(
+                node,
+                f"a ?: mixing {spelled[sides[0]]} and {spelled[sides[1]]}: C converts both to "
+                "their common type first; write both branches in one type",
+            )
+        return sides[0]
 
     def convert(self, value: float | int, domain: Domain, node: Any) -> float | int:
         """Convert a constant to the return type, as the compiler does at compile time."""
@@ -544,29 +667,34 @@ class _FunctionReader:
         return float_of_fraction(float(value) if value == 0 else Fraction(value), target)
 
     def constant(self, node: Any) -> tuple[float | int, Domain]:
-        """Fold a constant expression: literals, unary +/-, integer + and -, casts."""
+        """Fold a constant expression: literals, unary +/-, integer + and -."""
+        folded = self.fold(node)
+        if isinstance(folded, _Integer):
+            return folded.value, "i32"
+        return folded
+
+    def fold(self, node: Any) -> _Integer | tuple[float, Domain]:
         if isinstance(node, c_ast.Constant):
             if node.type in ("int", "long int", "long long int", "unsigned int", "long", "char"):
                 if node.type == "char":
                     raise _fail(node, "character constants are outside the exported subset")
-                return _integer_literal(node.value, node), "i32"
+                return _Integer.literal(node.value, node)
             if node.type in ("double", "float", "long double"):
+                if node.value[-1] not in "fF" and self.unsuffixed is None:
+                    self.unsuffixed = node
                 return _float_literal(node.value, node)
             raise _fail(node, f"unsupported constant {node.value}")
         if isinstance(node, c_ast.UnaryOp) and node.op in ("-", "+"):
-            value, domain = self.constant(node.expr)
+            inner = self.fold(node.expr)
+            if isinstance(inner, _Integer):
+                return inner.negated(node) if node.op == "-" else inner
+            value, domain = inner
             return (-value if node.op == "-" else value), domain
         if isinstance(node, c_ast.BinaryOp) and node.op in ("+", "-"):
-            left, left_domain = self.constant(node.left)
-            right, right_domain = self.constant(node.right)
-            if left_domain != "i32" or right_domain != "i32":
+            left, right = self.fold(node.left), self.fold(node.right)
+            if not isinstance(left, _Integer) or not isinstance(right, _Integer):
                 raise _fail(node, "floating-point arithmetic is outside the exported subset")
-            result = left + right if node.op == "+" else left - right
-            if not -_INT32_MAX - 1 <= int(result) <= _INT32_MAX:
-                raise _fail(node, f"{result} is beyond the int32 range")
-            if max(abs(int(left)), abs(int(right))) <= _INT16_MAX and abs(int(result)) > _INT16_MAX:
-                raise _fail(node, f"{result} overflows an int of 16 bits (AVR)")
-            return result, "i32"
+            return left.combined(node.op, right, node)
         raise _fail(node, f"unsupported expression {type(node).__name__}")
 
     def word(self, node: Any) -> int:
@@ -633,12 +761,90 @@ class _FunctionReader:
             chosen = "f32"
         else:
             return "int"
+        if self.input_domain == "i32" and chosen == "f32":
+            raise _fail(
+                node,
+                "int32_t obs[i] against a float constant: C converts obs[i] to float, which "
+                "rounds (in the rounding mode of the moment); compare with an integer",
+            )
         if constant_domain == "i32":
             # An integer constant converted to floating point must not round.
             target: Literal["f64", "f32"] = "f64" if chosen == "f64" else "f32"
             if float_of_fraction(Fraction(int(constant)), target) != constant:
                 raise _fail(node, f"integer {constant} is not exactly representable")
         return chosen
+
+
+#: Where ``int`` has 16 bits (AVR) and 32; ``long`` has at least 32, ``long long`` 64.
+_INT_WIDTHS = (16, 32)
+_RANKS = ("int", "long", "long long")
+
+
+def _bits_of(kind: str, int_width: int) -> int:
+    return {"int": int_width, "long": 32, "long long": 64}[kind]
+
+
+def _fits(value: int, kind: str, int_width: int) -> bool:
+    bits = _bits_of(kind, int_width)
+    return -(2 ** (bits - 1)) <= value < 2 ** (bits - 1)
+
+
+@dataclass(frozen=True, slots=True)
+class _Integer:
+    """An integer constant expression's value and its C type where int has 16 and 32 bits.
+
+    Only signed types are modelled: a constant that would be unsigned for
+    some width (``0x8000`` where int has 16 bits) is refused, and so is any
+    operation that overflows its type for some width (``-(-2147483647 - 1)``).
+    """
+
+    value: int
+    kinds: tuple[str, ...]
+
+    @staticmethod
+    def literal(text: str, node: Any) -> _Integer:
+        value = _integer_literal(text, node)
+        body = _integer_digits(text, node, allow_unsigned=False)
+        suffix = text[len(body) :].lower()
+        first = {"": 0, "l": 1, "ll": 2}[suffix]
+        kinds = []
+        for width in _INT_WIDTHS:
+            kind = next(kind for kind in _RANKS[first:] if _fits(value, kind, width))
+            if (
+                body[0] == "0"
+                and kind != _RANKS[first]
+                and value < 2 ** _bits_of(_RANKS[_RANKS.index(kind) - 1], width)
+            ):
+                raise _fail(
+                    node,
+                    f"integer constant {text} is an unsigned {_RANKS[_RANKS.index(kind) - 1]} "
+                    f"where int has {width} bits (AVR): write it in decimal",
+                )
+            kinds.append(kind)
+        return _Integer(value, tuple(kinds))
+
+    def negated(self, node: Any) -> _Integer:
+        return self.checked(-self.value, self.kinds, node)
+
+    def combined(self, op: str, other: _Integer, node: Any) -> _Integer:
+        kinds = tuple(
+            max(mine, theirs, key=_RANKS.index)
+            for mine, theirs in zip(self.kinds, other.kinds, strict=True)
+        )
+        result = self.value + other.value if op == "+" else self.value - other.value
+        return self.checked(result, kinds, node)
+
+    @staticmethod
+    def checked(value: int, kinds: tuple[str, ...], node: Any) -> _Integer:
+        for width, kind in zip(_INT_WIDTHS, kinds, strict=True):
+            if not _fits(value, kind, width):
+                raise _fail(
+                    node,
+                    f"{value} overflows its type ({kind}) where int has {width} bits",
+                )
+        if not -_INT32_MAX - 1 <= value <= _INT32_MAX:
+            raise _fail(node, f"{value} is beyond the int32 range")
+        return _Integer(value, kinds)
 
 
 def _member(node: Any, field: str) -> bool:

@@ -11,7 +11,8 @@ naturally write, and nothing else:
 - in the function: an optional docstring, ``if``/``elif``/``else``,
   ``pass``, ``return`` of a float literal or of a conditional expression of
   them; conditions comparing ``float(obs[i])`` with a number on either
-  side, joined by ``and``/``or``/``not``, or ``True``/``False``.
+  side, joined by ``and``/``or``/``not``, or ``True``/``False`` (or an integer
+  constant, ``if 0:``).
 
 ``float()`` is required: ``obs[i] <= t`` on a NumPy float32 observation
 compares in float32 (NumPy rounds ``t``), so the artifact would not decide
@@ -219,8 +220,8 @@ def _condition(node: ast.expr) -> Condition:
         return All(operands) if isinstance(node.op, ast.And) else Any_(operands)
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
         return Not(_condition(node.operand))
-    if isinstance(node, ast.Constant) and isinstance(node.value, bool):
-        return Truth(node.value)
+    if isinstance(node, ast.Constant) and type(node.value) in (bool, int):
+        return Truth(bool(node.value))  # if 0: / if 1: a dead or a certain branch
     if isinstance(node, ast.Compare):
         if len(node.ops) != 1:
             raise _fail(node, f"chained comparisons are not supported: {ast.unparse(node)}")

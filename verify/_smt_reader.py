@@ -14,6 +14,15 @@ only this grammar is accepted:
   inputs, one more ``declare-const`` of that sort for the action, and
   ``(assert ...)`` commands, which are the rules.
 
+Parameter names must be distinct. The terms z3 builds must use only total,
+fully specified operations (:data:`_OPERATIONS`): Boolean connectives,
+``ite``, ``=``, comparisons, numerals and floating-point literals, ``-``,
+``+``, ``*`` and ``/`` by a non-zero numeral over ``Real``, ``fp.neg``,
+``fp.abs`` and the ``fp.is*`` tests over ``Float64``. Not quantifiers,
+other functions, ``/`` by a term (``(/ x 0.0)`` is unspecified, and solvers
+give it different values), ``fp.min`` and ``fp.max`` (unspecified on zeros
+of both signs), conversions or rounded operations.
+
 Anything else is an :class:`ExportError` naming the line and the command.
 """
 
@@ -30,6 +39,57 @@ from romanesco.errors import ExportError
 __all__ = ["SmtFunction", "SmtRules", "read_smt_function", "read_smt_rules"]
 
 _FP64 = "(_ FloatingPoint 11 53)"
+_FP64_SORTS = {_FP64, "Float64"}
+
+#: The z3 operations a read-back term may use: total and fully specified in SMT-LIB.
+_OPERATIONS = frozenset(
+    getattr(z3, f"Z3_OP_{name}")
+    for name in (
+        "TRUE",
+        "FALSE",
+        "AND",
+        "OR",
+        "NOT",
+        "ITE",
+        "EQ",
+        "DISTINCT",
+        "IMPLIES",
+        "XOR",
+        "IFF",
+        "ANUM",
+        "TO_REAL",
+        "UMINUS",
+        "ADD",
+        "SUB",
+        "MUL",
+        "LE",
+        "LT",
+        "GE",
+        "GT",
+        "BNUM",
+        "FPA_NUM",
+        "FPA_PLUS_INF",
+        "FPA_MINUS_INF",
+        "FPA_NAN",
+        "FPA_PLUS_ZERO",
+        "FPA_MINUS_ZERO",
+        "FPA_FP",
+        "FPA_LE",
+        "FPA_LT",
+        "FPA_GE",
+        "FPA_GT",
+        "FPA_EQ",
+        "FPA_NEG",
+        "FPA_ABS",
+        "FPA_IS_NAN",
+        "FPA_IS_INF",
+        "FPA_IS_ZERO",
+        "FPA_IS_NEGATIVE",
+        "FPA_IS_POSITIVE",
+        "FPA_IS_NORMAL",
+        "FPA_IS_SUBNORMAL",
+    )
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -156,11 +216,44 @@ def _parse(text: str, what: str) -> list[Any]:
         raise ExportError(f"{what} artifact: z3 cannot parse it: {message.strip()}") from error
 
 
+def _check_terms(terms: list[Any], known: list[Any], what: str) -> None:
+    """Refuse any operation outside :data:`_OPERATIONS` and any constant not in ``known``."""
+    names = {item.get_id() for item in known}
+    seen: set[int] = set()
+    stack = list(terms)
+    while stack:
+        node = stack.pop()
+        if node.get_id() in seen:
+            continue
+        seen.add(node.get_id())
+        if z3.is_quantifier(node) or z3.is_var(node):
+            raise ExportError(f"{what} artifact: a quantifier is outside the grammar")
+        kind = node.decl().kind()
+        if kind == z3.Z3_OP_UNINTERPRETED:
+            if node.num_args() or node.get_id() not in names:
+                raise ExportError(
+                    f"{what} artifact: the function {node.decl().name()} is outside the grammar"
+                )
+        elif kind == z3.Z3_OP_DIV:
+            divisor = z3.simplify(node.arg(1))
+            if not z3.is_rational_value(divisor) or divisor.as_fraction() == 0:
+                raise ExportError(
+                    f"{what} artifact: / by {node.arg(1)}: only division by a non-zero numeral "
+                    "is specified in SMT-LIB"
+                )
+        elif kind not in _OPERATIONS:
+            raise ExportError(
+                f"{what} artifact: the operation {node.decl().name()} is outside the grammar "
+                "(only total, fully specified ones)"
+            )
+        stack.extend(node.children())
+
+
 def read_smt_function(text: str, n_inputs: int, real: bool) -> SmtFunction:
     """Read an ``smtlib`` (``real``) or ``smtlib-fp`` export for ``n_inputs`` features."""
     what = "smtlib" if real else "smtlib-fp"
     sort_text = "Real" if real else _FP64
-    sorts = {"Real"} if real else {_FP64, "Float64"}
+    sorts = {"Real"} if real else _FP64_SORTS
     commands = _commands(text, what)
     for command in commands:
         if _head(command) != "define-fun":
@@ -196,6 +289,10 @@ def read_smt_function(text: str, n_inputs: int, real: bool) -> SmtFunction:
             raise ExportError(
                 f"{where}: a parameter must be (NAME {sort_text}), got {_text(parameter)}"
             )
+    names = [parameter[1].text for parameter in parameters]  # type: ignore[index,union-attr]
+    doubled = sorted({item for item in names if names.count(item) > 1})
+    if doubled:
+        raise ExportError(f"{where}: the parameter {doubled[0]} is declared twice")
     if _text(command[4]) not in sorts:
         raise ExportError(f"{where}: {name} must return {sort_text}, got {_text(command[4])}")
     sort = z3.RealSort() if real else z3.Float64()
@@ -215,6 +312,7 @@ def read_smt_function(text: str, n_inputs: int, real: bool) -> SmtFunction:
     (equation,) = assertions
     if not z3.is_eq(equation) or not equation.arg(0).eq(output):
         raise ExportError(f"{what} artifact: the define-fun does not return {sort_text}")
+    _check_terms([equation.arg(1)], list(inputs), what)
     return SmtFunction(name, inputs, equation.arg(1))
 
 
@@ -237,7 +335,7 @@ def read_smt_rules(text: str, n_inputs: int) -> SmtRules:
             f"smtlib-rules artifact must declare exactly one output besides obs_i, got {outputs}"
         )
     for name, sort in declared:
-        if " ".join(sort.split()) != _FP64:
+        if " ".join(sort.split()) not in _FP64_SORTS:
             raise ExportError(f"smtlib-rules artifact: {name} must be {_FP64}, got {sort}")
     assertions = _parse(text, "smtlib-rules")
     inputs = tuple(z3.FP(f"obs_{index}", z3.Float64()) for index in range(n_inputs))
@@ -248,4 +346,6 @@ def read_smt_rules(text: str, n_inputs: int) -> SmtRules:
         raise ExportError(
             f"smtlib-rules artifact declares inputs beyond obs_{n_inputs - 1}: {extra}"
         )
-    return SmtRules(inputs, z3.FP(outputs[0], z3.Float64()), tuple(assertions))
+    output = z3.FP(outputs[0], z3.Float64())
+    _check_terms(assertions, [*inputs, output], "smtlib-rules")
+    return SmtRules(inputs, output, tuple(assertions))

@@ -42,7 +42,10 @@ Examples
 
 from __future__ import annotations
 
+import io
+import re
 import time
+import tokenize
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -61,7 +64,7 @@ from romanesco.exporters import (
     export,
     parse_c_type,
 )
-from romanesco.exporters.c import variant_label
+from romanesco.exporters.c import c_input_count, variant_label
 from romanesco.tree import TreeDocument
 
 from ._c_reader import CPolicy, read_c
@@ -88,6 +91,7 @@ __all__ = [
     "Counterexample",
     "ExportCheck",
     "Outcome",
+    "artifact_text",
     "check_export",
     "check_exports",
 ]
@@ -198,7 +202,7 @@ def check_export(
     c_type: str | CType = "double",
     c_compare: str = "fp",
     name: str = "policy",
-    artifact: str | None = None,
+    artifact: str | bytes | None = None,
     proof: bool = True,
     differential: bool = True,
     compilers: Sequence[str] | None = None,
@@ -219,8 +223,9 @@ def check_export(
     name : str
         The function name to export with (ignored when ``artifact`` is given:
         the reader finds the name in it).
-    artifact : str, optional
-        The artifact's text, for example a user-edited file; generated with
+    artifact : str or bytes, optional
+        The artifact, for example a user-edited file, best as the file's bytes
+        (see :func:`artifact_text` for what is refused); generated with
         :func:`romanesco.exporters.export` when omitted.
     proof, differential : bool
         Which checks to run.
@@ -253,11 +258,71 @@ def check_export(
             return ExportCheck(to, label, None, None, unexportable=str(error))
         assert isinstance(text, str)
     else:
-        text = artifact
+        try:
+            text = artifact_text(artifact, to)
+        except ExportError as error:
+            refused = Outcome(False, f"cannot check: {error}")
+            return ExportCheck(
+                to, label, refused if proof else None, refused if differential else None
+            )
     checker = _CHECKERS[to](document, text, options)
     proof_outcome = _timed(checker.prove) if proof else None
     differential_outcome = _timed(lambda: checker.run(compilers, points)) if differential else None
     return ExportCheck(to, label, proof_outcome, differential_outcome)
+
+
+# Characters on which the readers and the consumers (a C compiler, Python's import, z3,
+# Graphviz) could split lines differently: every C0 control but tab and line feed (a
+# carriage return only before a line feed), DEL, the C1 controls, U+2028, U+2029, and the
+# byte-order mark.
+_UNSAFE = re.compile("\r(?!\n)|[\x00-\x08\x0b-\x0c\x0e-\x1f\x7f-\x9f\u2028\u2029\ufeff]")
+
+
+def artifact_text(artifact: str | bytes, to: str) -> str:
+    """The text of an artifact exactly as its consumer reads the file.
+
+    Only plain UTF-8 with LF or CRLF line ends is read: a lone carriage
+    return ends a comment for one reader and not for another (z3 and
+    Graphviz read on past it), form feeds and the Unicode line separators
+    split lines for some, and a Python coding cookie other than UTF-8 makes
+    ``import`` decode other code (``utf-7``, ``unicode_escape``) than the text
+    the reader sees. ``artifact`` given as text is checked as its UTF-8 bytes.
+
+    Raises
+    ------
+    ExportError
+        Naming the line and the character, or the encoding.
+    """
+    if isinstance(artifact, str):
+        try:
+            data = artifact.encode("utf-8")
+        except UnicodeEncodeError as error:
+            raise ExportError(f"{to} artifact is not UTF-8: {error.reason}") from error
+    else:
+        data = artifact
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        raise ExportError(f"{to} artifact, line {line}: not UTF-8 ({error.reason})") from error
+    unsafe = _UNSAFE.search(text)
+    if unsafe:
+        line = text.count("\n", 0, unsafe.start()) + 1
+        raise ExportError(
+            f"{to} artifact, line {line}: the character {unsafe.group(0)!r} (only plain UTF-8 "
+            "text with LF or CRLF line ends is read: consumers differ on it)"
+        )
+    if to == "python":
+        try:
+            encoding, _ = tokenize.detect_encoding(io.BytesIO(data).readline)
+        except SyntaxError as error:
+            raise ExportError(f"python artifact: {error.msg}") from error
+        if encoding != "utf-8":
+            raise ExportError(
+                f"python artifact: its coding cookie says {encoding}, so import decodes other "
+                "text than UTF-8; only UTF-8 is read"
+            )
+    return text
 
 
 def _timed(check: Callable[[], Outcome]) -> Outcome:
@@ -483,10 +548,22 @@ class _CChecker(_Checker):
                 f"the artifact lacks the exporter's guard #if {missing[0]} / #error, which "
                 "refuses the builds where it would decide differently"
             )
-        if self.policy.n_inputs < self.root.n_features_required:
+        if variant.kind == "double" and not bits and not self.policy.probe:
             raise ExportError(
-                f"the artifact's obs has {self.policy.n_inputs} elements, but the tree reads "
-                f"obs[{self.root.n_features_required - 1}]"
+                f"the artifact lacks the exporter's typedef {self.policy.name.upper()}"
+                "_NEEDS_DOUBLE_CONSTANTS, which refuses gcc -fsingle-precision-constant"
+            )
+        wanted = c_input_count(document)
+        if self.policy.n_inputs != wanted:
+            raise ExportError(
+                f"the artifact's obs has {self.policy.n_inputs} elements, but the tree has "
+                f"{wanted}: a caller passes an array of {wanted}"
+            )
+        macro = self.policy.n_features_macro
+        if macro is not None and macro != wanted:
+            raise ExportError(
+                f"the artifact's {self.policy.name.upper()}_N_FEATURES is {macro}, but the tree "
+                f"has {wanted} features"
             )
         self.raw: list[Any] = []
 

@@ -35,7 +35,12 @@ def test_thresholds_printed_with_six_decimals() -> None:
         assert peer != ours
         assert refuted(check_export(document, target, artifact=peer)), target
     ours = str(export(document, "c"))
+    # In C, 0.123457 is not a double: its value depends on FLT_EVAL_METHOD, so it is refused;
+    # its double, written exactly, is refuted.
     peer = ours.replace(c_hex(threshold), f"{threshold:.6f}")
+    check = check_export(document, "c", artifact=peer)
+    assert check.proof is not None and "0.123457 is not exactly a double" in check.proof.detail
+    peer = ours.replace(c_hex(threshold), c_hex(0.123457))
     check = check_export(document, "c", artifact=peer)
     assert refuted(check)
     assert check.proof is not None and check.proof.counterexample is not None

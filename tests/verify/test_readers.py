@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
 from romanesco.errors import ExportError
-from romanesco.exporters import export
+from romanesco.exporters import constant_probe, export
 from romanesco.tree import Leaf, Split, TreeDocument
 from romanesco.verify import check_export
 from romanesco.verify._c_reader import read_c
@@ -26,25 +27,48 @@ def c_with_body(body: str, head: str = "static inline double policy(const double
     return f"{head}\n{{\n{body}\n}}\n"
 
 
+PROBE = "\n".join(constant_probe("POLICY")) + "\n"
+
+
 def test_c_literals_are_read_exactly_in_their_own_type() -> None:
     policy = read_c(
-        c_with_body(
-            "if (obs[0] <= 0x1.999999999999ap-4) return 0.1f;\n"
+        PROBE
+        + c_with_body(
+            "if (obs[0] <= 0x1.999999999999ap-4) return 0x1.99999ap-4f;\n"
             "if (obs[0] <= 0e-400) return -0x0p+0;\n"
-            "return 0.3000000000000000166533453693773481063544750213623046876;"
+            "return 0.3000000000000000444089209850062616169452667236328125;"
         )
     )
     program = policy.program
+    assert policy.probe
     assert isinstance(program, Choose) and isinstance(program.condition, Compare)
     assert program.condition.constant == 0.1 and program.condition.arithmetic == "f64"
     assert isinstance(program.then, Action)
-    assert program.then.value == float.fromhex("0x1.99999ap-4")  # 0.1f, widened exactly
+    assert program.then.value == float.fromhex("0x1.99999ap-4")  # a float, widened exactly
     inner = program.otherwise
     assert isinstance(inner, Choose) and isinstance(inner.condition, Compare)
     assert inner.condition.constant == 0.0
     assert isinstance(inner.then, Action) and math.copysign(1.0, inner.then.value) == -1.0
-    # Just past the midpoint between 0.3 and the next double: rounded once, it goes up.
+    # The exact decimal of the double 0.30000000000000004 is that double.
     assert isinstance(inner.otherwise, Action) and inner.otherwise.value == 0.30000000000000004
+
+
+@pytest.mark.parametrize(
+    ("literal", "exact"),
+    [("0.1", "0x1.999999999999ap-4"), ("0.1f", "0x1.99999ap-4f"), ("0x1.0000001p+0f", "0x1p+0f")],
+)
+def test_c_literals_not_exactly_of_their_type_are_refused(literal: str, exact: str) -> None:
+    # Where FLT_EVAL_METHOD is 2 (gcc -m32 -mfpmath=387 -std=c99) C keeps 0.1 in long double.
+    with pytest.raises(
+        ExportError, match=rf"line 5: floating constant .* FLT_EVAL_METHOD.*{re.escape(exact)}"
+    ):
+        read_c(PROBE + c_with_body(f"return {literal};"))
+
+
+def test_c_double_constants_need_the_probe() -> None:
+    with pytest.raises(ExportError, match=r"POLICY_NEEDS_DOUBLE_CONSTANTS.*single-precision"):
+        read_c(c_with_body("return 0x1p+0;"))
+    assert not read_c(c_with_body("return 0x1p+0f;")).probe
 
 
 def test_rounding_of_long_literals_happens_once() -> None:

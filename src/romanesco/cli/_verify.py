@@ -105,14 +105,12 @@ def run_exports(args: argparse.Namespace) -> int:
         if args.to[0] != "c" and (args.c_type is not None or args.c_compare is not None):
             raise SpecError(f"--c-type and --c-compare apply only to --to c, got --to {args.to[0]}")
         try:
-            with open(args.artifact, encoding="utf-8") as stream:
-                text = stream.read()
+            with open(args.artifact, "rb") as stream:  # the bytes the consumer reads
+                data = stream.read()
         except OSError as error:
             raise SpecError(
                 f"--artifact {args.artifact!r} cannot be read: {error.strerror}"
             ) from error
-        except UnicodeDecodeError as error:
-            raise SpecError(f"--artifact {args.artifact!r} is not UTF-8 text: {error}") from error
         c_type = args.c_type[0] if args.c_type else "double"
         c_compare = args.c_compare[0] if args.c_compare else "fp"
         try:
@@ -121,7 +119,7 @@ def run_exports(args: argparse.Namespace) -> int:
                 args.to[0],
                 c_type=c_type if args.to[0] == "c" else "double",
                 c_compare=c_compare if args.to[0] == "c" else "fp",
-                artifact=text,
+                artifact=data,
                 differential=not args.no_differential,
             )
         except SpecError as error:

@@ -22,6 +22,8 @@
 #elif FLT_RADIX != 2 || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024 || DBL_MIN_EXP != -1021
 #error "romanesco: double is not IEEE 754 binary64 on this target (DBL_MANT_DIG != 53), so this policy would decide differently from the tree. Export the float variant instead: romanesco export TREE --to c --c-type float"
 #else
+/* Stops the build where floating constants are not double (gcc -fsingle-precision-constant). */
+typedef char POLICY_NEEDS_DOUBLE_CONSTANTS[sizeof(0x1p+0) == sizeof(double) ? 1 : -1];
 static inline double policy(const double obs[3])
 {
     if (obs[1] <= 0x1.999999999999ap-4) { /* "velocity" <= 0.1 */
