@@ -171,7 +171,7 @@ def _build(
 ) -> Path:
     """Write the artifact and its batch wrapper into ``directory`` and build ``run.so``."""
     tin, tout = _C_TYPES[input_domain], _C_TYPES[output_domain]
-    (directory / "artifact.h").write_text(text)
+    (directory / "artifact.h").write_bytes(text.encode("utf-8"))  # the bytes, as checked
     (directory / "run.c").write_text(
         "#include <stddef.h>\n#include <stdint.h>\n"
         '#include "artifact.h"\n'
@@ -275,7 +275,7 @@ def imported_python(text: str, name: str) -> Iterator[Callable[..., object]]:
     """Import ``text`` as a module from a temporary file and yield its function ``name``."""
     with tempfile.TemporaryDirectory(prefix="romanesco-py-") as folder:
         path = Path(folder) / "romanesco_artifact.py"
-        path.write_text(text)
+        path.write_bytes(text.encode("utf-8"))  # the bytes, as checked
         spec = importlib.util.spec_from_file_location(f"romanesco_artifact_{id(path)}", path)
         if spec is None or spec.loader is None:  # pragma: no cover - a .py path always has one
             raise ExportError(f"cannot import {path}")
