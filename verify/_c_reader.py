@@ -4,6 +4,7 @@ The reader accepts exactly this grammar and refuses anything else with the
 line and the construct named, so it never reads code other than what a
 compiler compiles:
 
+- Bytes: LF or CRLF line ends (a lone CR is refused).
 - Lexing: comments (``/* */``, ``//``) become spaces, found by a scanner
   that knows string and character literals; trigraphs, digraphs and
   backslash-newline continuations are refused (each can hide a directive).
@@ -11,11 +12,18 @@ compiler compiles:
   ``#define G`` as the first two lines and its ``#endif`` as the last
   (``G`` not a reserved name); ``#include <float.h>`` and
   ``#include <stdint.h>``; object-like ``#define NAME_X INTEGER`` constants
-  whose name starts with the function's upper-case name and ``_`` and is
-  never used in the code; at most one format guard ``#if C`` / ``#error`` /
-  (``#elif C`` / ``#error``)... / ``#else`` / code / ``#endif`` whose
-  conditions are the exporter's own (:data:`GUARD_CONDITIONS`). Nothing
-  else: no ``#ifdef``, ``#undef``, ``#pragma``, ``#line``, other includes.
+  (decimal, defined once) whose name starts with the function's upper-case
+  name and ``_`` and is never used in the code; at most one format guard
+  ``#if C`` / ``#error`` / (``#elif C`` / ``#error``)... / ``#else`` / code /
+  ``#endif`` whose conditions are the exporter's own
+  (:data:`GUARD_CONDITIONS`), each branch holding exactly one ``#error``.
+  Nothing else: no ``#ifdef``, ``#undef``, ``#pragma``, ``#line``, other
+  includes. No macro, include guard or function is named with a reserved
+  name (``_X``, ``__x``), a ``<float.h>``/``<stdint.h>`` name or a name a
+  guard tests, so none can silence a guard.
+- Top level: the function, and before it at most the exporter's
+  :func:`~romanesco.exporters.constant_probe` typedef, which stops gcc's
+  ``-fsingle-precision-constant``; an unsuffixed floating constant needs it.
 - Code: one function ``T NAME(const T obs[N])``, ``T`` one of ``double``,
   ``float``, ``int32_t``; inside it ``if``/``else`` (with or without
   braces), ``return`` of a constant or of ``c ? a : b``, ``(void)obs;``, and
@@ -26,13 +34,15 @@ compiler compiles:
   conditions ``key[i] OP UINTw_C(K)``, leaves ``cell.bits = UINTw_C(B);``
   and one final ``return cell.value;``.
 - Constants: integers (decimal, hex, octal, ``l``/``ll`` suffixes) of at
-  most ``INT32_MAX`` in magnitude, so every C compiler gives them a signed
-  type; floating constants (hex or decimal, ``f`` suffix) read exactly and
-  rounded once, refused when they overflow or underflow to zero (a decimal
-  constant is read as C rounds it where ``FLT_EVAL_METHOD`` is 0; on x87
-  without SSE, C evaluates it in long double: write hex floats there). Integer
-  ``+``/``-`` of constants only where no ``int`` of 16 bits could overflow.
-  Comparisons follow C's usual arithmetic conversions.
+  most ``INT32_MAX`` in magnitude, typed as C types them where ``int`` has
+  16 bits and 32: one that is ``unsigned`` for either (``0x8000`` on AVR),
+  and unary ``-`` or binary ``+``/``-`` that overflows its type for either,
+  is refused. Floating constants (hex or decimal, ``f`` suffix) must be
+  exactly a value of their type, so their value is the same under every
+  ``FLT_EVAL_METHOD`` (x87 keeps ``0.1`` in long double). Comparisons follow
+  C's usual arithmetic conversions, except that ``int32_t`` against ``float``
+  (a rounding conversion) is refused; a ``?:`` takes one type in both
+  branches.
 """
 
 from __future__ import annotations
