@@ -257,7 +257,10 @@ def _compile_each(compiler: Any, sources: Sequence[str], scratch: Path) -> list[
     def one(index: int) -> str:
         folder = scratch / f"{index:02d}"
         folder.mkdir()
-        (built,) = toolchain.compile_objects([sources[index]], str(folder), **flags)
+        # Normalised: the object's folder is made below ``folder`` from the normalised
+        # path, and numba names nrt.cpp through ``pycc/..``, a folder nothing made here.
+        source = os.path.normpath(sources[index])
+        (built,) = toolchain.compile_objects([source], str(folder), **flags)
         return str(built)
 
     with ThreadPoolExecutor(max(1, min(len(sources), os.cpu_count() or 1))) as pool:
