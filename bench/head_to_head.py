@@ -118,16 +118,25 @@ def starts(random: int, seed: int) -> list[tuple[str, tuple[float, ...]]]:
     return named + [(f"random-{i}", tuple(float(v) for v in row)) for i, row in enumerate(drawn)]
 
 
-def one_start(state: tuple[float, ...], rust: str, runs: int, scratch: Path) -> dict[str, Any]:
-    """The three programs from ``state``, interleaved; the medians and their ratios."""
-    out = scratch / "out"
-    setting: Setting = CPC.replace(initial_states="list:" + ",".join(map(repr, state)))
+def cpc_setting(state: tuple[float, ...]) -> Setting:
+    """Our cart-pole configuration from ``state`` (its floats as ``repr`` gives them)."""
+    return CPC.replace(initial_states="list:" + ",".join(map(repr, state)))
+
+
+def cpc_rust_arguments(state: tuple[float, ...]) -> list[str]:
+    """The Rust binary's cart-pole configuration from ``state``."""
     arguments = CPC_RUST.split()
     at = arguments.index("-p")
     arguments[at:at] = ["-x", *map(repr, state)]
+    return arguments
+
+
+def one_start(state: tuple[float, ...], rust: str, runs: int, scratch: Path) -> dict[str, Any]:
+    """The three programs from ``state``, interleaved; the medians and their ratios."""
+    out = scratch / "out"
     commands = {
-        "romanesco": synth_command(setting, CPC_ACTIONS, out, "--no-verify"),
-        "rust": [rust, *arguments],
+        "romanesco": synth_command(cpc_setting(state), CPC_ACTIONS, out, "--no-verify"),
+        "rust": [rust, *cpc_rust_arguments(state)],
         "numpy_import": FLOOR,
     }
     scores: dict[str, set[float]] = {"romanesco": set(), "rust": set()}

@@ -14,10 +14,15 @@ writes ``bench/results/rust_steps.json``.
 
 The instrumented copy is for counting only: its times are not the anchor's.
 
+With ``--starts`` it counts cart-pole's steps instead at the starts of
+``bench/head_to_head.py`` (rest, the paper's, ``--random`` seeded ones from
+the paper's box), under ``cartpole_starts`` in the results, with each state.
+
 Run: ``python bench/rust_steps.py --anchor DIR [--only NAME ...]``
 (default: cart-pole with 5 actions from rest and from the paper's start, mcc
-with 4 and 5 actions). The script imports ``bench/thesis_suite.py``, which
-Python finds beside it.
+with 4 and 5 actions) or ``python bench/rust_steps.py --anchor DIR --starts
+[--random N] [--seed S]``. The script imports ``bench/thesis_suite.py`` and
+``bench/head_to_head.py``, which Python finds beside it.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import romanesco
+from head_to_head import CPC_ACTIONS, cpc_rust_arguments, cpc_setting, starts
 from romanesco._atomic import write_text_atomic
 from romanesco.experiments import machine
 from thesis_suite import CONFIGURATIONS, rust_arguments
@@ -87,36 +93,59 @@ def rust_steps(binary: Path, arguments: list[str]) -> int:
     return int(found.group(1))
 
 
+def count(binary: Path, setting: Any, actions: str, arguments: list[str]) -> dict[str, Any]:
+    """Ours (in this process) and the instrumented Rust's steps for one configuration."""
+    ours = romanesco.synthesise(setting.env, actions=actions, **setting.search_arguments())
+    theirs = rust_steps(binary, arguments)
+    return {
+        "romanesco_env_steps": ours.stats.env_steps,
+        "romanesco_trees": ours.stats.trees_considered,
+        "romanesco_score": ours.score,
+        "rust_env_steps": theirs,
+        "ratio": theirs / ours.stats.env_steps,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--anchor", type=Path, required=True, help="the Rust build folder")
     with_rust = [name for name, row in CONFIGURATIONS.items() if row[3] is not None]
     parser.add_argument("--only", nargs="*", choices=with_rust, default=list(DEFAULT))
+    parser.add_argument("--starts", action="store_true", help="cart-pole at head_to_head's starts")
+    parser.add_argument("--random", type=int, default=20, help="random cart-pole starts (20)")
+    parser.add_argument("--seed", type=int, default=0, help="their seed (0)")
     args = parser.parse_args()
     if not (args.anchor / "Cargo.toml").is_file():
         parser.error(f"--anchor must be the Rust build folder (with Cargo.toml), got {args.anchor}")
-    rows: dict[str, Any] = {}
-    if RESULTS.exists():
-        rows = json.loads(RESULTS.read_text()).get("configurations", {})
+    document = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    rows: dict[str, Any] = {} if args.starts else document.get("configurations", {})
     with tempfile.TemporaryDirectory() as scratch:
         binary = instrument(args.anchor, Path(scratch))
-        for name in args.only:
-            setting, actions, _, rust = CONFIGURATIONS[name]
-            assert rust is not None
-            ours = romanesco.synthesise(setting.env, actions=actions, **setting.search_arguments())
-            theirs = rust_steps(binary, rust_arguments(rust, setting, actions))
-            rows[name] = {
-                "romanesco_env_steps": ours.stats.env_steps,
-                "romanesco_trees": ours.stats.trees_considered,
-                "romanesco_score": ours.score,
-                "rust_env_steps": theirs,
-                "ratio": theirs / ours.stats.env_steps,
-            }
+        if args.starts:
+            jobs = []
+            for name, state in starts(args.random, args.seed):
+                setting = cpc_setting(state)
+                jobs.append((name, setting, CPC_ACTIONS, cpc_rust_arguments(state), list(state)))
+        else:
+            jobs = []
+            for name in args.only:
+                setting, actions, _, rust = CONFIGURATIONS[name]
+                assert rust is not None
+                jobs.append((name, setting, actions, rust_arguments(rust, setting, actions), None))
+        for name, setting, actions, arguments, state in jobs:
+            row = count(binary, setting, actions, arguments)
+            rows[name] = row if state is None else {"state": state, **row}
             print(
-                f"{name:20s} romanesco {ours.stats.env_steps:>12,} steps  "
-                f"Rust {theirs:>12,} steps  ({theirs / ours.stats.env_steps:.2f} times ours)"
+                f"{name:20s} romanesco {row['romanesco_env_steps']:>12,} steps  "
+                f"Rust {row['rust_env_steps']:>12,} steps  ({row['ratio']:.2f} times ours)",
+                flush=True,
             )
-    document = {"machine": machine(), "romanesco": romanesco.__version__, "configurations": rows}
+    document["machine"] = machine()
+    document["romanesco"] = romanesco.__version__
+    if args.starts:
+        document["cartpole_starts"] = {"seed": args.seed, "starts": rows}
+    else:
+        document["configurations"] = rows
     write_text_atomic(RESULTS, json.dumps(document, indent=1) + "\n")
     print(f"wrote {RESULTS}")
 
