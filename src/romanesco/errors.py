@@ -31,8 +31,32 @@ class SpecError(RomanescoError, ValueError):
     """A specification string or argument is malformed or out of range.
 
     Raised for environment IDs, initial-state specs, grids, action sets and
-    other user-supplied parameters. The command line turns it into exit code 2.
+    other user-supplied parameters. ``parameter`` names the parameter that
+    was refused (``"grid"``, ``"initial_states"``), or is None when no
+    single one is at fault; the message then starts with that name. The
+    command line turns the parameter into the flag a user typed and exits
+    with code 2.
+
+    Examples
+    --------
+    >>> error = SpecError("depth must be >= 0, got -1", parameter="depth")
+    >>> error.parameter, str(error)
+    ('depth', 'depth must be >= 0, got -1')
     """
+
+    def __init__(self, *args: object, parameter: str | None = None) -> None:
+        super().__init__(*args)
+        self.parameter = parameter
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # Raised in worker processes too: the parameter survives pickling.
+        return (_rebuild_spec_error, (type(self), self.args, self.parameter))
+
+
+def _rebuild_spec_error(
+    cls: type[SpecError], args: tuple[object, ...], parameter: str | None
+) -> SpecError:
+    return cls(*args, parameter=parameter)
 
 
 class DocumentError(RomanescoError, ValueError):

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from romanesco._parameters import boolean, finite_rows, naming
 from romanesco.errors import SpecError
 from romanesco.tree import Leaf, Node, Split, TreeDocument, read_tree
 
@@ -99,18 +100,28 @@ class TreePolicy:
             root = tree
             names = tuple(f"obs[{i}]" for i in range(tree.n_features_required))
         else:
-            raise SpecError(f"tree must be a TreeDocument, Leaf or Split, got {tree!r}")
+            raise SpecError(
+                f"tree must be a TreeDocument, Leaf or Split, got {tree!r}", parameter="tree"
+            )
         if features is not None:
-            names = TreeDocument(root, tuple(features)).features
+            if isinstance(features, str | bytes) or not isinstance(features, Sequence):
+                raise SpecError(
+                    f"features must be a sequence of names, got {features!r}",
+                    parameter="features",
+                )
+            with naming("features"):
+                names = TreeDocument(root, tuple(features)).features
         self.tree: Node = root
         self.features: tuple[str, ...] = tuple(names)
-        self.action_shape, self.action_dtype = _action_layout(action_space)
+        with naming("action_space"):
+            self.action_shape, self.action_dtype = _action_layout(action_space)
         if observation_space is not None:
             shape = tuple(getattr(observation_space, "shape", None) or ())
             if shape != (len(self.features),):
                 raise SpecError(
                     f"observation_space must have shape ({len(self.features)},) for the "
-                    f"tree's features {', '.join(self.features)}, got {shape}"
+                    f"tree's features {', '.join(self.features)}, got {shape}",
+                    parameter="observation_space",
                 )
 
     @classmethod
@@ -130,11 +141,12 @@ class TreePolicy:
         TreeFormatError
             If it is not a valid tree document.
         """
+        _check_path(path)
         try:
             document = read_tree(path)
         except OSError as error:
             raise SpecError(
-                f"path must be a readable tree file, got {str(path)!r}: {error}"
+                f"path must be a readable tree file, got {str(path)!r}: {error}", parameter="path"
             ) from None
         return cls(document, action_space=action_space, observation_space=observation_space)
 
@@ -161,24 +173,33 @@ class TreePolicy:
         >>> env = make_vec_env("MountainCarContinuous-v0", n_envs=4)  # doctest: +SKIP
         >>> mean, std = evaluate_policy(policy, env)  # doctest: +SKIP
         """
+        _check_path(path)
         try:
             data = json.loads(Path(path).read_text(encoding="utf-8"))
         except OSError as error:
             raise SpecError(
-                f"path must be a readable result file, got {str(path)!r}: {error}"
+                f"path must be a readable result file, got {str(path)!r}: {error}",
+                parameter="path",
             ) from None
         except ValueError as error:
-            raise SpecError(f"path must hold result JSON, got {str(path)!r}: {error}") from None
+            raise SpecError(
+                f"path must hold result JSON, got {str(path)!r}: {error}", parameter="path"
+            ) from None
         if not isinstance(data, dict) or data.get("format") != _RESULT_FORMAT:
             found = data.get("format") if isinstance(data, dict) else type(data).__name__
             raise SpecError(
-                f"path must be a {_RESULT_FORMAT} file, got format {found!r} in {str(path)!r}"
+                f"path must be a {_RESULT_FORMAT} file, got format {found!r} in {str(path)!r}",
+                parameter="path",
             )
         if not isinstance(data.get("env"), str) or "tree" not in data:
-            raise SpecError(f"path must be a result with 'env' and 'tree', got {str(path)!r}")
+            raise SpecError(
+                f"path must be a result with 'env' and 'tree', got {str(path)!r}",
+                parameter="path",
+            )
         document = TreeDocument.from_json(data["tree"])
         if action_space is None:
-            action_space = _gymnasium_action_space(data["env"])
+            with naming("path"):
+                action_space = _gymnasium_action_space(data["env"])
         return cls(document, action_space=action_space, observation_space=observation_space)
 
     def predict(
@@ -215,6 +236,7 @@ class TreePolicy:
         SpecError
             If the observation's shape does not match the features.
         """
+        boolean(deterministic, "deterministic")
         rows, single = self._rows(observation)
         values = self.tree.act_batch(rows).astype(self.action_dtype)
         actions = values.reshape((rows.shape[0], *self.action_shape))
@@ -233,19 +255,16 @@ class TreePolicy:
         if not single:
             raise SpecError(
                 f"observation must be one observation of shape ({len(self.features)},), "
-                f"got shape {rows.shape}; use predict for a batch"
+                f"got shape {rows.shape}; use predict for a batch",
+                parameter="observation",
             )
         return self.predict(rows[0])[0]
 
     def _rows(self, observation: npt.ArrayLike) -> tuple[np.ndarray, bool]:
         """The observation as float64 rows, and whether it was a single one."""
-        try:
-            values = np.asarray(observation, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise SpecError(
-                f"observation must be an array of numbers, got {type(observation).__name__}: "
-                f"{error}"
-            ) from None
+        # Real numbers only: numpy would read "1.5" as 1.5, drop an imaginary part, take
+        # None for NaN. NaN and infinities are observations a tree answers (NaN: gt).
+        values = finite_rows(observation, "observation", allow_nan=True)
         width = len(self.features)
         if values.ndim == 1 and values.shape[0] == width:
             return values[None, :], True
@@ -253,7 +272,8 @@ class TreePolicy:
             return values, False
         raise SpecError(
             f"observation must have shape ({width},) or (n, {width}) for the tree's features "
-            f"{', '.join(self.features)}, got shape {values.shape}"
+            f"{', '.join(self.features)}, got shape {values.shape}",
+            parameter="observation",
         )
 
     def __repr__(self) -> str:
@@ -262,6 +282,12 @@ class TreePolicy:
             f"features={self.features!r}, action_shape={self.action_shape}, "
             f"action_dtype={np.dtype(self.action_dtype).name})"
         )
+
+
+def _check_path(path: object) -> None:
+    """A file's path must be a string or a path object."""
+    if not isinstance(path, str | os.PathLike):
+        raise SpecError(f"path must be a file path, got {path!r}", parameter="path")
 
 
 def _action_layout(action_space: Any) -> tuple[tuple[int, ...], np.dtype[Any]]:

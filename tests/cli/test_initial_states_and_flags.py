@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from romanesco.cli import _synth, main
+import romanesco
+from romanesco.cli import main
 
 MCC_TREE = {"format": "romanesco.tree/1", "features": ["position", "velocity"],
             "root": {"action": 1.0}}  # fmt: skip
@@ -80,7 +81,7 @@ def test_states_on_the_bounds_are_accepted(
 def test_synth_refuses_a_state_outside_the_state_space_before_searching(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(_synth, "search_pruned", None)  # calling it would fail the test
+    monkeypatch.setattr(romanesco, "synthesise", None)  # calling it would fail the test
     argv = ["synth", "--env", "broccoli/mcc", "--initial-states", "list:99,0", "--quiet"]
     assert main(argv) == 2
     assert "romanesco synth: error: --initial-states: state 0 has position = 99.0" in (

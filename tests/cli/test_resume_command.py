@@ -138,8 +138,11 @@ def test_resume_refuses_a_checkpoint_of_other_settings(
     assert (out / "checkpoint").read_text() == before  # left alone
     assert main(["synth", *SMALL, "--resume", str(out), "--out", str(tmp_path / "x")]) == 2
     assert "--out must be the --resume directory or absent" in capsys.readouterr().err
-    assert main(["synth", *SMALL, "--resume", str(out), "--oracle"]) == 2
-    assert "--resume works with a single pruned search, not --oracle" in capsys.readouterr().err
+    assert main(["synth", *SMALL, "--resume", str(out), "--strategy", "oracle"]) == 2
+    assert (
+        "--resume works with a single pruned search, not strategy 'oracle'"
+        in capsys.readouterr().err
+    )
     cheap = ["--actions", "cheap-trees:n=2,k=2,m=1"]
     assert main(["synth", *SMALL, *cheap, "--resume", str(out)]) == 2
     assert (

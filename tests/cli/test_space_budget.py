@@ -6,10 +6,12 @@ from typing import Any
 
 import pytest
 
-from romanesco.cli import _budget, _synth, main
+import romanesco
+from romanesco.cli import main
 from romanesco.discretise import resolve_discretiser
 from romanesco.envs import make
-from romanesco.search import resolve_config
+from romanesco.errors import SpecError
+from romanesco.search import ActionSet, PredicateGrid, _budget, resolve_config
 from romanesco.search._problem import Problem
 
 
@@ -57,37 +59,51 @@ def nothing_built(monkeypatch: pytest.MonkeyPatch) -> None:
     """Fail the test if the grid or action set is built: the refusal must come first."""
 
     def refuse(*args: Any, **kwargs: Any) -> None:
-        raise AssertionError("resolve_config ran")
+        raise AssertionError("a grid or an action set was built")
 
-    monkeypatch.setattr(_synth, "resolve_config", refuse)
+    monkeypatch.setattr(PredicateGrid, "parse", refuse)
+    monkeypatch.setattr(ActionSet, "parse", refuse)
 
 
 @pytest.mark.parametrize(
-    ("flags", "message"),
+    ("flags", "message", "parameter"),
     [
         (
             ["--grid", "increment:1e-12,1e-12"],
             "--grid 'increment:1e-12,1e-12' gives 1,799,999,999,999, 140,000,000,000 thresholds "
             "per feature, about 233 TB of memory; ",
+            "grid",
         ),
         (
             ["--actions", "uniform:100000000000"],
             "--actions 'uniform:100000000000' gives 100,000,000,000 actions, about 12 TB of memory",
+            "actions",
         ),
         (
             ["--depth", "50"],
             "--depth 50 gives at least 4.95e+35 tree shapes and at least 7.79e+54 blocks to list",
+            "depth",
         ),
-        (["--depth", "6"], "--depth 6 gives 210,066,388,901 tree shapes and "),
+        (["--depth", "6"], "--depth 6 gives 210,066,388,901 tree shapes and ", "depth"),
     ],
 )
 def test_a_space_that_cannot_fit_is_refused_naming_the_flag(
-    capsys: pytest.CaptureFixture[str], nothing_built: None, flags: list[str], message: str
+    capsys: pytest.CaptureFixture[str],
+    nothing_built: None,
+    flags: list[str],
+    message: str,
+    parameter: str,
 ) -> None:
     assert main(["synth", "--env", "broccoli/mcc", *flags, "--quiet"]) == 2
     err = capsys.readouterr().err
     assert f"romanesco synth: error: {message}" in err
     assert "is available: " in err
+    # The library refuses it the same way, naming the parameter.
+    value = flags[1] if parameter != "depth" else int(flags[1])
+    with pytest.raises(SpecError) as refused:
+        romanesco.synthesise("broccoli/mcc", **{parameter: value})
+    assert refused.value.parameter == parameter
+    assert str(refused.value).startswith(message.removeprefix("--"))
 
 
 def test_the_refusal_follows_the_memory_available(
@@ -97,15 +113,20 @@ def test_the_refusal_follows_the_memory_available(
     assert main(["synth", "--env", "broccoli/mcc", "--actions", "uniform:100", "--quiet"]) == 2
     assert (
         "--actions 'uniform:100' gives 100 actions, about 12 kB of memory; 10 kB is available: "
-        "choose fewer --actions"
+        "choose fewer actions"
     ) in capsys.readouterr().err
 
 
 def test_the_size_is_shown_before_the_search(
-    capsys: pytest.CaptureFixture[str], nothing_built: None
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Any
 ) -> None:
-    with pytest.raises(AssertionError, match="resolve_config ran"):
-        main(["synth", "--env", "broccoli/mcc", "--depth", "3", "--actions", "uniform:5"])
+    def searched(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("searched")
+
+    monkeypatch.setattr(romanesco, "synthesise", searched)
+    with pytest.raises(AssertionError, match="searched"):
+        main(["synth", "--env", "broccoli/mcc", "--depth", "3", "--actions", "uniform:5",
+              "--out", str(tmp_path)])  # fmt: skip
     budget = _budget.estimate(
         make("broccoli/mcc").spec, grid="count:9", actions=5, depth=3, max_nodes=None
     )

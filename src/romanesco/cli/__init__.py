@@ -18,7 +18,15 @@ import sys
 from collections.abc import Sequence
 
 from romanesco._ctrl_c import catching_ctrl_c, raise_if_pressed
-from romanesco.cli._common import COMMAND_HELP, COMMANDS, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco.cli._common import (
+    COMMAND_HELP,
+    COMMANDS,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    command_parser,
+    flagged,
+)
 from romanesco.cli._signals import handling_sigterm, interrupted_code
 from romanesco.errors import RomanescoError
 
@@ -87,7 +95,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"romanesco {args.command}: interrupted", file=sys.stderr)
         return interrupted_code()
     except RomanescoError as error:
-        print(f"romanesco {args.command}: error: {error}", file=sys.stderr)
+        # Library errors name parameters; the user typed flags (cli._common.flagged).
+        message = flagged(error, command_parser(parser, args))
+        print(f"romanesco {args.command}: error: {message}", file=sys.stderr)
         return EXIT_USAGE
     except BrokenPipeError:
         # The reader went away (romanesco ... | head): stop quietly, as other tools do.

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+
+from romanesco.errors import RomanescoError
 
 __all__ = [
     "COMMANDS",
@@ -12,6 +14,9 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_OK",
     "EXIT_USAGE",
+    "command_parser",
+    "flagged",
+    "hide_aliases",
     "whole_number",
 ]
 
@@ -63,3 +68,88 @@ def whole_number(flag: str, minimum: int = 0) -> Callable[[str], int]:
         return value
 
     return parse
+
+
+def command_parser(
+    parser: argparse.ArgumentParser, args: argparse.Namespace
+) -> argparse.ArgumentParser:
+    """The parser of the (sub)command ``args`` were parsed for (``verify reach``'s, say)."""
+    current = parser
+    while True:
+        chosen = None
+        for sub in _subcommands(current):
+            name = getattr(args, sub.dest, None)
+            if isinstance(name, str) and name in sub.choices:
+                chosen = sub.choices[name]
+        if chosen is None:
+            return current
+        current = chosen
+
+
+def flagged(error: RomanescoError, parser: argparse.ArgumentParser) -> str:
+    """The error's message, the parameter it names turned into the flag of ``parser``.
+
+    The one place where the library's parameter names (``initial_states``)
+    become the command line's flags (``--initial-states``): the flag of the
+    argument whose destination is the error's ``parameter`` (for an error
+    that names none, the message's first word if it is one). A message that
+    starts with the parameter's name has it replaced; any other gets the
+    flag in front.
+
+    Examples
+    --------
+    >>> from romanesco.errors import SpecError
+    >>> parser = argparse.ArgumentParser()
+    >>> _ = parser.add_argument("--max-nodes", type=int)
+    >>> flagged(SpecError("max_nodes must be >= 0, got -1", parameter="max_nodes"), parser)
+    '--max-nodes must be >= 0, got -1'
+    >>> flagged(SpecError("too deep", parameter="max_nodes"), parser)
+    '--max-nodes: too deep'
+    >>> flagged(SpecError("max_nodes is over the search's depth"), parser)
+    "--max-nodes is over the search's depth"
+    """
+    message = str(error)
+    flags = _flags(parser)
+    parameter = getattr(error, "parameter", None)
+    if parameter is None:
+        first = message.split(" ", 1)[0].split(":", 1)[0]
+        parameter = first if first in flags else None
+    flag = flags.get(parameter) if parameter is not None else None
+    if flag is None or parameter is None:
+        return message
+    if message.startswith((parameter + " ", parameter + ":", parameter + "'")):
+        return flag + message[len(parameter) :]
+    return f"{flag}: {message}"
+
+
+def _flags(parser: argparse.ArgumentParser) -> dict[str, str]:
+    """Destination -> the flag a user types (the long option; a positional's metavar)."""
+    flags: dict[str, str] = {}
+    for action in parser._actions:
+        if action.help == argparse.SUPPRESS or action.dest in flags:
+            continue  # a hidden alias: the visible flag names it
+        if action.option_strings:
+            flags[action.dest] = max(action.option_strings, key=len)
+        elif not isinstance(action, argparse._SubParsersAction):
+            metavar = action.metavar if isinstance(action.metavar, str) else None
+            flags[action.dest] = metavar or action.dest.upper()
+    return flags
+
+
+def _subcommands(
+    parser: argparse.ArgumentParser,
+) -> Iterator[argparse._SubParsersAction[argparse.ArgumentParser]]:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            yield action
+
+
+def hide_aliases(action: argparse.Action, *aliases: str) -> argparse.Action:
+    """Keep the option strings ``aliases`` of ``action`` working, out of help and messages.
+
+    They are the older spellings of a flag (``teacher train --out`` of
+    ``--output``): argparse still parses them, its help and its errors show
+    only the others.
+    """
+    action.option_strings = [text for text in action.option_strings if text not in aliases]
+    return action

@@ -26,7 +26,6 @@ from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.cli._out import lock_directory
 from romanesco.cli._signals import EXIT_TERMINATED, interrupted_code
 from romanesco.envs import make
-from romanesco.errors import SpecError
 from romanesco.tree import dumps_tree, format_tree
 
 DEFAULT_OUT = "romanesco-distil"
@@ -75,10 +74,7 @@ def register(commands: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Distil, then write the tree and its record together."""
-    try:
-        environment = make(args.env)
-    except SpecError as error:
-        return _usage(f"--env {str(error)[len('env ') :]}")
+    environment = make(args.env)  # an error names env: main names the flag
     for flag, value in (("--episodes", args.episodes), ("--validation", args.validation)):
         if value < 1:
             return _usage(f"{flag} must be >= 1, got {value}")
@@ -117,8 +113,6 @@ def run(args: argparse.Namespace) -> int:
                 write_text_atomic(out / "distil.json", record)
                 write_text_atomic(out / "tree.json", tree)
                 written = True
-    except SpecError as error:
-        return _usage(_flagged(str(error)))
     except KeyboardInterrupt:
         # SIGTERM arrives as KeyboardInterrupt too (romanesco.cli._signals).
         code = interrupted_code()
@@ -157,17 +151,6 @@ def _probability(text: str) -> float:
     if not 0.0 <= value <= 1.0:
         raise argparse.ArgumentTypeError(f"--beta must be a number in [0, 1], got {text!r}")
     return value
-
-
-# Library messages name parameters; the user typed flags.
-_FLAGS = {"teacher": "--teacher", "depth": "--depth", "max_nodes": "--max-nodes"}
-
-
-def _flagged(message: str) -> str:
-    for name, flag in _FLAGS.items():
-        if message.startswith(name + " "):
-            return flag + message[len(name) :]
-    return message
 
 
 @contextmanager

@@ -70,11 +70,8 @@ def _seconds(text: str) -> float:
 
 def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else Path(DEFAULT_OUT) / args.name
-    try:
-        with lock_directory(out, "--out"):
-            return _run(args, out)
-    except SpecError as error:
-        return _usage(str(error))
+    with lock_directory(out, "--out"):
+        return _run(args, out)
 
 
 def _run(args: argparse.Namespace, out: Path) -> int:
@@ -89,9 +86,9 @@ def _run(args: argparse.Namespace, out: Path) -> int:
             hooks=hooks,
             naive_cap=args.naive_cap,
         )
-    except SpecError as error:
+    except SpecError:
         _close(bar)
-        return _usage(_flagged(str(error)))
+        raise  # main names the flag (cli._common.flagged)
     except KeyboardInterrupt:  # SearchInterrupted too: a partial experiment is no record
         _close(bar)
         print(f"romanesco experiment: interrupted; {args.name} wrote nothing", file=sys.stderr)
@@ -124,10 +121,3 @@ def _close(bar: ProgressBar | None) -> None:
 def _usage(message: str) -> int:
     print(f"romanesco experiment: error: {message}", file=sys.stderr)
     return EXIT_USAGE
-
-
-def _flagged(message: str) -> str:
-    for name, flag in (("env ", "--env "), ("naive_cap ", "--naive-cap ")):
-        if message.startswith(name):
-            return flag + message[len(name) :]
-    return message

@@ -18,13 +18,10 @@ from typing import Any
 from romanesco.cli._common import COMMAND_HELP, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
 from romanesco.cli._out import check_output_file
-from romanesco.cli._states import check_initial_states
-from romanesco.errors import RomanescoError, SpecError
+from romanesco.cli._states import warn_of_ended_states
+from romanesco.errors import SpecError
 from romanesco.search import RESULT_FORMAT, Result
 from romanesco.verify import Trace, record_trace, trace_of_result
-
-# Parameter names that start library messages -> the flag a user typed.
-_FLAGS = {"env": "--env", "initial_states": "--initial-states", "horizon": "--horizon"}
 
 
 def register(commands: Any) -> None:
@@ -94,31 +91,16 @@ def _trace(args: argparse.Namespace) -> Trace:
                     f"got {flag} {value}"
                 )
         result = Result.from_json(document, name=f"result {path!r}")
-        return _flagged(lambda: trace_of_result(result))
+        return trace_of_result(result)
     tree = load_tree(path)  # names the file and the node when it is not a tree either
     if args.env is None:
         raise SpecError(f"--env is required to replay the bare tree {path!r}, got none")
 
-    def record() -> Trace:
-        from romanesco.envs import make
+    from romanesco.envs import make
 
-        env = make(args.env)
-        states = env.initial_states(args.initial_states)
-        check_initial_states(env, states, "--initial-states", "replay")
-        horizon = env.spec.horizon if args.horizon is None else args.horizon
-        return record_trace(tree, env, states, horizon)
-
-    return _flagged(record)
-
-
-def _flagged(make_trace: Any) -> Trace:
-    """Run ``make_trace``, renaming a parameter that starts an error to its flag."""
-    try:
-        trace: Trace = make_trace()
-    except RomanescoError as error:
-        message = str(error)
-        for name, flag in _FLAGS.items():
-            if message.startswith(name + " "):
-                raise SpecError(flag + message[len(name) :]) from None
-        raise
-    return trace
+    # Errors name the parameters (env, initial_states): cli._common.flagged names the flags.
+    env = make(args.env)
+    states = env.initial_states(args.initial_states)
+    warn_of_ended_states(env, states, "replay")
+    horizon = env.spec.horizon if args.horizon is None else args.horizon
+    return record_trace(tree, env, states, horizon)

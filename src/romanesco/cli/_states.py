@@ -1,11 +1,9 @@
-"""Initial states checked against the state space of their environment.
+"""The warning of initial states that end the episode before the first action.
 
-A state variable whose kernel keeps it within bounds (mountain car's
-position and speed, the pendulum's angular speed: the environment's
-``state_bounds``) must start within them; any other value is refused,
-naming the variable and the range. A state that ends the episode before the
-first action (a cart pole past its angle limit) is allowed by its
-environment, so it is only warned about.
+The library refuses a state outside the state space
+(:func:`romanesco.search.check_initial_states`); a state that ends the
+episode at once (a cart pole past its angle limit) is allowed by its
+environment, so the commands only warn about it.
 """
 
 from __future__ import annotations
@@ -15,30 +13,15 @@ import sys
 import numpy as np
 
 from romanesco.envs import Environment
-from romanesco.errors import SpecError
+from romanesco.search import check_initial_states
 
-__all__ = ["check_initial_states"]
+__all__ = ["warn_of_ended_states"]
 
 
-def check_initial_states(
-    environment: Environment, states: np.ndarray, flag: str, command: str
-) -> None:
-    """Refuse a state outside the state space (naming ``flag``); warn of one that ends at once."""
+def warn_of_ended_states(environment: Environment, states: np.ndarray, command: str) -> None:
+    """Check ``states`` (SpecError naming ``initial_states``); warn of those that end at once."""
     spec = environment.spec
-    for column, (name, bounds) in enumerate(
-        zip(spec.state_variables, environment.state_bounds, strict=True)
-    ):
-        if bounds is None:
-            continue
-        low, high = bounds
-        for row, value in enumerate(states[:, column].tolist()):
-            if not low <= value <= high:
-                raise SpecError(
-                    f"{flag}: state {row} has {name} = {value!r}, outside [{low!r}, {high!r}], "
-                    f"the range {spec.id} keeps {name} in"
-                )
-    _, ended = environment.start(np.array(states, dtype=np.float64))
-    for row in np.flatnonzero(ended).tolist():
+    for row in check_initial_states(environment, states):
         values = ", ".join(
             f"{name} = {float(states[row, column])!r}"
             for column, name in enumerate(spec.state_variables)

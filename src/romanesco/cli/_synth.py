@@ -16,7 +16,6 @@ findings go to ``OUT/verify-report.json``; a failed check exits with 1.
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import math
 import sys
@@ -25,9 +24,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
+import romanesco
 from romanesco._atomic import write_text_atomic
 from romanesco._ctrl_c import raise_if_pressed
-from romanesco.cli._budget import check_size
 from romanesco.cli._common import (
     COMMAND_HELP,
     EXIT_FAILED,
@@ -37,35 +36,22 @@ from romanesco.cli._common import (
     whole_number,
 )
 from romanesco.cli._out import check_checkpoint, lock_directory, remove_stale
-from romanesco.cli._states import check_initial_states
-from romanesco.discretise import (
-    DISCRETISERS,
-    Discretiser,
-    StaticDiscretiser,
-    actions_for,
-    resolve_discretiser,
-)
-from romanesco.envs import Environment, make
+from romanesco.cli._states import warn_of_ended_states
+from romanesco.discretise import DISCRETISERS, STRATEGIES, Synthesis, SynthesisOptions, plan
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import (
     AUTO_MIN_TREES,
     CHECKPOINT_NAME,
     EXECUTORS,
-    STRATEGIES,
     Progress,
     Result,
-    SearchConfig,
     SearchInterrupted,
-    resolve_config,
-    search_naive,
-    search_pruned,
-    uses_lazy,
 )
-from romanesco.tree import Node, format_tree, read_tree
+from romanesco.tree import TreeDocument, format_tree, read_tree
 
 if TYPE_CHECKING:
     # Imported where used: a search without checkpoints needs neither (nor the block kernel).
-    from romanesco.search import Checkpoint
+    from romanesco.search import Checkpoint, CheckpointWriter
 
 DEFAULT_ENV = "MountainCarContinuous-v0"
 DEFAULT_ACTIONS = "uniform:3"
@@ -115,11 +101,19 @@ def register(commands: Any) -> None:
         "--aggregate", choices=("min", "mean"), default="min",
         help="score over initial states: the worst return (min, default) or the mean",
     )  # fmt: skip
-    parser.add_argument("--no-prune", action="store_true", help="roll out every tree")
     parser.add_argument(
-        "--oracle", action="store_true",
-        help="run the reference naive search written for clarity (slow)",
+        "--strategy", action=StrategyFlag, choices=STRATEGIES, default=None,
+        help="the search: lazy (each part of the tree decided when a rollout first needs it; "
+        "shards over --workers processes), blocks (the block kernel: also runs on Ray, "
+        "checkpoints, takes --incumbent), exhaustive (every tree rolled out, no pruning), "
+        "oracle (the reference search written for clarity; slow) or auto (default: lazy "
+        "unless a flag asks for the block kernel); the same tree every way",
     )  # fmt: skip
+    # The older spellings of --strategy exhaustive and --strategy oracle.
+    for flag, strategy in (("--no-prune", "exhaustive"), ("--oracle", "oracle")):
+        parser.add_argument(
+            flag, action=StrategyFlag, dest="strategy", const=strategy, help=argparse.SUPPRESS
+        )
     parser.add_argument("--out", default=None, help=f"output directory (default ./{DEFAULT_OUT})")
     parser.add_argument(
         "--workers", type=worker_count, default=None,
@@ -132,13 +126,6 @@ def register(commands: Any) -> None:
         "--executor", choices=EXECUTORS, default="process",
         help="where the shards run: local processes (default) or a Ray cluster "
         "(ray.init(): RAY_ADDRESS, else a local one; needs the extra dist)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--strategy", choices=STRATEGIES, default="auto",
-        help="the pruned search's algorithm: lazy (each part of the tree decided when a "
-        "rollout first needs it; shards over --workers processes), blocks (the block "
-        "kernel: also runs on Ray, checkpoints, takes --incumbent) or auto (default: lazy "
-        "unless a flag asks for the block kernel); the same tree either way",
     )  # fmt: skip
     parser.add_argument(
         "--checkpoint-every", type=seconds("--checkpoint-every"), default=None,
@@ -170,106 +157,71 @@ def register(commands: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        environment = make(args.env)
-        discretiser = resolve_discretiser(args.actions)
-        static = isinstance(discretiser, StaticDiscretiser)
-        budget = check_size(
-            environment.spec, grid=args.grid, actions=args.actions, depth=args.depth,
-            static=static, max_nodes=args.max_nodes,
-        )  # fmt: skip
-        # A searching discretiser's own searches have spaces of their own (shown as they run).
-        if budget is not None and static and not args.quiet:
-            print(budget.describe(), file=sys.stderr)
-        env, config = resolve_config(
-            environment,
-            depth=args.depth,
-            max_nodes=args.max_nodes,
-            actions=actions_for(discretiser, environment.spec),
-            grid=args.grid,
-            initial_states=args.initial_states,
-            horizon=args.horizon,
-            prune=not args.no_prune,
-            aggregate=args.aggregate,
-        )
-        check_initial_states(env, config.initial_state_array, "--initial-states", "synth")
-        # The environment's kernels are loaded (compiled, the first time): a Ctrl-C
-        # swallowed by the compiler ends the command here (romanesco._ctrl_c).
-        raise_if_pressed()
-        if args.checkpoint_every is None:
-            # The lazy search keeps no checkpoint; the block kernel's every minute.
-            lazy = config.prune and uses_lazy(
-                config, args.strategy, workers=args.workers, executor=args.executor,
-                resume=args.resume, incumbent=args.incumbent,
-            )  # fmt: skip
-            args.checkpoint_every = 0.0 if lazy else 60.0
-    except SpecError as error:
-        return _usage(_flagged(str(error)))
     if args.resume is not None and args.out is not None and Path(args.out) != Path(args.resume):
         return _usage(f"--out must be the --resume directory or absent, got {args.out!r}")
     out = Path(args.resume or args.out or DEFAULT_OUT)
     if out.exists() and not out.is_dir():
         return _usage(f"--out must be a directory, got {str(out)!r}")
-    staged = not isinstance(discretiser, StaticDiscretiser) or args.oracle
-    resume = None
-    if args.resume is not None:
-        if staged:
-            what = "--oracle" if args.oracle else f"the searching discretiser {args.actions!r}"
-            return _usage(f"--resume works with a single pruned search, not {what}")
-        try:
-            from romanesco.search import Checkpoint
-
-            resume = Checkpoint.read(out)
-            resume.require_config(config)
-        except SpecError as error:
-            return _usage(str(error).replace("resume:", "--resume:", 1))
-    try:
-        with lock_directory(out, "--out"):
-            # Even a search that writes none leaves another search's checkpoint alone.
-            if not staged and resume is None:
-                check_checkpoint(out, CHECKPOINT_NAME, config, force=args.force)
-            return _search(args, env, config, discretiser, out, staged, resume)
-    except SpecError as error:
-        return _usage(str(error))
+    # Every check of the options is the library's (cli._common.flagged names the flags).
+    synthesis = plan(options(args, out))
+    budget = synthesis.budget
+    if budget is not None and not args.quiet:
+        print(budget.describe(), file=sys.stderr)
+    warn_of_ended_states(synthesis.environment, synthesis.config.initial_state_array, "synth")
+    if args.checkpoint_every is None and synthesis.strategy in ("blocks", "exhaustive"):
+        # The lazy search keeps no checkpoint; the block kernel's every minute.
+        synthesis = synthesis.with_checkpoint(_writer(out, 60.0))
+    # The environment's kernels are loaded (compiled, the first time): a Ctrl-C
+    # swallowed by the compiler ends the command here (romanesco._ctrl_c).
+    raise_if_pressed()
+    with lock_directory(out, "--out"):
+        # Even a search that writes none leaves another search's checkpoint alone.
+        if not synthesis.staged and synthesis.options.resume is None:
+            check_checkpoint(out, CHECKPOINT_NAME, synthesis.config, force=args.force)
+        return _search(args, synthesis, out)
 
 
-def _search(
-    args: argparse.Namespace,
-    env: Environment,
-    config: SearchConfig,
-    discretiser: Discretiser,
-    out: Path,
-    staged: bool,
-    resume: Checkpoint | None,
-) -> int:
+def options(args: argparse.Namespace, out: Path) -> SynthesisOptions:
+    """The command's options as the library's record (``--resume`` and ``--incumbent`` read)."""
+    every = args.checkpoint_every
+    return SynthesisOptions(
+        env=args.env,
+        depth=args.depth,
+        max_nodes=args.max_nodes,
+        actions=args.actions,
+        grid=args.grid,
+        initial_states=args.initial_states,
+        horizon=args.horizon,
+        aggregate=args.aggregate,
+        strategy=args.strategy or "auto",
+        workers=args.workers,
+        executor=args.executor,
+        incumbent=_incumbent(args.incumbent),
+        checkpoint=_writer(out, every) if every else None,
+        resume=_checkpoint(out) if args.resume is not None else None,
+    )
+
+
+def _writer(out: Path, every: float) -> CheckpointWriter:
+    from romanesco.search import CheckpointWriter
+
+    return CheckpointWriter(out, every)
+
+
+def _checkpoint(out: Path) -> Checkpoint:
+    from romanesco.search import Checkpoint
+
+    return Checkpoint.read(out)
+
+
+def _search(args: argparse.Namespace, synthesis: Synthesis, out: Path) -> int:
     """Search, write the result, check it (``run``'s second half, with ``out`` locked)."""
-    writer = None
-    if args.checkpoint_every > 0 and not staged:
-        from romanesco.search import CheckpointWriter
-
-        writer = CheckpointWriter(out, args.checkpoint_every)
-    try:
-        incumbent = _incumbent(args, env.spec.features, staged)
-    except SpecError as error:
-        return _usage(str(error))
     bar = None if args.quiet else ProgressBar(sys.stderr)
-    options = {"workers": args.workers, "executor": args.executor, "strategy": args.strategy}
+    writer = synthesis.options.checkpoint
     try:
-        if not isinstance(discretiser, StaticDiscretiser):
-            stage = None if bar is None else bar.set_stage
-            search = search_naive if args.oracle else functools.partial(search_pruned, **options)
-            result = discretiser.run(env, config, progress=bar, stage=stage, search=search)
-        elif args.oracle:
-            result = search_naive(env, config, progress=bar)
-        else:
-            result = search_pruned(
-                env, config, progress=bar, checkpoint=writer, resume=resume, **options,
-                incumbent=incumbent,
-            )  # fmt: skip
-    except SpecError as error:
-        if bar is not None:
-            bar.close()
-        return _usage(_flagged(str(error)))
+        result = romanesco.synthesise(
+            synthesis, progress=bar, stage=None if bar is None else bar.set_stage
+        )
     except SearchInterrupted as interrupted:
         if bar is not None:
             bar.close()
@@ -282,12 +234,13 @@ def _search(
         if writer is not None:
             print(f"romanesco synth: continue with --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    if bar is not None:
-        bar.close()
+    finally:
+        if bar is not None:
+            bar.close()
     # Nothing is written after a Ctrl-C, even one swallowed in a callback.
     raise_if_pressed()
     _report(result, out, args)
-    if writer is not None or resume is not None or args.force:
+    if writer is not None or synthesis.options.resume is not None or args.force:
         # The result replaces the checkpoint it was resumed from or wrote, or was
         # told to discard (a search that writes none leaves it otherwise).
         (out / CHECKPOINT_NAME).unlink(missing_ok=True)
@@ -304,23 +257,53 @@ def _search(
         return EXIT_INTERRUPTED
 
 
-def _incumbent(args: argparse.Namespace, features: tuple[str, ...], staged: bool) -> Node | None:
-    """``--incumbent``'s tree; its features must be the environment's."""
-    if args.incumbent is None:
+def _incumbent(path: str | None) -> TreeDocument | None:
+    """``--incumbent``'s tree document (the library checks its features and its place)."""
+    if path is None:
         return None
-    if staged:
-        what = "--oracle" if args.oracle else f"the searching discretiser {args.actions!r}"
-        raise SpecError(f"--incumbent seeds a single pruned search, not {what}")
     try:
-        document = read_tree(args.incumbent)
+        return read_tree(path)
     except (OSError, RomanescoError) as error:
-        raise SpecError(f"--incumbent {args.incumbent!r}: {error}") from None
-    if document.features != features:
-        raise SpecError(
-            f"--incumbent {args.incumbent!r} reads features {list(document.features)}, "
-            f"but {args.env} has {list(features)}"
+        raise SpecError(f"incumbent {path!r}: {error}", parameter="incumbent") from None
+
+
+class StrategyFlag(argparse.Action):
+    """``--strategy``, and its deprecated spellings ``--oracle`` and ``--no-prune`` (``const``).
+
+    A deprecated one says so in one line on stderr. Two that disagree are refused.
+    """
+
+    def __init__(
+        self,
+        option_strings: list[str],
+        dest: str,
+        const: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(
+            option_strings, dest, nargs=0 if const is not None else None, const=const, **kwargs
         )
-    return document.root
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        value = values if self.const is None else self.const
+        if self.const is not None:
+            print(
+                f"romanesco synth: warning: {option_string} is deprecated; use --strategy "
+                f"{self.const}",
+                file=sys.stderr,
+            )
+        earlier = getattr(namespace, self.dest, None)
+        if earlier is not None and earlier != value:
+            parser.error(
+                f"--strategy {value} (from {option_string}) contradicts --strategy {earlier}"
+            )
+        setattr(namespace, self.dest, value)
 
 
 def _usage(message: str) -> int:
@@ -384,31 +367,6 @@ def _self_check(result: Result, out: Path, stream: TextIO) -> int:
     return EXIT_OK if report.ok else EXIT_FAILED
 
 
-# Parameter names in library messages -> the flag a user typed.
-_FLAGS = {
-    "initial_states": "--initial-states",
-    "max_nodes": "--max-nodes",
-    "grid": "--grid",
-    "actions": "--actions",
-    "depth": "--depth",
-    "horizon": "--horizon",
-    "env": "--env",
-    "aggregate": "--aggregate",
-    "workers": "--workers",
-    "executor": "--executor",
-    "incumbent": "--incumbent",
-    "strategy": "--strategy",
-}
-
-
-def _flagged(message: str) -> str:
-    """Name the flag in a library message that names the parameter."""
-    for name, flag in _FLAGS.items():
-        if message.startswith(name + " ") or message.startswith(name + ":"):
-            return flag + message[len(name) :]
-    return message
-
-
 class ProgressBar:
     """A one-line progress display on a terminal, a line every few seconds elsewhere.
 
@@ -455,6 +413,8 @@ class ProgressBar:
         self.shown = True
 
     def close(self) -> None:
+        """End the line on a terminal (once, however often it is called)."""
         if self.tty and self.shown:
             self.stream.write("\n")
             self.stream.flush()
+            self.shown = False

@@ -2,7 +2,7 @@
 
 The teacher is stable-baselines3 TD3 with romanesco's recorded
 hyperparameters for the environment (RL Zoo's for Pendulum-v1), trained on
-its gymnasium version. ``--out`` names the weights file (``.pt``, actor and
+its gymnasium version. ``-o``/``--output`` names the weights file (``.pt``, actor and
 critic only); the record beside it (``.json``) holds the hyperparameters,
 seed, timesteps, training seconds and the teacher's returns from
 ``gym-seeds:0-9``. Use it with ``--actions td3:teacher=PATH`` or
@@ -16,10 +16,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from romanesco.cli._common import COMMAND_HELP, EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.cli._common import COMMAND_HELP, EXIT_OK, EXIT_USAGE, hide_aliases, whole_number
 from romanesco.cli._out import check_output_file, lock_output_file
 from romanesco.envs import make
-from romanesco.errors import SpecError
 
 
 def register(commands: Any) -> None:
@@ -38,31 +37,31 @@ def register(commands: Any) -> None:
         help="environment steps to train for (default: the recorded hyperparameters')",
     )  # fmt: skip
     train.add_argument("--seed", type=whole_number("--seed"), default=0, help="seed (0)")
-    train.add_argument("--out", required=True, help="weights file to write, ending in .pt")
+    # -o/--output names the one file written, as in export and replay (--out: a folder).
+    hide_aliases(
+        train.add_argument(
+            "-o", "--output", "--out", required=True, metavar="FILE",
+            help="the weights file to write, ending in .pt (its record goes beside it)",
+        ),
+        "--out",
+    )  # fmt: skip
     train.set_defaults(run=run_train)
 
 
 def run_train(args: argparse.Namespace) -> int:
     """Train, save, print where and how well."""
-    try:
-        make(args.env)
-    except SpecError as error:
-        print(f"romanesco teacher: error: --env {str(error)[len('env ') :]}", file=sys.stderr)
-        return EXIT_USAGE
-    out = Path(args.out)
+    make(args.env)  # an error names env: main names the flag
+    out = Path(args.output)
     if out.suffix != ".pt":
         print(
-            f"romanesco teacher: error: --out must be a .pt file, got {args.out!r}", file=sys.stderr
+            f"romanesco teacher: error: -o must be a .pt file, got {args.output!r}",
+            file=sys.stderr,
         )
         return EXIT_USAGE
-    try:
-        for path in (out, out.with_suffix(".json")):
-            check_output_file(path, "--out")
-    except SpecError as error:
-        print(f"romanesco teacher: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
-    # Two trainings into one --out would each overwrite the other's weights or record.
-    with lock_output_file(out, "--out"):
+    for path in (out, out.with_suffix(".json")):
+        check_output_file(path, "-o")
+    # Two trainings into one -o would each overwrite the other's weights or record.
+    with lock_output_file(out, "-o"):
         from romanesco.teacher import train_teacher
 
         teacher = train_teacher(args.env, timesteps=args.timesteps, seed=args.seed)

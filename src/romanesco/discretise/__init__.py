@@ -22,6 +22,10 @@ from romanesco._lazy_names import lazy_names
 
 if TYPE_CHECKING:
     from romanesco.discretise._api import (
+        STRATEGIES,
+        Synthesis,
+        SynthesisOptions,
+        plan,
         synthesise,
     )
     from romanesco.discretise._cheap_trees import (
@@ -49,12 +53,15 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DISCRETISERS",
+    "STRATEGIES",
     "CheapTrees",
     "CriticActions",
     "Discretiser",
     "FacilityChoice",
     "SearchingDiscretiser",
     "StaticDiscretiser",
+    "Synthesis",
+    "SynthesisOptions",
     "TD3Sets",
     "actions_for",
     "dedupe",
@@ -63,6 +70,7 @@ __all__ = [
     "geo_progression_actions",
     "geo_recession_actions",
     "parse_parameters",
+    "plan",
     "resolve_discretiser",
     "synthesise",
 ]
@@ -70,6 +78,10 @@ __all__ = [
 # Each name's module, imported when the name is first asked for: a static action set
 # needs none of the searching discretisers (romanesco._lazy_names).
 _WHERE = {
+    "STRATEGIES": "_api",
+    "Synthesis": "_api",
+    "SynthesisOptions": "_api",
+    "plan": "_api",
     "synthesise": "_api",
     "CheapTrees": "_cheap_trees",
     "CriticActions": "_critic",

@@ -27,7 +27,13 @@ if TYPE_CHECKING:
         parse_parameters,
     )
     from romanesco.search._api import (
+        check_initial_states,
         resolve_config,
+        resolve_environment,
+    )
+    from romanesco.search._budget import (
+        Budget,
+        estimate,
     )
     from romanesco.search._checkpoint import (
         Checkpoint,
@@ -85,6 +91,7 @@ __all__ = [
     "RESULT_FORMAT",
     "STRATEGIES",
     "ActionSet",
+    "Budget",
     "Checkpoint",
     "CheckpointWriter",
     "Evaluation",
@@ -101,12 +108,15 @@ __all__ = [
     "aggregate",
     "better",
     "catching_ctrl_c",
+    "check_initial_states",
+    "estimate",
     "evaluate",
     "geo_progression_actions",
     "geo_recession_actions",
     "parse_parameters",
     "raise_if_pressed",
     "resolve_config",
+    "resolve_environment",
     "search_naive",
     "search_pruned",
     "shapes",
@@ -122,7 +132,11 @@ _WHERE = {
     "geo_progression_actions": "_actions",
     "geo_recession_actions": "_actions",
     "parse_parameters": "_actions",
+    "check_initial_states": "_api",
     "resolve_config": "_api",
+    "resolve_environment": "_api",
+    "Budget": "_budget",
+    "estimate": "_budget",
     "Checkpoint": "_checkpoint",
     "CheckpointWriter": "_checkpoint",
     "catching_ctrl_c": "_ctrl_c",

@@ -1,11 +1,13 @@
 """A search space's size and the memory it needs, computed from the specs before building it.
 
-``synth --grid increment:1e-12`` would build trillions of thresholds and
-``--depth 50`` lists every tree shape of up to 2**50 - 1 splits before
-the first tree is rolled out. :func:`estimate` reads the sizes from the
-spec strings (never building a grid or an action set), so the command can
-refuse what cannot fit in memory, naming the flag to change, and state the
-size of what is merely long.
+``grid="increment:1e-12"`` would build trillions of thresholds and
+``depth=50`` lists every tree shape of up to 2**50 - 1 splits before the
+first tree is rolled out. :func:`estimate` reads the sizes from the spec
+strings (never building a grid or an action set), so that
+:func:`~romanesco.search.resolve_config` (and with it
+:func:`romanesco.synthesise` and ``romanesco synth``) refuses what cannot
+fit in memory, naming the parameter to change, and the command line states
+the size of what is merely long.
 
 The memory figure is an estimate of what the Python objects of the grid,
 the action set, the tree shapes and the search's blocks take (about 120
@@ -27,9 +29,10 @@ import math
 from pathlib import Path
 from typing import NamedTuple
 
-from romanesco.discretise import parse_parameters
 from romanesco.envs import EnvSpec
 from romanesco.errors import SpecError
+from romanesco.search._actions import parse_parameters
+from romanesco.search._grid import PredicateGrid
 
 __all__ = [
     "Budget",
@@ -102,8 +105,10 @@ def action_count(spec: str) -> int | None:
     return None
 
 
-def _threshold_counts(env: EnvSpec, grid: str) -> tuple[int, ...] | None:
-    """Thresholds per feature of a grid spec (an upper bound), or None if it does not parse."""
+def _threshold_counts(env: EnvSpec, grid: str | PredicateGrid) -> tuple[int, ...] | None:
+    """Thresholds per feature of a grid (of a spec, an upper bound), or None if it cannot tell."""
+    if isinstance(grid, PredicateGrid):
+        return tuple(len(values) for values in grid.thresholds)
     kind, _, body = grid.partition(":")
     n = len(env.features)
     if kind == "list":
@@ -148,14 +153,19 @@ def _shape_counts(depth: int, max_nodes: int) -> tuple[list[int], bool]:
 
 
 def estimate(
-    env: EnvSpec, *, grid: str, actions: int | None, depth: int, max_nodes: int | None
+    env: EnvSpec,
+    *,
+    grid: str | PredicateGrid,
+    actions: int | None,
+    depth: int,
+    max_nodes: int | None,
 ) -> Budget | None:
     """The sizes of the space the specs name (None when a spec does not parse: the search says why).
 
     ``actions`` is the number of actions (None for a searching discretiser:
     one is assumed). ``max_nodes`` None means a full tree.
     """
-    thresholds = _threshold_counts(env, grid) if isinstance(grid, str) else None
+    thresholds = _threshold_counts(env, grid) if isinstance(grid, str | PredicateGrid) else None
     if thresholds is None or depth < 0 or (max_nodes is not None and max_nodes < 0):
         return None
     n_actions = 1 if actions is None or actions < 1 else actions
@@ -181,18 +191,29 @@ def available_memory() -> int | None:
 
 
 def check_size(
-    env: EnvSpec, *, grid: str, actions: str, static: bool, depth: int, max_nodes: int | None
+    env: EnvSpec,
+    *,
+    grid: str | PredicateGrid,
+    actions: str | int | None,
+    depth: int,
+    max_nodes: int | None,
 ) -> Budget | None:
-    """:func:`estimate` from the command's specs, then :func:`refuse_if_too_big`."""
-    count = action_count(actions) if static else None
+    """:func:`estimate` from specs (or sizes), then :func:`refuse_if_too_big`.
+
+    ``actions`` is a static action spec, a number of actions or None (a
+    searching discretiser: one action is assumed).
+    """
+    count = action_count(actions) if isinstance(actions, str) else actions
     budget = estimate(env, grid=grid, actions=count, depth=depth, max_nodes=max_nodes)
     if budget is not None:
         refuse_if_too_big(budget, grid=grid, actions=actions, depth=depth)
     return budget
 
 
-def refuse_if_too_big(budget: Budget, *, grid: str, actions: str, depth: int) -> None:
-    """SpecError naming the size and the flag to change when the space cannot fit in memory."""
+def refuse_if_too_big(
+    budget: Budget, *, grid: str | PredicateGrid, actions: str | int | None, depth: int
+) -> None:
+    """SpecError naming the size and the parameter to change when the space cannot fit."""
     available = available_memory()
     if available is None or budget.bytes <= available:
         return
@@ -201,20 +222,28 @@ def refuse_if_too_big(budget: Budget, *, grid: str, actions: str, depth: int) ->
     if biggest == budget.grid_bytes:
         counts = ", ".join(_count(t) for t in budget.thresholds)
         raise SpecError(
-            f"--grid {grid!r} gives {counts} thresholds per feature, about "
-            f"{_bytes(budget.grid_bytes)} of memory; {have}: choose a coarser --grid"
+            f"grid {_spec(grid)} gives {counts} thresholds per feature, about "
+            f"{_bytes(budget.grid_bytes)} of memory; {have}: choose a coarser grid",
+            parameter="grid",
         )
     if biggest == budget.action_bytes:
         raise SpecError(
-            f"--actions {actions!r} gives {_count(budget.actions)} actions, about "
-            f"{_bytes(budget.action_bytes)} of memory; {have}: choose fewer --actions"
+            f"actions {_spec(actions)} gives {_count(budget.actions)} actions, about "
+            f"{_bytes(budget.action_bytes)} of memory; {have}: choose fewer actions",
+            parameter="actions",
         )
     more = "at least " if budget.at_least else ""
     raise SpecError(
-        f"--depth {depth} gives {more}{_count(budget.shapes)} tree shapes and "
+        f"depth {depth} gives {more}{_count(budget.shapes)} tree shapes and "
         f"{more}{_count(budget.blocks)} blocks to list, about {more}{_bytes(budget.space_bytes)} "
-        f"of memory; {have}: lower --depth or --max-nodes"
+        f"of memory; {have}: lower the depth or the maximum number of splits",
+        parameter="depth",
     )
+
+
+def _spec(value: object) -> str:
+    """A spec as the user gave it; a built grid or a count as what it is."""
+    return repr(value) if isinstance(value, str) else f"of {type(value).__name__}"
 
 
 def _count(n: int) -> str:
