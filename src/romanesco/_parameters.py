@@ -143,11 +143,9 @@ def finite_rows(value: object, parameter: str, *, allow_nan: bool = False) -> np
             parameter=parameter,
         ) from None
     if array.dtype.kind not in "iuf" and not (array.dtype.kind == "O" and _reals(array)):
-        kind = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}.get(
-            array.dtype.kind, f"values of dtype {array.dtype}"
-        )
         raise SpecError(
-            f"{parameter} must be an array of real numbers, got {kind}", parameter=parameter
+            f"{parameter} must be an array of real numbers, got {_kind(array)}",
+            parameter=parameter,
         )
     rows = array.astype(np.float64)
     if not allow_nan and not np.isfinite(rows).all():
@@ -156,6 +154,20 @@ def finite_rows(value: object, parameter: str, *, allow_nan: bool = False) -> np
             f"{parameter} must hold finite numbers, got {float(bad)!r}", parameter=parameter
         )
     return rows
+
+
+def _kind(array: np.ndarray) -> str:
+    """What an array holds instead of real numbers: ``strings``, ``dict``, ``a NoneType``."""
+    kinds = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes"}
+    if array.dtype.kind in kinds:
+        return kinds[array.dtype.kind]
+    if array.dtype.kind != "O":
+        return f"values of dtype {array.dtype}"
+    items: list[Any] = array.ravel().tolist()
+    if array.ndim == 0:
+        return type(items[0]).__name__
+    other = next(item for item in items if not _reals(np.array([item], dtype=object)))
+    return f"a {type(other).__name__} among them"
 
 
 def _reals(array: np.ndarray) -> bool:

@@ -116,6 +116,7 @@ class TreePolicy:
         with naming("action_space"):
             self.action_shape, self.action_dtype = _action_layout(action_space)
         if observation_space is not None:
+            _check_space(observation_space, "observation_space")
             shape = tuple(getattr(observation_space, "shape", None) or ())
             if shape != (len(self.features),):
                 raise SpecError(
@@ -290,10 +291,17 @@ def _check_path(path: object) -> None:
         raise SpecError(f"path must be a file path, got {path!r}", parameter="path")
 
 
+def _check_space(space: object, parameter: str) -> None:
+    """A gymnasium space (by its methods: gymnasium is not imported here), or SpecError."""
+    if not all(callable(getattr(space, name, None)) for name in ("contains", "sample")):
+        raise SpecError(f"{parameter} must be a gymnasium Box, got {space!r}", parameter=parameter)
+
+
 def _action_layout(action_space: Any) -> tuple[tuple[int, ...], np.dtype[Any]]:
     """The shape and dtype of an action space with one element, default ``(1,)`` float32."""
     if action_space is None:
         return (1,), np.dtype(np.float32)
+    _check_space(action_space, "action_space")
     shape = getattr(action_space, "shape", None)
     dtype = getattr(action_space, "dtype", None)
     if shape is None or dtype is None:

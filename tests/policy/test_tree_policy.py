@@ -99,8 +99,11 @@ def test_action_space_shape_and_dtype_are_followed() -> None:
         (np.zeros((4, 3)), r"got shape \(4, 3\)"),
         (np.zeros((2, 2, 1)), r"got shape \(2, 2, 1\)"),
         (np.float32(1.0), r"got shape \(\)"),
-        ({"position": 1.0}, "observation must be an array of numbers, got dict"),
-        ([["a", "b"]], "observation must be an array of numbers"),
+        ({"position": 1.0}, "observation must be an array of real numbers, got dict"),
+        ([["a", "b"]], "observation must be an array of real numbers, got strings"),
+        ([1 + 2j, 0.0], "observation must be an array of real numbers, got complex numbers"),
+        (None, "observation must be an array of numbers, got None"),
+        ([True, False], "observation must be an array of real numbers, got booleans"),
     ],
 )  # fmt: skip
 def test_mismatched_observations_are_refused(observation: object, message: str) -> None:
@@ -268,7 +271,8 @@ def test_module_imports_only_numpy_and_the_tree_ir() -> None:
         elif isinstance(node, ast.ImportFrom):
             imported.add(node.module or "")
     allowed = {"__future__", "json", "math", "os", "collections.abc", "pathlib", "typing",
-               "numpy", "numpy.typing", "romanesco.errors", "romanesco.tree"}  # fmt: skip
+               "numpy", "numpy.typing", "romanesco._parameters", "romanesco.errors",
+               "romanesco.tree"}  # fmt: skip
     assert imported <= allowed, imported - allowed
     script = (
         "import sys, romanesco.policy; "

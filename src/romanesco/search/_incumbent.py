@@ -25,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+from romanesco._parameters import naming
 from romanesco.errors import SpecError
 from romanesco.search._problem import Found, Problem
 from romanesco.search._rollout import aggregate, evaluate
@@ -35,6 +36,12 @@ __all__ = ["incumbent_found"]
 
 
 def incumbent_found(problem: Problem, tree: Node) -> Found:
+    """:func:`_found`, its errors naming the parameter ``incumbent``."""
+    with naming("incumbent"):
+        return _found(problem, tree)
+
+
+def _found(problem: Problem, tree: Node) -> Found:
     """``tree``'s place in ``problem``'s space and its result, rolled out as the search would.
 
     The tree rolled out is the space's own (its actions and thresholds are

@@ -1,0 +1,241 @@
+"""Every parameter of the front doors, given anything: refused naming it, or a valid run.
+
+``romanesco.synthesise`` and :class:`romanesco.TreePolicy` get, one
+parameter at a time, values of every type and wrong value hypothesis
+draws (None, bools, numbers of every kind, complex numbers, strings and
+near-miss specs, lists, arrays with NaN, objects). Each call either raises
+a :class:`RomanescoError` whose ``parameter`` names the parameter given, or
+returns, and then the value must have been valid (checked here, apart from
+the library) and be the one the result records: none returns a result for
+an invalid problem.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import romanesco
+from romanesco.discretise import STRATEGIES
+from romanesco.errors import RomanescoError, SpecError
+from romanesco.tree import Leaf, Split, TreeDocument
+
+# A search of a tenth of a second, every other parameter at a valid value.
+VALID: dict[str, Any] = {
+    "depth": 1,
+    "actions": "uniform:2",
+    "grid": "count:3",
+    "initial_states": "list:-0.5,0",
+    "horizon": 60,
+}
+# broccoli/mcc: actions in [-1, 1]; position in [-1.2, 0.6], velocity in [-0.07, 0.07].
+ACTION_RANGE = (-1.0, 1.0)
+STATE_RANGES = ((-1.2, 0.6), (-0.07, 0.07))
+
+SPECS = [
+    "uniform:0", "uniform:2", "uniform:-1", "uniform:1e9", "list:-1,1", "list:nan", "list:2",
+    "count:3", "count:-1", "count:1e9", "count:3,3,3", "increment:0", "list:;0.0",
+    "list:-0.5,0", "list:5.0,0", "list:nan,0", "list:-0.5", "gym-seeds:0-1", "gym-seeds:5-1",
+    "broccoli/mcc", "nope", "", "auto", "lazy", "blocks", "exhaustive", "oracle", "min", "mean",
+    "process", "cheap-trees:n=0",
+]  # fmt: skip
+finite = st.floats(-2.0, 2.0)
+anything = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-3, 2),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.complex_numbers(max_magnitude=3),
+    st.text(max_size=6),
+    st.binary(max_size=3),
+    st.sampled_from(SPECS),
+    st.lists(
+        st.one_of(finite, st.floats(allow_nan=True), st.booleans(), st.text(max_size=2)), max_size=3
+    ),
+    st.lists(
+        st.lists(st.one_of(st.floats(-0.06, 0.06), st.floats()), min_size=1, max_size=3),
+        min_size=0,
+        max_size=2,
+    ),
+    st.sampled_from(
+        [
+            np.array([[np.nan, 0.0]]),
+            np.array([[5.0, 0.0]]),
+            np.array([[-0.5, 0.0]]),
+            np.array([-0.5, 0.0]),
+            np.array([[-0.5 + 1j, 0.0]]),
+            np.array([["-0.5", "0"]]),
+            np.int64(1),
+            np.float64(1.0),
+            np.bool_(True),
+            [1j],
+            ["0.5"],
+            [[-0.5, 0.0]],
+            [-1.0, 1.0],
+            object(),
+            print,
+            Leaf(0.0),
+        ]
+    ),
+)
+
+
+def _whole(value: object, minimum: int = 0) -> bool:
+    return (
+        isinstance(value, numbers.Integral)
+        and not isinstance(value, bool | np.bool_)
+        and int(value) >= minimum
+    )
+
+
+def _optional(value: object, recorded: int, default: int) -> bool:
+    """None (the default recorded) or a whole number >= 0 (itself recorded)."""
+    return (value is None or _whole(value)) and recorded == (default if value is None else value)
+
+
+def _real(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _states_ok(value: object, result: romanesco.Result) -> bool:
+    """Finite states inside mountain car's state space, as the result records them."""
+    states = result.config.initial_state_array
+    inside = all(
+        low <= x <= high for row in states for x, (low, high) in zip(row, STATE_RANGES, strict=True)
+    )
+    if value is None or isinstance(value, str):
+        return inside
+    rows = np.asarray(value, dtype=object)
+    reals = rows.ndim == 2 and all(_real(x) for x in rows.ravel().tolist())
+    return reals and inside and np.array_equal(np.asarray(value, dtype=np.float64), states)
+
+
+def _actions_ok(value: object, result: romanesco.Result) -> bool:
+    values = result.config.actions.values
+    if isinstance(value, str):
+        return all(ACTION_RANGE[0] <= a <= ACTION_RANGE[1] for a in values)
+    items = list(value)  # type: ignore[call-overload]
+    return (
+        all(_real(x) and math.isfinite(float(x)) for x in items)
+        and len(set(items)) == len(items) >= 1
+        and tuple(sorted(float(x) for x in items)) == values
+        and all(ACTION_RANGE[0] <= a <= ACTION_RANGE[1] for a in values)
+    )
+
+
+# Parameter -> (was the value valid, seen what the run made of it).
+ORACLES: dict[str, Callable[[Any, romanesco.Result], bool]] = {
+    "env": lambda v, r: v == "broccoli/mcc" and r.config.env == "broccoli/mcc",
+    "depth": lambda v, r: _whole(v) and r.config.depth == v,
+    "max_nodes": lambda v, r: _optional(v, r.config.max_nodes, 1),
+    "actions": _actions_ok,
+    "grid": lambda v, r: isinstance(v, str) and r.config.grid.n_features == 2,
+    "initial_states": _states_ok,
+    "horizon": lambda v, r: _optional(v, r.config.horizon, 999),
+    "prune": lambda v, r: isinstance(v, bool | np.bool_) and r.config.prune == v,
+    "aggregate": lambda v, r: v in ("min", "mean") and r.config.aggregate == v,
+    "naive": lambda v, r: isinstance(v, bool | np.bool_),
+    "progress": lambda v, r: v is None or callable(v),
+    "stage": lambda v, r: v is None or callable(v),
+    "workers": lambda v, r: v is None or _whole(v, minimum=1),
+    "executor": lambda v, r: v == "process",  # "ray" is replaced in the test
+    "incumbent": lambda v, r: v is None or isinstance(v, Leaf | Split | TreeDocument),
+    "strategy": lambda v, r: v in STRATEGIES,
+    "checkpoint": lambda v, r: v is None,
+    "resume": lambda v, r: v is None,
+}
+
+
+@pytest.mark.parametrize("parameter", list(ORACLES))
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(value=anything)
+def test_synthesise_refuses_naming_the_parameter_or_runs_a_valid_problem(
+    parameter: str, value: Any
+) -> None:
+    if parameter == "workers" and _whole(value, minimum=2):
+        value = 1  # sharding starts processes: other tests run it
+    if parameter == "executor" and value == "ray":
+        value = "process"  # a Ray cluster takes a minute to start: other tests run it
+    arguments = {**VALID, parameter: value}
+    env = arguments.pop("env", "broccoli/mcc")
+    try:
+        result = romanesco.synthesise(env, **arguments)
+    except RomanescoError as error:
+        assert error.parameter == parameter, (parameter, value, str(error))
+        return
+    assert ORACLES[parameter](value, result), (parameter, value, result.config)
+    assert result.proven_optimal and not math.isnan(result.score)
+
+
+def test_the_issue_s_cases_are_refused_naming_their_parameter() -> None:
+    """The audit's cases: each was accepted, or failed deep inside, before."""
+    cases = [
+        ("MountainCarContinuous-v0", {"grid": "count:1e9"}, "grid"),
+        ("broccoli/mcc", {"initial_states": np.array([[np.nan, 0.0]])}, "initial_states"),
+        ("MountainCarContinuous-v0", {"initial_states": "list:5.0,0"}, "initial_states"),
+        ("MountainCarContinuous-v0", {"initial_states": [[5.0, 0.0]]}, "initial_states"),
+        ("broccoli/mcc", {"depth": "2"}, "depth"),
+        ("broccoli/mcc", {"depth": True}, "depth"),
+        ("broccoli/mcc", {"actions": 123}, "actions"),
+    ]
+    for env, arguments, parameter in cases:
+        with pytest.raises(SpecError) as refused:
+            romanesco.synthesise(env, **{**VALID, **arguments})
+        assert refused.value.parameter == parameter
+        assert str(refused.value).startswith(parameter)
+
+
+TREE = TreeDocument(Split(1, 0.0, Leaf(-1.0), Leaf(1.0)), ("position", "velocity"))
+
+
+@settings(max_examples=150, deadline=None)
+@given(observation=anything, deterministic=st.one_of(st.booleans(), anything))
+def test_predict_refuses_naming_the_parameter_or_acts(observation: Any, deterministic: Any) -> None:
+    policy = romanesco.TreePolicy(TREE)
+    try:
+        actions, state = policy.predict(observation, deterministic=deterministic)
+    except RomanescoError as error:
+        assert error.parameter in ("observation", "deterministic"), str(error)
+        if error.parameter == "deterministic":
+            assert not isinstance(deterministic, bool | np.bool_)
+        return
+    assert isinstance(deterministic, bool | np.bool_)
+    rows = np.asarray(observation, dtype=object)
+    # Real numbers, or numbers numpy reads as one real array (a False among floats is 0.0).
+    real = np.asarray(observation).dtype.kind in "iuf"
+    assert real or all(_real(x) for x in rows.ravel().tolist()), observation
+    assert rows.shape in ((2,), (rows.shape[0], 2)) and rows.ndim in (1, 2)
+    expected = [TREE.root.act(row) for row in np.asarray(observation, np.float64).reshape(-1, 2)]
+    assert actions.reshape(-1).tolist() == np.array(expected, np.float32).tolist()
+    assert state is None
+
+
+@pytest.mark.parametrize("parameter", ["tree", "features", "action_space", "observation_space"])
+@settings(max_examples=60, deadline=None)
+@given(value=anything)
+def test_tree_policy_refuses_naming_the_parameter_or_is_built(parameter: str, value: Any) -> None:
+    arguments: dict[str, Any] = {"features": None, "action_space": None, "observation_space": None}
+    tree = value if parameter == "tree" else TREE
+    if parameter != "tree":
+        arguments[parameter] = value
+    try:
+        policy = romanesco.TreePolicy(tree, **arguments)
+    except RomanescoError as error:
+        assert error.parameter == parameter, (parameter, value, str(error))
+        return
+    if parameter == "tree":
+        assert isinstance(value, Leaf | Split | TreeDocument)
+    elif parameter == "features":
+        assert value is None or (
+            not isinstance(value, str) and all(isinstance(name, str) and name for name in value)
+        )
+    else:
+        assert value is None  # nothing drawn is a gymnasium Box
+    assert policy.predict(np.zeros(len(policy.features)))[0].shape == (1,)
