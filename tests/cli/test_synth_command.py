@@ -178,3 +178,82 @@ def _trees_counted(line: str) -> int:
     if not trees:
         return -1
     return int(before.rsplit(" ", 1)[-1].replace(",", ""))
+
+
+def test_synth_calls_romanesco_synthesise(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One front door: the command's search is the library's, with the options it planned."""
+    import romanesco
+    from romanesco.discretise import Synthesis
+
+    real = romanesco.synthesise
+    calls: list[tuple[object, dict[str, object]]] = []
+
+    def spy(env: object, **kwargs: object) -> object:
+        calls.append((env, kwargs))
+        return real(env, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(romanesco, "synthesise", spy)
+    argv = [*SMALL, "--out", str(tmp_path), "--quiet", "--json", "--no-verify"]
+    assert main([*argv, "--strategy", "exhaustive", "--aggregate", "mean"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    ((planned, kwargs),) = calls
+    assert isinstance(planned, Synthesis) and set(kwargs) == {"progress", "stage"}
+    options = planned.options
+    assert (options.env, options.depth, options.actions, options.grid) == (
+        "broccoli/mcc", 1, "uniform:2", "count:3",
+    )  # fmt: skip
+    assert (options.strategy, options.aggregate, planned.strategy) == ("exhaustive", "mean",
+                                                                       "exhaustive")  # fmt: skip
+    # What it printed is what the library returned for the same parameters.
+    library = real(
+        "broccoli/mcc", depth=1, actions="uniform:2", grid="count:3",
+        initial_states="list:-0.5,0", strategy="exhaustive", aggregate="mean",
+    )  # fmt: skip
+    assert printed["tree"] == library.to_json()["tree"]
+    assert printed["score"] == library.score and printed["config"]["prune"] is False
+
+
+@pytest.mark.parametrize(
+    ("old", "strategy"), [("--oracle", "oracle"), ("--no-prune", "exhaustive")]
+)
+def test_the_old_strategy_flags_still_work_and_say_so(
+    old: str, strategy: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = [*SMALL, "--quiet", "--json", "--no-verify"]
+    assert main([*argv, "--out", str(tmp_path / "old"), old]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == (
+        f"romanesco synth: warning: {old} is deprecated; use --strategy {strategy}\n"
+    )
+    assert main([*argv, "--out", str(tmp_path / "new"), "--strategy", strategy]) == 0
+    new = capsys.readouterr()
+    assert new.err == ""
+    old_result, new_result = json.loads(captured.out), json.loads(new.out)
+    assert old_result["config"] == new_result["config"]
+    assert old_result["stats"]["trees_considered"] == new_result["stats"]["trees_considered"]
+    # Both spellings, disagreeing, are refused; the help shows only --strategy.
+    with pytest.raises(SystemExit) as exited:
+        main([*argv, "--out", str(tmp_path / "x"), old, "--strategy", "lazy"])
+    assert exited.value.code == 2
+    assert f"--strategy asks for --strategy lazy, an earlier flag for --strategy {strategy}" in (
+        capsys.readouterr().err
+    )
+    with pytest.raises(SystemExit):
+        main(["synth", "--help"])
+    assert old not in capsys.readouterr().out
+
+
+def test_teacher_train_takes_output_and_its_old_spelling(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``-o``/``--output`` names the one file written, as in export and replay; ``--out`` stays."""
+    for flag in ("-o", "--output", "--out"):
+        argv = ["teacher", "train", "--env", "Pendulum-v1", flag, str(tmp_path / "t.txt")]
+        assert main(argv) == 2
+        assert "-o must be a .pt file" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["teacher", "train", "--help"])
+    shown = capsys.readouterr().out
+    assert "-o FILE, --output FILE" in shown and "--out " not in shown

@@ -301,7 +301,8 @@ class StrategyFlag(argparse.Action):
         earlier = getattr(namespace, self.dest, None)
         if earlier is not None and earlier != value:
             parser.error(
-                f"--strategy {value} (from {option_string}) contradicts --strategy {earlier}"
+                f"{option_string} asks for --strategy {value}, an earlier flag for --strategy "
+                f"{earlier}: give one"
             )
         setattr(namespace, self.dest, value)
 
