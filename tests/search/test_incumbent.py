@@ -101,10 +101,13 @@ def test_trees_outside_the_space_are_refused(tree: Node, message: str) -> None:
 
 
 def test_incumbent_with_the_naive_or_a_searching_discretiser_is_refused() -> None:
-    with pytest.raises(SpecError, match="the naive search takes none"):
+    with pytest.raises(
+        SpecError, match="incumbent works with a single pruned search, not strategy 'oracle'"
+    ) as refused:
         romanesco.synthesise("broccoli/mcc", **MCC, naive=True, incumbent=Leaf(0.0))
-    with pytest.raises(SpecError, match="incumbent needs a static action set, not the searching "
-                       "discretiser 'cheap-trees:n=2,k=1,m=1'"):  # fmt: skip
+    assert refused.value.parameter == "incumbent"
+    with pytest.raises(SpecError, match="incumbent works with a single pruned search, not the "
+                       "searching discretiser 'cheap-trees:n=2,k=1,m=1'"):  # fmt: skip
         romanesco.synthesise("broccoli/mcc", **{**MCC, "actions": "cheap-trees:n=2,k=1,m=1"},
                              incumbent=Leaf(0.0))  # fmt: skip
 

@@ -148,7 +148,7 @@ def test_the_train_command_writes_a_loadable_teacher(
     out = tmp_path / "cart.pt"
     code = main(
         ["teacher", "train", "--env", "CartPoleContinuous-v1", "--timesteps", "200",
-         "--seed", "1", "--out", str(out)]
+         "--seed", "1", "-o", str(out)]
     )  # fmt: skip
     assert code == 0
     printed = capsys.readouterr().out
@@ -161,11 +161,12 @@ def test_the_train_command_writes_a_loadable_teacher(
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--env", "Nope", "--out", "x.pt"], "--env must be one of"),
-        (["--env", "Pendulum-v1", "--out", "x.zip"], "--out must be a .pt file"),
-        (["--env", "Pendulum-v1", "--out", "no/such/dir/x.pt"], "cannot be written: no such"),
-        (["--env", "Pendulum-v1", "--out", "x.pt", "--timesteps", "0"], "--timesteps must be >= 1"),
-        (["--env", "Pendulum-v1", "--out", "x.pt", "--timesteps", "ten"], "--timesteps must be a"),
+        (["--env", "Nope", "-o", "x.pt"], "--env must be one of"),
+        (["--env", "Pendulum-v1", "-o", "x.zip"], "-o must be a .pt file"),
+        (["--env", "Pendulum-v1", "--output", "x.zip"], "-o must be a .pt file"),
+        (["--env", "Pendulum-v1", "-o", "no/such/dir/x.pt"], "cannot be written: no such"),
+        (["--env", "Pendulum-v1", "-o", "x.pt", "--timesteps", "0"], "--timesteps must be >= 1"),
+        (["--env", "Pendulum-v1", "-o", "x.pt", "--timesteps", "ten"], "--timesteps must be a"),
     ],
 )
 def test_the_train_command_refuses_bad_input(
