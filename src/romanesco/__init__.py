@@ -18,7 +18,7 @@ from romanesco.errors import RomanescoError, SpecError, TreeFormatError
 
 if TYPE_CHECKING:
     from romanesco._version import __version__
-    from romanesco.discretise import synthesise
+    from romanesco.discretise import SynthesisOptions, synthesise
     from romanesco.policy import TreePolicy
     from romanesco.search import Result
 
@@ -26,6 +26,7 @@ __all__ = [
     "Result",
     "RomanescoError",
     "SpecError",
+    "SynthesisOptions",
     "TreeFormatError",
     "TreePolicy",
     "__version__",
@@ -36,6 +37,7 @@ __all__ = [
 _LAZY = {
     "__version__": "romanesco._version",  # importlib.metadata is slow to import
     "synthesise": "romanesco.discretise",
+    "SynthesisOptions": "romanesco.discretise",
     "Result": "romanesco.search",
     # Its users come from the RL stack; others need not pay for it.
     "TreePolicy": "romanesco.policy",
