@@ -129,6 +129,7 @@ def register(commands: Any) -> None:
     )  # fmt: skip
     parser.add_argument(
         "--checkpoint-every", type=seconds("--checkpoint-every"), default=None,
+        dest="checkpoint",  # the library's parameter: its errors name this flag
         metavar="SECONDS",
         help="write OUT/checkpoint this often, and on Ctrl-C (0: never; default 60 for "
         "the block kernel; the lazy search writes none, and a value given here selects "
@@ -168,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
     if budget is not None and not args.quiet:
         print(budget.describe(), file=sys.stderr)
     warn_of_ended_states(synthesis.environment, synthesis.config.initial_state_array, "synth")
-    if args.checkpoint_every is None and synthesis.strategy in ("blocks", "exhaustive"):
+    if args.checkpoint is None and synthesis.strategy in ("blocks", "exhaustive"):
         # The lazy search keeps no checkpoint; the block kernel's every minute.
         synthesis = synthesis.with_checkpoint(_writer(out, 60.0))
     # The environment's kernels are loaded (compiled, the first time): a Ctrl-C
@@ -183,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
 
 def options(args: argparse.Namespace, out: Path) -> SynthesisOptions:
     """The command's options as the library's record (``--resume`` and ``--incumbent`` read)."""
-    every = args.checkpoint_every
+    every = args.checkpoint
     return SynthesisOptions(
         env=args.env,
         depth=args.depth,
