@@ -237,9 +237,18 @@ class ReachReport:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> ReachReport:
-        """The report a ``reach.json`` document records (:meth:`to_json`'s inverse)."""
-        if data.get("format") != REACH_FORMAT:
-            raise SpecError(f"a reach report must be {REACH_FORMAT}, got {data.get('format')!r}")
+        """The report a ``reach.json`` document records (:meth:`to_json`'s inverse).
+
+        Raises :class:`~romanesco.errors.ReachFormatError` naming the JSON path
+        of the first value that is not of ``romanesco.reach/1``'s shape.
+        """
+        from romanesco._documents import Reader, check_format
+        from romanesco.errors import ReachFormatError
+
+        from ._documents import REACH_DOCUMENT
+
+        reader = Reader(ReachFormatError, "reach report")
+        reader.check(REACH_DOCUMENT.root, check_format(reader, data, REACH_FORMAT))
         env = make(data["env"])
         prop = data["property"]
         boxes = tuple(

@@ -116,7 +116,19 @@ def replay_trace(
             raise SpecError(
                 f"implementations must be among {', '.join(IMPLEMENTATIONS)}, got {name!r}"
             )
-    make(trace.config.env)  # an unknown environment is bad input, before any replay
+    spec = make(trace.config.env).spec  # an unknown environment is bad input, before any replay
+    features = trace.config.tree.features
+    if tuple(features) != tuple(spec.features):
+        # A tree reading obs[i] under another name than the environment's is not the tree
+        # that was recorded for it (swapped names read the same indices, meaning otherwise).
+        return [
+            ReplayResult(
+                "features",
+                "diverged",
+                f"$.config.tree.features: {', '.join(features)}, "
+                f"not {spec.id}'s {', '.join(spec.features)}",
+            )
+        ]
     results = [_replay_or_fail(trace, name, compiler) for name in implementations]
     source = trace.config.source
     if source is not None:
@@ -294,36 +306,36 @@ def _first_in_episode(index: int, want: Episode, got: Episode) -> Divergence | N
     )
 
 
-def _check_source(trace: Trace, source: dict[str, object]) -> ReplayResult:
-    """The trace must roll out the search result's own config and reach its returns."""
+def _check_source(trace: Trace, source: dict[str, Any]) -> ReplayResult:
+    """The trace must roll out the search result's own config and reach its returns.
+
+    The trace's reader has checked the source's shape (a result's config and returns).
+    """
     name = "result"
-    config: Any = source.get("config")
+    config = source["config"]
     expected = (
         trace.config.env,
         trace.config.horizon,
         [[_bits(v) for v in row] for row in trace.config.initial_states],
     )
-    try:
-        claimed = (
-            config["env"],
-            config["horizon"],
-            [[_bits(v) for v in row] for row in config["initial_states"]["states"]],
-        )
-    except (KeyError, TypeError, ValueError, AttributeError):
-        claimed = None
+    claimed = (
+        config["env"],
+        config["horizon"],
+        [[_bits(v) for v in row] for row in config["initial_states"]["states"]],
+    )
     if claimed != expected:
         return ReplayResult(
             name,
             "diverged",
             "the source result's env, horizon and initial states are not the trace's",
         )
-    returns = source.get("returns")
-    if not isinstance(returns, list) or len(returns) != len(trace.episodes):
+    returns = source["returns"]
+    if len(returns) != len(trace.episodes):
         return ReplayResult(
-            name, "diverged", f"the source result lists {returns!r} as returns, one per episode"
+            name, "diverged", f"the source result lists {len(returns)} returns, one per episode"
         )
     for index, (text, episode) in enumerate(zip(returns, trace.episodes, strict=True)):
-        if not isinstance(text, str) or text != _bits(episode.final_return):
+        if text != _bits(episode.final_return):
             divergence = Divergence(
                 index, None, "the search's return", _bits(episode.final_return), str(text)
             )

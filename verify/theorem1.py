@@ -31,12 +31,76 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from romanesco._documents import (
+    NUMBER_OR_NONFINITE,
+    AnyOf,
+    Array,
+    Boolean,
+    Document,
+    Integer,
+    Json,
+    Null,
+    Number,
+    Object,
+    Reader,
+    Text,
+)
 from romanesco.envs import make
-from romanesco.errors import RomanescoError, SpecError
-from romanesco.search import Result, SearchConfig, aggregate, better, evaluate
-from romanesco.tree import Leaf, Node, Split, TreeDocument
+from romanesco.errors import CertificateFormatError, RomanescoError, SpecError
+from romanesco.search import Result, aggregate, better, evaluate
+from romanesco.tree import Leaf, Node, TreeDocument
+from romanesco.tree._json import TREE_DOCUMENT
 
-__all__ = ["SampleCheck", "Theorem1Check", "check_theorem1", "read_theorem1"]
+from ._space import outside_space
+
+__all__ = [
+    "CERTIFICATE_DOCUMENT",
+    "SampleCheck",
+    "Theorem1Check",
+    "check_theorem1",
+    "read_theorem1",
+]
+
+#: The shape of a cheap-trees result's ``discretiser`` record, its Theorem 1 certificate.
+CERTIFICATE_DOCUMENT = Document(
+    None,
+    Object(
+        {
+            "samples": Array(
+                Object(
+                    {
+                        "actions": Array(Number(), min_items=1),
+                        "tree": TREE_DOCUMENT.root,
+                        "score": NUMBER_OR_NONFINITE,
+                    },
+                    {"goal": Boolean()},
+                ),
+                min_items=1,
+            ),
+            "certificate": Object(
+                {
+                    "best_sample_score": NUMBER_OR_NONFINITE,
+                    "final_score": NUMBER_OR_NONFINITE,
+                    "precondition_holds": Boolean(),
+                    "holds": Boolean(),
+                }
+            ),
+        },
+        {
+            "top": Array(Integer(minimum=0), min_items=1),
+            "spec": Text(),
+            "seed": AnyOf((Integer(), Null()), "an integer or null"),
+            "reduction": Object(values=Json()),
+        },
+    ),
+    "The Theorem 1 certificate of a cheap-trees result: the result's discretiser record. "
+    "Each sampled action set's search gave a tree and its score; top lists the indices of "
+    "the top trees (all samples without it); the certificate records the best sample's "
+    "score, the final score, whether the final space holds every top tree "
+    "(precondition_holds) and whether the final tree scores at least as well (holds).",
+    TREE_DOCUMENT.refs,
+    name="theorem1-certificate",
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,10 +163,10 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
     Raises :class:`SpecError` when the record is malformed (the message names
     the JSON path); a false certificate is not an error but a failed check.
     """
-    samples = _field(discretiser, "samples", list, "$.discretiser")
-    certificate = _field(discretiser, "certificate", dict, "$.discretiser")
-    if not samples:
-        raise SpecError("$.discretiser.samples: expected at least one sampled tree, got none")
+    reader = Reader(CertificateFormatError, "")
+    reader.check(CERTIFICATE_DOCUMENT.root, discretiser, "$.discretiser")
+    samples = discretiser["samples"]
+    certificate = discretiser["certificate"]
     config = result.config
     env = make(config.env)
     trees: list[Node] = []
@@ -110,38 +174,36 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
     sample_actions: list[set[str]] = []
     for index, sample in enumerate(samples):
         where = f"$.discretiser.samples[{index}]"
-        if not isinstance(sample, dict):
-            raise SpecError(f"{where}: expected an object, got {sample!r}")
-        actions = [
-            _score(a, f"{where}.actions[{i}]")
-            for i, a in enumerate(_field(sample, "actions", list, where))
-        ]
+        actions = [float(a) for a in sample["actions"]]
         try:
-            document = TreeDocument.from_json(_field(sample, "tree", dict, where))
+            document = TreeDocument.from_json(sample["tree"])
         except RomanescoError as error:
-            raise SpecError(f"{where}.tree: {error}") from error
+            # The tree's own paths start at its "$".
+            path, _, message = str(error).partition(": ")
+            raise reader.fail(f"{where}.tree" + path.removeprefix("$"), message) from None
         if document.root.n_features_required > len(env.spec.features):
-            raise SpecError(
-                f"{where}.tree: reads feature {document.root.n_features_required - 1}, but "
-                f"{env.spec.id} has {len(env.spec.features)} features"
+            raise reader.fail(
+                f"{where}.tree",
+                f"reads feature {document.root.n_features_required - 1}, but "
+                f"{env.spec.id} has {len(env.spec.features)} features",
             )
         trees.append(document.root)
         sample_actions.append({a.hex() for a in actions})
-        recorded.append(_score(sample.get("score"), f"{where}.score"))
+        recorded.append(float(sample["score"]))
     evaluation = evaluate(
         env, [*trees, result.tree.root], config.initial_state_array, config.horizon
     )
     mean = config.aggregate == "mean"
     scores = [aggregate(row, mean) for row in evaluation.returns]
     goals = [bool(row.all()) and env.spec.goal for row in evaluation.terminated]
-    top = _top(discretiser, len(samples))
+    top = _top(reader, discretiser, len(samples))
     checks = tuple(
         SampleCheck(
             index,
             recorded[index],
             scores[index],
             goals[index],
-            _outside(tree, config),
+            tuple(why for _, why in outside_space(tree, config, which="final ")),
             top=index in top,
         )
         for index, tree in enumerate(trees)
@@ -181,17 +243,13 @@ def check_theorem1(result: Result, discretiser: dict[str, Any]) -> Theorem1Check
             f"scores {final_score!r} (goal {final_goal})"
         )
     for key, computed in (("best_sample_score", best.score), ("final_score", final_score)):
-        value = _score(certificate.get(key), f"$.discretiser.certificate.{key}")
+        value = float(certificate[key])
         if not _same(value, computed):
             problems.append(
                 f"$.discretiser.certificate.{key}: recorded {value!r}, computed {computed!r}"
             )
     for key, flag in (("precondition_holds", precondition), ("holds", holds)):
-        value = certificate.get(key)
-        if not isinstance(value, bool):
-            raise SpecError(
-                f"$.discretiser.certificate.{key}: expected true or false, got {value!r}"
-            )
+        value = certificate[key]
         if value != flag:
             problems.append(
                 f"$.discretiser.certificate.{key}: recorded {json.dumps(value)}, "
@@ -219,63 +277,19 @@ def _ranked(checks: tuple[SampleCheck, ...]) -> list[int]:
     return [check.index for check in sorted(checks, key=key)]
 
 
-def _top(discretiser: dict[str, Any], count: int) -> list[int]:
+def _top(reader: Reader, discretiser: dict[str, Any], count: int) -> list[int]:
     """The indices of the top trees: ``$.discretiser.top``, or every sample without it."""
     if "top" not in discretiser:
         return list(range(count))
-    top = _field(discretiser, "top", list, "$.discretiser")
-    if not top:
-        raise SpecError("$.discretiser.top: expected at least one sample index, got none")
+    top: list[int] = discretiser["top"]
     for position, index in enumerate(top):
-        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < count:
-            raise SpecError(
-                f"$.discretiser.top[{position}]: expected a sample index in 0..{count - 1}, "
-                f"got {index!r}"
+        if index >= count:
+            raise reader.expected(
+                f"$.discretiser.top[{position}]", f"a sample index in 0..{count - 1}", repr(index)
             )
     if len(set(top)) != len(top):
-        raise SpecError(f"$.discretiser.top: expected distinct sample indices, got {top!r}")
+        raise reader.expected("$.discretiser.top", "distinct sample indices", repr(top))
     return top
-
-
-def _outside(tree: Node, config: SearchConfig) -> tuple[str, ...]:
-    """Why the final search space does not contain ``tree`` (nothing when it does)."""
-    reasons = []
-    actions = {value.hex() for value in config.actions.values}
-    for node in tree.nodes():
-        if isinstance(node, Leaf) and node.action.hex() not in actions:
-            reasons.append(f"action {node.action!r} is not in the final action set")
-        if isinstance(node, Split):
-            if node.feature >= config.grid.n_features:
-                reasons.append(f"feature {node.feature} is not in the final grid")
-            elif node.threshold.hex() not in {
-                t.hex() for t in config.grid.thresholds[node.feature]
-            }:
-                reasons.append(
-                    f"threshold {node.threshold!r} of feature {node.feature} "
-                    "is not in the final grid"
-                )
-    if tree.depth > config.depth:
-        reasons.append(f"depth {tree.depth} exceeds the final depth {config.depth}")
-    if tree.size > config.max_nodes:
-        reasons.append(f"size {tree.size} exceeds the final max_nodes {config.max_nodes}")
-    return tuple(reasons)
-
-
-def _field(record: dict[str, Any], key: str, kind: type, where: str) -> Any:
-    value = record.get(key)
-    if not isinstance(value, kind):
-        raise SpecError(f"{where}.{key}: expected a JSON {kind.__name__}, got {value!r}")
-    return value
-
-
-def _score(value: object, where: str) -> float:
-    # Scores are JSON numbers, or the strings "nan", "inf", "-inf" (JSON has no such numbers).
-    if isinstance(value, bool) or not isinstance(value, int | float | str):
-        raise SpecError(f"{where}: expected a number, got {value!r}")
-    try:
-        return float(value)
-    except ValueError as error:
-        raise SpecError(f"{where}: expected a number, got {value!r}") from error
 
 
 def _same(a: float, b: float) -> bool:

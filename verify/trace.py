@@ -38,17 +38,33 @@ import json
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from romanesco._atomic import write_text_atomic
+from romanesco._documents import (
+    AnyOf,
+    Array,
+    Boolean,
+    Document,
+    HexFloat,
+    Integer,
+    Null,
+    Object,
+    Reader,
+    Text,
+    check_format,
+    parse,
+    read_text,
+)
 from romanesco.envs import Environment, StepResult, make
 from romanesco.envs import roll_out as roll_out_rows
 from romanesco.errors import RomanescoError, SpecError, TraceDigestError, TraceFormatError
 from romanesco.search import Result
+from romanesco.search._result import CONFIG_SCHEMA, RESULT_FORMAT
 from romanesco.tree import TreeDocument
+from romanesco.tree._json import TREE_DOCUMENT
 
 __all__ = [
     "TRACE_FORMAT",
@@ -70,6 +86,63 @@ __all__ = [
 TRACE_FORMAT = "romanesco.trace/1"
 #: The version of the layout below ``format``; readers refuse others.
 TRACE_VERSION = 1
+
+_HEX = HexFloat()
+_ROW = Array(_HEX)
+_STEP = Object(
+    {
+        "observation": _ROW,
+        "action": _HEX,
+        "state": _ROW,
+        "reward": _HEX,
+        "return": _HEX,
+        "terminated": Boolean(),
+    }
+)
+_EPISODE = Object(
+    {
+        "initial_state": _ROW,
+        "initial_return": _HEX,
+        "initial_terminated": Boolean(),
+        "steps": Array(_STEP),
+        "final_return": _HEX,
+        "terminated": Boolean(),
+    }
+)
+#: What a trace of a search result records of it (see :func:`trace_of_result`).
+_SOURCE = Object(
+    {"format": Text((RESULT_FORMAT,)), "config": CONFIG_SCHEMA, "returns": Array(_HEX)}
+)
+
+#: The shape of ``romanesco.trace/1`` (see :mod:`romanesco._documents`).
+TRACE_DOCUMENT = Document(
+    TRACE_FORMAT,
+    Object(
+        {
+            "format": Text((TRACE_FORMAT,)),
+            "version": Integer(minimum=TRACE_VERSION, maximum=TRACE_VERSION),
+            "romanesco_version": Text(non_empty=True),
+            "config": Object(
+                {
+                    "env": Text(non_empty=True),
+                    "tree": TREE_DOCUMENT.root,
+                    "initial_states": Array(_ROW, min_items=1),
+                    "horizon": Integer(minimum=0),
+                    "source": AnyOf((_SOURCE, Null()), "a result's config and returns, or null"),
+                }
+            ),
+            "episodes": Array(_EPISODE, min_items=1),
+            "digest": Text(),
+        }
+    ),
+    "A rollout recorded exactly: the tree, the environment, the initial states and the "
+    "horizon (and, for the trace of a search result, that result's config and returns), "
+    "then per initial state every observation, action, state, reward, running return and "
+    "termination flag. Every float is its float.hex() string, so -0.0 and infinities "
+    "survive. digest is the SHA-256 of everything else as canonical JSON (sorted keys, no "
+    "whitespace, ASCII).",
+    TREE_DOCUMENT.refs,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -228,7 +301,7 @@ def trace_of_result(result: Result) -> Trace:
     """
     config = result.config
     source = {
-        "format": "romanesco.result/1",
+        "format": RESULT_FORMAT,
         "config": config.to_json(),
         "returns": [float(value).hex() for value in result.returns],
     }
@@ -310,131 +383,70 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
     TraceFormatError
         When the file cannot be read or is not ``romanesco.trace/1``.
     """
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as error:
-        raise TraceFormatError(f"trace {str(path)!r} cannot be read: {error.strerror}") from None
-    except UnicodeDecodeError as error:
-        raise TraceFormatError(f"trace {str(path)!r} is not UTF-8 text: {error}") from None
-    return loads_trace(text, name=str(path))
+    reader = Reader(TraceFormatError, f"trace {str(path)!r}")
+    return _trace_from_text(read_text(path, reader), reader)
 
 
 def loads_trace(text: str, *, name: str = "<string>") -> Trace:
     """Parse a trace's text (see :func:`read_trace`); ``name`` appears in messages."""
-    try:
-        document = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise TraceFormatError(f"trace {name!r} is not JSON: {error}") from None
-    if not isinstance(document, dict):
-        raise TraceFormatError(
-            f"trace {name!r}: $ must be an object, got {type(document).__name__}"
-        )
-    if document.get("format") != TRACE_FORMAT:
-        raise TraceFormatError(
-            f"trace {name!r}: $.format must be {TRACE_FORMAT!r}, got {document.get('format')!r}"
-        )
-    recorded = document.get("digest")
-    if not isinstance(recorded, str):
-        raise TraceFormatError(f"trace {name!r}: $.digest must be a string, got {recorded!r}")
+    return _trace_from_text(text, Reader(TraceFormatError, f"trace {name!r}"))
+
+
+def _trace_from_text(text: str, reader: Reader) -> Trace:
+    document = check_format(reader, parse(text, reader), TRACE_FORMAT)
+    # The shape first (a key given twice would make the digest cover another document).
+    reader.check(TRACE_DOCUMENT.root, document)
+    recorded = document["digest"]
     body = {key: value for key, value in document.items() if key != "digest"}
     actual = hashlib.sha256(canonical_bytes(body)).hexdigest()
     if actual != recorded:
         raise TraceDigestError(
-            f"trace {name!r} was altered: its digest says sha256 {recorded}, "
+            f"{reader.name} was altered: its digest says sha256 {recorded}, "
             f"its contents hash to sha256 {actual}"
         )
+    config = body["config"]
     try:
-        return _trace_from_json(body)
-    except _Malformed as error:
-        raise TraceFormatError(f"trace {name!r}: {error}") from None
-
-
-class _Malformed(Exception):
-    """A value at a JSON path is not what the format says."""
-
-
-def _trace_from_json(body: dict[str, Any]) -> Trace:
-    if body.get("version") != TRACE_VERSION:
-        raise _Malformed(f"$.version must be {TRACE_VERSION}, got {body.get('version')!r}")
-    config = _field(body, "config", dict, "$")
-    try:
-        tree = TreeDocument.from_json(_field(config, "tree", dict, "$.config"))
+        tree = TreeDocument.from_json(config["tree"])
     except RomanescoError as error:
-        raise _Malformed(f"$.config.tree: {error}") from None
-    horizon = _field(config, "horizon", int, "$.config")
-    source = config.get("source")
-    if source is not None and not isinstance(source, dict):
-        raise _Malformed(f"$.config.source must be an object or null, got {source!r}")
-    initial = _field(config, "initial_states", list, "$.config")
-    trace_config = TraceConfig(
-        env=_field(config, "env", str, "$.config"),
-        tree=tree,
-        initial_states=tuple(
-            _floats(row, f"$.config.initial_states[{i}]") for i, row in enumerate(initial)
-        ),
-        horizon=horizon,
-        source=source,
-    )
-    episodes = _field(body, "episodes", list, "$")
+        # The tree's own paths start at its "$"; here it is "$.config.tree".
+        where, _, message = str(error).partition(": ")
+        raise reader.fail("$.config.tree" + where.removeprefix("$"), message) from None
     return Trace(
-        trace_config,
-        tuple(_episode(item, f"$.episodes[{i}]") for i, item in enumerate(episodes)),
-        str(body.get("romanesco_version")),
+        TraceConfig(
+            env=config["env"],
+            tree=tree,
+            initial_states=tuple(_floats(row) for row in config["initial_states"]),
+            horizon=config["horizon"],
+            source=config["source"],
+        ),
+        tuple(_episode(item) for item in body["episodes"]),
+        body["romanesco_version"],
     )
 
 
-def _episode(data: Any, path: str) -> Episode:
-    if not isinstance(data, dict):
-        raise _Malformed(f"{path} must be an object, got {data!r}")
-    steps = _field(data, "steps", list, path)
+def _episode(data: dict[str, Any]) -> Episode:
     return Episode(
-        initial_state=_floats(_field(data, "initial_state", list, path), path + ".initial_state"),
-        initial_return=_float(data.get("initial_return"), path + ".initial_return"),
-        initial_terminated=_field(data, "initial_terminated", bool, path),
-        steps=tuple(_step(item, f"{path}.steps[{t}]") for t, item in enumerate(steps)),
-        final_return=_float(data.get("final_return"), path + ".final_return"),
-        terminated=_field(data, "terminated", bool, path),
+        initial_state=_floats(data["initial_state"]),
+        initial_return=float.fromhex(data["initial_return"]),
+        initial_terminated=data["initial_terminated"],
+        steps=tuple(
+            Step(
+                observation=_floats(step["observation"]),
+                action=float.fromhex(step["action"]),
+                state=_floats(step["state"]),
+                reward=float.fromhex(step["reward"]),
+                return_=float.fromhex(step["return"]),
+                terminated=step["terminated"],
+            )
+            for step in data["steps"]
+        ),
+        final_return=float.fromhex(data["final_return"]),
+        terminated=data["terminated"],
     )
 
 
-def _step(data: Any, path: str) -> Step:
-    if not isinstance(data, dict):
-        raise _Malformed(f"{path} must be an object, got {data!r}")
-    return Step(
-        observation=_floats(_field(data, "observation", list, path), path + ".observation"),
-        action=_float(data.get("action"), path + ".action"),
-        state=_floats(_field(data, "state", list, path), path + ".state"),
-        reward=_float(data.get("reward"), path + ".reward"),
-        return_=_float(data.get("return"), path + ".return"),
-        terminated=_field(data, "terminated", bool, path),
-    )
-
-
-def _field(data: dict[str, Any], key: str, kind: type, path: str) -> Any:
-    value = data.get(key)
-    # bool is an int in Python; a count must not be true or false.
-    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-        raise _Malformed(f"{path}.{key} must be a {kind.__name__}, got {value!r}")
-    return value
-
-
-def _float(value: Any, path: str) -> float:
-    if not isinstance(value, str):
-        raise _Malformed(f"{path} must be a float.hex() string, got {value!r}")
-    try:
-        number = float.fromhex(value)
-    except (ValueError, OverflowError):
-        raise _Malformed(f"{path} must be a float.hex() string, got {value!r}") from None
-    # Only the canonical spelling is accepted, so one float has one text (and one digest).
-    if number.hex() != value:
-        raise _Malformed(f"{path} must be written as {number.hex()!r}, got {value!r}")
-    return number
-
-
-def _floats(values: Any, path: str) -> tuple[float, ...]:
-    if not isinstance(values, list):
-        raise _Malformed(f"{path} must be a list, got {values!r}")
-    return tuple(_float(value, f"{path}[{i}]") for i, value in enumerate(values))
+def _floats(values: list[str]) -> tuple[float, ...]:
+    return tuple(float.fromhex(value) for value in values)
 
 
 def _hex_row(values: Sequence[float]) -> list[str]:

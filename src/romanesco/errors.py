@@ -9,14 +9,19 @@ the parameter into the flag a user typed and exits with code 2.
 from __future__ import annotations
 
 __all__ = [
+    "CertificateFormatError",
     "CheckpointFormatError",
+    "DistilFormatError",
     "DocumentError",
     "ExportError",
     "MissingExtraError",
+    "ReachFormatError",
+    "ReportFormatError",
     "ResultFormatError",
     "RomanescoError",
     "SearchCheckFailure",
     "SpecError",
+    "TeacherFormatError",
     "TraceDigestError",
     "TraceFormatError",
     "TreeFormatError",
@@ -104,4 +109,30 @@ class SearchCheckFailure(RomanescoError):
     Raised by :mod:`romanesco.verify.search_checks` (pruned against naive,
     monotonicity, determinism). It is a failed check, not bad input, and not
     an :class:`AssertionError`, so running Python with ``-O`` changes nothing.
+    """
+
+
+class ReachFormatError(DocumentError):
+    """A file is not a well-formed ``romanesco.reach/1`` report; the message names the path."""
+
+
+class ReportFormatError(DocumentError):
+    """A file is not a well-formed ``romanesco.verify-report/1``; the message names the path."""
+
+
+class TeacherFormatError(DocumentError, SpecError):
+    """A teacher's record is not well-formed ``romanesco.teacher/1``.
+
+    It is also a :class:`SpecError`: loading the teacher is a bad argument.
+    """
+
+
+class DistilFormatError(DocumentError):
+    """A file is not a well-formed ``romanesco.distil/1`` record; the message names the path."""
+
+
+class CertificateFormatError(DocumentError, SpecError):
+    """A result's Theorem 1 record (its ``discretiser``) is malformed; the message names the path.
+
+    It is also a :class:`SpecError`: checking it is a bad argument.
     """

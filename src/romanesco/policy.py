@@ -29,11 +29,9 @@ array([1.], dtype=float32)
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -46,7 +44,6 @@ __all__ = ["TreePolicy"]
 
 # The tag of the result files romanesco synth writes (romanesco.search.RESULT_FORMAT);
 # written out here so that reading a result does not import the search.
-_RESULT_FORMAT = "romanesco.result/1"
 
 
 class TreePolicy:
@@ -161,24 +158,16 @@ class TreePolicy:
         >>> env = make_vec_env("MountainCarContinuous-v0", n_envs=4)  # doctest: +SKIP
         >>> mean, std = evaluate_policy(policy, env)  # doctest: +SKIP
         """
+        from romanesco.errors import DocumentError
+        from romanesco.search import Result
+
         try:
-            data = json.loads(Path(path).read_text(encoding="utf-8"))
-        except OSError as error:
-            raise SpecError(
-                f"path must be a readable result file, got {str(path)!r}: {error}"
-            ) from None
-        except ValueError as error:
-            raise SpecError(f"path must hold result JSON, got {str(path)!r}: {error}") from None
-        if not isinstance(data, dict) or data.get("format") != _RESULT_FORMAT:
-            found = data.get("format") if isinstance(data, dict) else type(data).__name__
-            raise SpecError(
-                f"path must be a {_RESULT_FORMAT} file, got format {found!r} in {str(path)!r}"
-            )
-        if not isinstance(data.get("env"), str) or "tree" not in data:
-            raise SpecError(f"path must be a result with 'env' and 'tree', got {str(path)!r}")
-        document = TreeDocument.from_json(data["tree"])
+            result = Result.read(path)
+        except DocumentError as error:
+            raise SpecError(f"path must be a readable result file: {error}") from None
+        document = result.tree
         if action_space is None:
-            action_space = _gymnasium_action_space(data["env"])
+            action_space = _gymnasium_action_space(result.config.env)
         return cls(document, action_space=action_space, observation_space=observation_space)
 
     def predict(

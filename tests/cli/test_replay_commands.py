@@ -182,9 +182,11 @@ def test_verify_replay_refuses_a_tampered_trace(
 
     forge(trace_file, change, recompute=False)
     code, out, err = run(capsys, "verify", "replay", str(trace_file))
-    assert (code, out) == (1, "")
-    assert f"trace {str(trace_file)!r} was altered: its digest says sha256 {recorded}" in err
-    assert "its contents hash to sha256 " in err
+    assert (code, err) == (1, "")
+    assert f"refuted: trace {str(trace_file)!r} was altered: its digest says sha256 {recorded}" in (
+        out
+    )
+    assert "its contents hash to sha256 " in out
 
 
 def test_verify_replay_catches_a_consistent_forgery(
@@ -211,8 +213,8 @@ def test_verify_replay_catches_a_consistent_forgery(
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("{", "is not JSON"),
-        ('{"format": "romanesco.result/1"}', "$.format must be 'romanesco.trace/1'"),
+        ("{", "': $: expected JSON text, got a syntax error"),
+        ('{"format": "romanesco.result/1"}', "$.format: expected 'romanesco.trace/1'"),
     ],
 )
 def test_verify_replay_refuses_a_file_that_is_not_a_trace(
@@ -221,8 +223,8 @@ def test_verify_replay_refuses_a_file_that_is_not_a_trace(
     path = tmp_path / "t.json"
     path.write_text(text)
     code, out, err = run(capsys, "verify", "replay", str(path))
-    assert (code, out) == (2, "")
-    assert message in err
+    assert (code, err) == (1, "")
+    assert out.startswith(f"cannot check: trace {str(path)!r}: ") and message in out
 
 
 def test_verify_replay_runs_only_the_implementations_asked(

@@ -149,18 +149,18 @@ def test_from_json_and_bad_files(tmp_path: Path) -> None:
     with pytest.raises(SpecError, match="path must be a readable tree file"):
         TreePolicy.from_json(tmp_path / "missing.json")
     (tmp_path / "bad.json").write_text('{"format": "romanesco.tree/1"}')
-    with pytest.raises(TreeFormatError, match="missing key"):
+    with pytest.raises(TreeFormatError, match="expected the key 'features'"):
         TreePolicy.from_json(tmp_path / "bad.json")
-    with pytest.raises(SpecError, match="path must be a readable result file"):
+    with pytest.raises(SpecError, match=r"path must be a readable result file: .* cannot be read"):
         TreePolicy.from_result(tmp_path / "missing.json")
-    with pytest.raises(SpecError, match=r"must be a romanesco\.result/1 file, got format "
+    with pytest.raises(SpecError, match=r"\$\.format: expected 'romanesco\.result/1', got "
                        r"'romanesco\.tree/1'"):  # fmt: skip
         TreePolicy.from_result(path)
     (tmp_path / "text.json").write_text("not json")
-    with pytest.raises(SpecError, match="path must hold result JSON"):
+    with pytest.raises(SpecError, match=r"\$: expected JSON text"):
         TreePolicy.from_result(tmp_path / "text.json")
     (tmp_path / "env.json").write_text('{"format": "romanesco.result/1", "env": 3}')
-    with pytest.raises(SpecError, match="with 'env' and 'tree'"):
+    with pytest.raises(SpecError, match="expected the key 'version'"):
         TreePolicy.from_result(tmp_path / "env.json")
 
 

@@ -164,7 +164,7 @@ def test_read_tree_refuses_a_bad_file(tmp_path: Path) -> None:
     path.write_text('{"format": "romanesco.tree/0"}', encoding="utf-8")
     with pytest.raises(
         TreeFormatError,
-        match=exactly("$.format: must be 'romanesco.tree/1', got 'romanesco.tree/0'"),
+        match=exactly("$.format: expected 'romanesco.tree/1', got 'romanesco.tree/0'"),
     ):
         read_tree(path)
 
@@ -172,8 +172,8 @@ def test_read_tree_refuses_a_bad_file(tmp_path: Path) -> None:
 def test_read_tree_refuses_bytes_that_are_not_utf8(tmp_path: Path) -> None:
     path = tmp_path / "tree.json"
     path.write_bytes(b'{"format": "\xff"}')
-    message = (
-        "$: must be UTF-8 text, got 'utf-8' codec can't decode byte 0xff in position 12: "
+    message = f"tree {str(path)!r}: " + (
+        "$: expected UTF-8 text, got 'utf-8' codec can't decode byte 0xff in position 12: "
         "invalid start byte"
     )
     with pytest.raises(TreeFormatError, match=exactly(message)):
@@ -206,88 +206,99 @@ def nested(depth: int) -> dict[str, Any]:
 @pytest.mark.parametrize(
     ("bad", "message"),
     [
-        ([], "$: must be an object, got []"),
-        ({}, "$: missing key 'format' (expected 'romanesco.tree/1')"),
+        ([], "$: expected a romanesco.tree/1 object, got []"),
+        ({}, "$.format: expected 'romanesco.tree/1', got no such key"),
         (
             {"format": "romanesco.tree/2"},
-            "$.format: must be 'romanesco.tree/1', got 'romanesco.tree/2'",
+            "$.format: expected 'romanesco.tree/1', got 'romanesco.tree/2'",
         ),
-        ({"format": None}, "$.format: must be 'romanesco.tree/1', got None"),
+        ({"format": None}, "$.format: expected 'romanesco.tree/1', got None"),
         (
             {"format": TREE_FORMAT, "root": {"action": 1.0}},
-            "$: missing key 'features' in a tree document",
+            "$: expected the key 'features', got an object without it",
         ),
-        ({"format": TREE_FORMAT, "features": []}, "$: missing key 'root' in a tree document"),
+        (
+            {"format": TREE_FORMAT, "features": []},
+            "$: expected the key 'root', got an object without it",
+        ),
         (
             {**document({"action": 1.0}), "comment": "hi"},
-            "$: unknown key 'comment' in a tree document (expected only format, features, root)",
+            "$: expected only the keys format, features, root, got the key 'comment'",
         ),
-        (document({"action": 1.0}, "xy"), "$.features: must be a list of names, got 'xy'"),
-        (document({"action": 1.0}, ["x", 3]), "$.features[1]: must be a non-empty string, got 3"),
-        (document({"action": 1.0}, ["x", ""]), "$.features[1]: must be a non-empty string, got ''"),
+        (document({"action": 1.0}, "xy"), "$.features: expected a list, got 'xy'"),
+        (document({"action": 1.0}, ["x", 3]), "$.features[1]: expected a string, got 3"),
+        (
+            document({"action": 1.0}, ["x", ""]),
+            "$.features[1]: expected a non-empty string, got ''",
+        ),
         (
             document({"action": 1.0}, ["x", "y", "x"]),
-            "$.features[2]: must be a new name, got 'x' again (first at index 0)",
+            "$.features[2]: expected a new name, got 'x' again (first at index 0)",
         ),
-        (document(1.0), "$.root: must be an object, got 1.0"),
-        (document(split(le=[1])), "$.root.le: must be an object, got [1]"),
+        (
+            document(1.0),
+            "$.root: expected a leaf {action} or a split {feature, threshold, le, gt}, got 1.0",
+        ),
+        (
+            document(split(le=[1])),
+            "$.root.le: expected a leaf {action} or a split {feature, threshold, le, gt}, got [1]",
+        ),
         (
             document({"action": 1.0, "note": "x"}),
-            "$.root: unknown key 'note' in a leaf (expected only action)",
+            "$.root: expected only the keys action, got the key 'note'",
         ),
         (
             document({"action": 1.0, **split()}),
-            "$.root: must be a leaf ('action') or a split ('feature', ...), got both keys",
+            "$.root: expected only the keys feature, threshold, le, gt, got the key 'action'",
         ),
         (
             document({"threshold": 0.5}),
-            "$.root: must be a leaf {'action'} or a split {'feature', 'threshold', 'le', 'gt'}, "
-            "got keys ['threshold']",
+            "$.root: expected the key 'feature', got an object without it",
         ),
         (
             document({"feature": 0, "threshold": 0.5, "le": {"action": 0.0}}),
-            "$.root: missing key 'gt' in a split",
+            "$.root: expected the key 'gt', got an object without it",
         ),
         (
             document({**split(), "depth": 1}),
-            "$.root: unknown key 'depth' in a split (expected only feature, threshold, le, gt)",
+            "$.root: expected only the keys feature, threshold, le, gt, got the key 'depth'",
         ),
-        (document({"action": math.nan}), "$.root.action: must be a finite number, got nan"),
+        (document({"action": math.nan}), "$.root.action: expected a finite number, got nan"),
         (
             document(split(gt=split(threshold=math.inf))),
-            "$.root.gt.threshold: must be a finite number, got inf",
+            "$.root.gt.threshold: expected a finite number, got inf",
         ),
         (
             document(split(le=split(threshold=-math.inf))),
-            "$.root.le.threshold: must be a finite number, got -inf",
+            "$.root.le.threshold: expected a finite number, got -inf",
         ),
-        (document({"action": "1.0"}), "$.root.action: must be a finite number, got '1.0'"),
-        (document({"action": True}), "$.root.action: must be a finite number, got True"),
-        (document({"action": None}), "$.root.action: must be a finite number, got None"),
-        (document(split(threshold=[0.5])), "$.root.threshold: must be a finite number, got [0.5]"),
+        (document({"action": "1.0"}), "$.root.action: expected a finite number, got '1.0'"),
+        (document({"action": True}), "$.root.action: expected a finite number, got True"),
+        (document({"action": None}), "$.root.action: expected a finite number, got None"),
+        (document(split(threshold=[0.5])), "$.root.threshold: expected a finite number, got [0.5]"),
         (
             document(split(feature=2)),
-            "$.root.feature: must be an index into features (0 <= feature < 2), got 2",
+            "$.root.feature: expected an index into features (0 <= feature < 2), got 2",
         ),
         (
             document(split(gt=split(feature=-1))),
-            "$.root.gt.feature: must be an index into features (0 <= feature < 2), got -1",
+            "$.root.gt.feature: expected an integer >= 0, got -1",
         ),
         (
             document(split(feature=True)),
-            "$.root.feature: must be an index into features (0 <= feature < 2), got True",
+            "$.root.feature: expected an integer >= 0, got True",
         ),
         (
             document(split(feature=1.0)),
-            "$.root.feature: must be an index into features (0 <= feature < 2), got 1.0",
+            "$.root.feature: expected an integer >= 0, got 1.0",
         ),
         (
             document(split(), []),
-            "$.root.feature: must be an index into features (0 <= feature < 0), got 0",
+            "$.root.feature: expected an index into features (0 <= feature < 0), got 0",
         ),
         (
             document(nested(65)),
-            "$.root" + ".le" * 64 + ": tree depth must be <= 64, got a split at depth 65",
+            "$.root" + ".le" * 64 + ": expected a tree at most 64 deep, got a split at depth 65",
         ),
     ],
 )
@@ -306,23 +317,26 @@ HUGE = "1" + "0" * 400
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("", "$: must be JSON text, got a syntax error: Expecting value: line 1 column 1 (char 0)"),
-        ("[" * 100_000, "$: must nest at most 64 splits deep, got text nested too deep to parse"),
+        (
+            "",
+            "$: expected JSON text, got a syntax error: Expecting value: line 1 column 1 (char 0)",
+        ),
+        ("[" * 100_000, "$: expected JSON text, got text nested too deep to parse"),
         (
             '{"format": "romanesco.tree/1", "features": [], "root": {"action": NaN}}',
-            "$.root.action: must be a finite number, got nan",
+            "$.root.action: expected a finite number, got nan",
         ),
         (
             '{"format": "romanesco.tree/1", "features": [], "root": {"action": -Infinity}}',
-            "$.root.action: must be a finite number, got -inf",
+            "$.root.action: expected a finite number, got -inf",
         ),
         (
             '{"format": "romanesco.tree/1", "features": [], "root": {"action": 1e400}}',
-            "$.root.action: must be a finite number, got inf",
+            "$.root.action: expected a finite number, got inf",
         ),
         (
             '{"format": "romanesco.tree/1", "features": [], "root": {"action": ' + HUGE + "}}",
-            "$.root.action: must be a finite number, got " + HUGE[:57] + "...",
+            "$.root.action: expected a finite number, got " + HUGE[:57] + "...",
         ),
     ],
 )

@@ -190,25 +190,28 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
     )
     alone = copy.deepcopy(honest)
     alone["score"] = 1000.0
-    with pytest.raises(ResultFormatError, match=r"^result: \$\.score: must be the min of the "):
+    with pytest.raises(ResultFormatError, match=r"^result: \$\.score: expected the min of the "):
         check(alone)
 
 
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda d: d.pop("samples"), "$.discretiser.samples: expected a JSON list, got None"),
+        (
+            lambda d: d.pop("samples"),
+            "$.discretiser: expected the key 'samples', got an object without it",
+        ),
         (
             lambda d: d["samples"].clear(),
-            "$.discretiser.samples: expected at least one sampled tree, got none",
+            "$.discretiser.samples: expected a non-empty list, got 0 items",
         ),
         (
             lambda d: d["samples"][1].update(score=[1]),
-            "$.discretiser.samples[1].score: expected a number, got [1]",
+            "$.discretiser.samples[1].score: expected a number, 'nan', 'inf' or '-inf', got [1]",
         ),
         (
             lambda d: d["samples"][0].update(actions=[1.0, "x"]),
-            "$.discretiser.samples[0].actions[1]: expected a number, got 'x'",
+            "$.discretiser.samples[0].actions[1]: expected a finite number, got 'x'",
         ),
         (
             lambda d: (
@@ -219,7 +222,7 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
         ),
         (
             lambda d: d.update(top=[]),
-            "$.discretiser.top: expected at least one sample index, got none",
+            "$.discretiser.top: expected a non-empty list, got 0 items",
         ),
         (
             lambda d: d.update(top=[0, 2]),
@@ -227,13 +230,13 @@ def test_tampered_certificate_scores_and_final_score_are_caught(honest: dict[str
         ),
         (
             lambda d: d.update(top=[True]),
-            "$.discretiser.top[0]: expected a sample index in 0..1, got True",
+            "$.discretiser.top[0]: expected an integer >= 0, got True",
         ),
         (
             lambda d: d.update(top=[1, 1]),
             "$.discretiser.top: expected distinct sample indices, got [1, 1]",
         ),
-        (lambda d: d.update(top="0"), "$.discretiser.top: expected a JSON list, got '0'"),
+        (lambda d: d.update(top="0"), "$.discretiser.top: expected a non-empty list, got '0'"),
         (
             lambda d: d["certificate"].update(holds="yes"),
             "$.discretiser.certificate.holds: expected true or false, got 'yes'",
@@ -274,7 +277,7 @@ def test_read_theorem1_names_a_file_that_is_not_json(tmp_path: Path) -> None:
     path = tmp_path / "result.json"
     path.write_text("{")
     with pytest.raises(
-        ResultFormatError, match=f"^result {str(path)!r}: \\$: must be JSON text, got a syntax "
+        ResultFormatError, match=f"^result {str(path)!r}: \\$: expected JSON text, got a syntax "
     ):
         read_theorem1(str(path))
 

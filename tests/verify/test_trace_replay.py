@@ -331,10 +331,14 @@ def test_an_initial_state_that_ends_the_episode_is_recorded() -> None:
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("{", "is not JSON"),
-        ("[]", r"\$ must be an object, got list"),
-        ('{"format": "romanesco.tree/1"}', r"\$\.format must be 'romanesco.trace/1'"),
-        ('{"format": "romanesco.trace/1"}', r"\$\.digest must be a string, got None"),
+        ("{", r"t\.json': \$: expected JSON text, got a syntax error"),
+        ("[]", r"\$: expected a romanesco.trace/1 object, got \[\]"),
+        ('{"format": "romanesco.tree/1"}', r"\$\.format: expected 'romanesco.trace/1'"),
+        ('{"format": "romanesco.trace/1"}', r"\$: expected the key 'version', got an object"),
+        (
+            '{"format": "romanesco.trace/1", "format": "romanesco.trace/1"}',
+            r"\$: expected each key once, got 'format' twice",
+        ),
     ],
 )
 def test_malformed_files_are_format_errors(text: str, message: str) -> None:
@@ -347,16 +351,16 @@ def test_malformed_files_are_format_errors(text: str, message: str) -> None:
     [
         (
             lambda d: d["episodes"][0]["steps"][0].update(reward=0.5),
-            r"steps\[0\]\.reward must be a float.hex\(\) string, got 0.5",
+            r"steps\[0\]\.reward: expected a float.hex\(\) string, got 0.5",
         ),
         (
             lambda d: d["episodes"][0]["steps"][0].update(reward="0x1.8000p+0"),
-            r"must be written as '0x1.8000000000000p\+0', got '0x1.8000p\+0'",
+            r"expected it written as '0x1.8000000000000p\+0', got '0x1.8000p\+0'",
         ),
-        (lambda d: d.update(version=2), r"\$\.version must be 1, got 2"),
+        (lambda d: d.update(version=2), r"\$\.version: expected the integer 1, got 2"),
         (
             lambda d: d["config"].update(horizon=True),
-            r"\$\.config\.horizon must be a int, got True",
+            r"\$\.config\.horizon: expected an integer >= 0, got True",
         ),
     ],
     ids=["json number", "non-canonical hex", "version", "horizon"],

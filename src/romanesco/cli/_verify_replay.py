@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
+from romanesco.errors import DocumentError
 from romanesco.verify import (
     IMPLEMENTATIONS,
     ReplayResult,
@@ -28,8 +28,9 @@ def register_replay(checks: Any) -> None:
             "Python kernels), the exported Python module, the exported C compiled and "
             "called through ctypes at every step, and gymnasium itself for the faithful "
             "environments. Every state, observation, action, reward, return and "
-            "termination flag must equal the trace's bit for bit. Exit 1 on a divergence "
-            "or an altered file, 2 on a file that is not a trace."
+            "termination flag must equal the trace's bit for bit, and the tree's feature "
+            "names the environment's. Exit 1 on a divergence, an altered file or one that "
+            "cannot be checked (not a trace: an unknown or repeated key, say)."
         ),
     )
     parser.add_argument("trace", metavar="TRACE", help="a romanesco.trace/1 file")
@@ -51,7 +52,10 @@ def run_replay(args: argparse.Namespace) -> int:
     try:
         trace = read_trace(args.trace)
     except TraceDigestError as error:
-        print(f"romanesco verify replay: {error}", file=sys.stderr)
+        print(f"refuted: {error}")
+        return EXIT_FAILED
+    except DocumentError as error:
+        print(f"cannot check: {error}")
         return EXIT_FAILED
     results = replay_trace(trace, args.only or IMPLEMENTATIONS, compiler=args.compiler)
     print(replay_table(results))

@@ -27,12 +27,25 @@ from pathlib import Path
 from typing import Any
 
 from romanesco._atomic import write_text_atomic
-from romanesco._documents import Reader, check_format, load
+from romanesco._documents import (
+    AnyOf,
+    Array,
+    Boolean,
+    Document,
+    HexFloat,
+    Integer,
+    Null,
+    Object,
+    Reader,
+    Text,
+    check_format,
+    load,
+)
 from romanesco._version import __version__
 from romanesco.errors import CheckpointFormatError, SpecError
 from romanesco.search._problem import Found, Position
 from romanesco.search._progress import CHECKPOINT_NAME
-from romanesco.search._result import SearchConfig
+from romanesco.search._result import CONFIG_SCHEMA, STATS_SCHEMA, SearchConfig
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -43,7 +56,48 @@ __all__ = [
 ]
 
 CHECKPOINT_FORMAT = "romanesco.checkpoint/1"
-_KEYS = ("format", "version", "config_digest", "config", "next", "best", "stats")
+_COUNT = Integer(minimum=0)
+_BLOCK_KEY = Array(Array(Integer()), min_items=3, max_items=3)
+
+#: The shape of ``romanesco.checkpoint/1`` (see :mod:`romanesco._documents`).
+CHECKPOINT_DOCUMENT = Document(
+    CHECKPOINT_FORMAT,
+    Object(
+        {
+            "format": Text((CHECKPOINT_FORMAT,)),
+            "version": Text(non_empty=True),
+            "config_digest": Text(),
+            "config": CONFIG_SCHEMA,
+            "next": Object(
+                {
+                    "block": _COUNT,
+                    "code": _COUNT,
+                    "block_key": AnyOf((_BLOCK_KEY, Null()), "a list of 3 lists or null"),
+                }
+            ),
+            "best": AnyOf(
+                (
+                    Object(
+                        {
+                            "goal": Boolean(),
+                            "score": HexFloat(),
+                            "block": _COUNT,
+                            "codes": Array(_COUNT),
+                        }
+                    ),
+                    Null(),
+                ),
+                "the best tree so far, or null",
+            ),
+            "stats": STATS_SCHEMA,
+        }
+    ),
+    "A finished prefix of a running search, written to OUT/checkpoint so that an "
+    "interrupted search can resume: the search's config and its SHA-256 (config_digest, "
+    "of the config's JSON with sorted keys), the position in the canonical order right "
+    "after the prefix (next), the first best tree in it (its score as a float.hex() "
+    "string, its block and codes) and the stats of the trees rolled out in it.",
+)
 
 
 def config_digest(config: SearchConfig) -> str:
@@ -116,63 +170,29 @@ class Checkpoint:
         """
         reader = Reader(CheckpointFormatError, name)
         check_format(reader, data, CHECKPOINT_FORMAT)
-        document = reader.fields(data, "$", required=_KEYS)
+        document = reader.check(CHECKPOINT_DOCUMENT.root, data)
         config = SearchConfig.from_json(document["config"], reader, "$.config")
-        digest = reader.string(document["config_digest"], "$.config_digest")
-        if config_digest(config) != digest:
-            raise reader.fail("$.config_digest", "does not match its config (the file was edited)")
-        following = reader.fields(
-            document["next"], "$.next", required=("block", "code", "block_key")
-        )
+        if config_digest(config) != document["config_digest"]:
+            raise reader.expected(
+                "$.config_digest", "the digest of its config", "another (the file was edited)"
+            )
+        following = document["next"]
         key = following["block_key"]
-        if key is not None:
-            parts = reader.array(key, "$.next.block_key")
-            if len(parts) != 3:
-                raise reader.fail("$.next.block_key", f"must hold 3 lists, got {len(parts)}")
-            key = tuple(
-                tuple(
-                    reader.integer(v, f"$.next.block_key[{i}][{j}]")
-                    for j, v in enumerate(reader.array(part, f"$.next.block_key[{i}]"))
-                )
-                for i, part in enumerate(parts)
-            )
         best = document["best"]
-        found = None
-        if best is not None:
-            best = reader.fields(best, "$.best", required=("goal", "score", "block", "codes"))
-            text = reader.string(best["score"], "$.best.score")
-            try:
-                score = float.fromhex(text)
-            except (ValueError, OverflowError):
-                raise reader.fail(
-                    "$.best.score", f"must be a float.hex() string, got {text!r}"
-                ) from None
-            found = Found(
-                reader.boolean(best["goal"], "$.best.goal"),
-                score,
-                reader.integer(best["block"], "$.best.block", minimum=0),
-                tuple(
-                    reader.integer(c, f"$.best.codes[{i}]", minimum=0)
-                    for i, c in enumerate(reader.array(best["codes"], "$.best.codes"))
-                ),
-            )
-        stats = reader.fields(
-            document["stats"],
-            "$.stats",
-            required=("trees_considered", "rollouts", "env_steps", "seconds"),
-        )
+        stats = document["stats"]
         return cls(
             config=config,
-            position=Position(
-                reader.integer(following["block"], "$.next.block", minimum=0),
-                reader.integer(following["code"], "$.next.code", minimum=0),
+            position=Position(following["block"], following["code"]),
+            block_key=None if key is None else (tuple(key[0]), tuple(key[1]), tuple(key[2])),
+            found=None
+            if best is None
+            else Found(
+                best["goal"], float.fromhex(best["score"]), best["block"], tuple(best["codes"])
             ),
-            block_key=key,
-            found=found,
-            trees=reader.integer(stats["trees_considered"], "$.stats.trees_considered", minimum=0),
-            rollouts=reader.integer(stats["rollouts"], "$.stats.rollouts", minimum=0),
-            steps=reader.integer(stats["env_steps"], "$.stats.env_steps", minimum=0),
-            seconds=reader.number(stats["seconds"], "$.stats.seconds"),
+            trees=stats["trees_considered"],
+            rollouts=stats["rollouts"],
+            steps=stats["env_steps"],
+            seconds=float(stats["seconds"]),
         )
 
     @classmethod

@@ -12,32 +12,92 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from romanesco._atomic import write_text_atomic
+from romanesco._documents import (
+    NUMBER_OR_NONFINITE,
+    AnyOf,
+    Array,
+    Boolean,
+    Document,
+    Integer,
+    Json,
+    Null,
+    Number,
+    Object,
+    Text,
+)
 from romanesco.errors import DocumentError, ResultFormatError, RomanescoError, SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._rollout import aggregate
-from romanesco.search._rules import ALL_RULES, check_rules, rule_bits, rule_names
+from romanesco.search._rules import ALL_RULES, RULES, check_rules, rule_bits, rule_names
 from romanesco.tree import TreeDocument, dumps_tree
+from romanesco.tree._json import TREE_DOCUMENT
 
 if TYPE_CHECKING:
     from romanesco._documents import Reader
-
-# Reading documents (romanesco._documents) is imported where a document is read: a search
-# that writes its result never does.
 
 __all__ = ["RESULT_FORMAT", "Result", "SearchConfig", "SearchStats"]
 
 RESULT_FORMAT = "romanesco.result/1"
 AGGREGATES = ("min", "mean")
-_CONFIG_KEYS = (
-    "env", "grid", "actions", "initial_states", "horizon", "depth", "max_nodes", "prune",
-    "aggregate",
-)  # fmt: skip
-_RESULT_KEYS = (
-    "format", "version", "env", "config", "tree", "score", "goal", "returns", "reached_goal",
-    "proven_optimal", "stats",
-)  # fmt: skip
-_STATS_KEYS = ("trees_considered", "rollouts", "env_steps", "seconds")
+_SPEC = AnyOf((Text(), Null()), "a string or null")
+
+#: The shape of a search's config, in a result and in a checkpoint.
+CONFIG_SCHEMA = Object(
+    {
+        "env": Text(non_empty=True),
+        "grid": Object({"spec": _SPEC, "thresholds": Array(Array(Number()))}),
+        "actions": Object({"spec": _SPEC, "values": Array(Number(), min_items=1)}),
+        "initial_states": Object(
+            {"spec": _SPEC, "states": Array(Array(Number(), min_items=1), min_items=1)}
+        ),
+        "horizon": Integer(minimum=0),
+        "depth": Integer(minimum=0),
+        "max_nodes": Integer(minimum=0),
+        "prune": Boolean(),
+        "aggregate": Text(AGGREGATES),
+    },
+    # Results written before the rules were configurable applied all of them.
+    {"rules": Array(Text(tuple(RULES)))},
+)
+
+#: What a search did; a checkpoint's stats are the same.
+STATS_SCHEMA = Object(
+    {
+        "trees_considered": Integer(minimum=0),
+        "rollouts": Integer(minimum=0),
+        "env_steps": Integer(minimum=0),
+        "seconds": Number(minimum=0.0),
+    }
+)
+
+#: The shape of ``romanesco.result/1`` (see :mod:`romanesco._documents`).
+RESULT_DOCUMENT = Document(
+    RESULT_FORMAT,
+    Object(
+        {
+            "format": Text((RESULT_FORMAT,)),
+            "version": Text(non_empty=True),
+            "env": Text(non_empty=True),
+            "config": CONFIG_SCHEMA,
+            "tree": TREE_DOCUMENT.root,
+            "score": NUMBER_OR_NONFINITE,
+            "goal": Boolean(),
+            "returns": Array(NUMBER_OR_NONFINITE, min_items=1),
+            "reached_goal": Array(Boolean(), min_items=1),
+            "proven_optimal": Boolean(),
+            "stats": STATS_SCHEMA,
+        },
+        # The record of the discretiser that chose the actions (cheap trees, critic, td3).
+        {"discretiser": Object(values=Json())},
+    ),
+    "The outcome of a search: its config (environment, grid of thresholds, action set, "
+    "initial states, horizon, depth, max_nodes, pruning, aggregate), the best tree, its "
+    "score (the aggregate of its returns, one per initial state), whether it reached the "
+    "goal from every initial state, whether the search ran to the end (proven_optimal) and "
+    "what it did (stats). A non-finite number is written as 'nan', 'inf' or '-inf'.",
+    TREE_DOCUMENT.refs,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,37 +163,20 @@ class SearchConfig:
         from romanesco._documents import Reader
 
         reader = reader or Reader(ResultFormatError, "search config")
-        config = reader.fields(data, path, required=_CONFIG_KEYS, optional=("rules",))
-        grid = reader.fields(config["grid"], f"{path}.grid", required=("spec", "thresholds"))
-        thresholds = reader.array(grid["thresholds"], f"{path}.grid.thresholds")
-        actions = reader.fields(config["actions"], f"{path}.actions", required=("spec", "values"))
-        states = reader.fields(
-            config["initial_states"], f"{path}.initial_states", required=("spec", "states")
-        )
-        rows = reader.array(states["states"], f"{path}.initial_states.states", non_empty=True)
-        aggregate = reader.string(config["aggregate"], f"{path}.aggregate")
-        if aggregate not in AGGREGATES:
-            raise reader.fail(
-                f"{path}.aggregate", f"must be one of {AGGREGATES}, got {aggregate!r}"
-            )
+        config = reader.check(CONFIG_SCHEMA, data, path)
+        grid, actions, states = config["grid"], config["actions"], config["initial_states"]
         parts: dict[str, Any] = {}
         for key, make in (
             (
                 "grid",
                 lambda: PredicateGrid(
-                    tuple(
-                        reader.numbers(values, f"{path}.grid.thresholds[{i}]")
-                        for i, values in enumerate(thresholds)
-                    ),
-                    spec=reader.optional_string(grid["spec"], f"{path}.grid.spec"),
+                    tuple(tuple(float(v) for v in row) for row in grid["thresholds"]),
+                    spec=grid["spec"],
                 ),
             ),
             (
                 "actions",
-                lambda: ActionSet(
-                    reader.numbers(actions["values"], f"{path}.actions.values"),
-                    spec=reader.optional_string(actions["spec"], f"{path}.actions.spec"),
-                ),
+                lambda: ActionSet(tuple(float(v) for v in actions["values"]), spec=actions["spec"]),
             ),
         ):
             try:
@@ -143,22 +186,16 @@ class SearchConfig:
                     raise
                 raise reader.fail(f"{path}.{key}", str(error)) from None
         return cls(
-            env=reader.string(config["env"], f"{path}.env"),
+            env=config["env"],
             grid=parts["grid"],
             actions=parts["actions"],
-            initial_states=tuple(
-                reader.numbers(row, f"{path}.initial_states.states[{i}]")
-                for i, row in enumerate(rows)
-            ),
-            initial_states_spec=reader.optional_string(
-                states["spec"], f"{path}.initial_states.spec"
-            ),
-            horizon=reader.integer(config["horizon"], f"{path}.horizon", minimum=0),
-            depth=reader.integer(config["depth"], f"{path}.depth", minimum=0),
-            max_nodes=reader.integer(config["max_nodes"], f"{path}.max_nodes", minimum=0),
-            prune=reader.boolean(config["prune"], f"{path}.prune"),
-            aggregate=aggregate,
-            # Results written before the rules were configurable applied all of them.
+            initial_states=tuple(tuple(float(v) for v in row) for row in states["states"]),
+            initial_states_spec=states["spec"],
+            horizon=config["horizon"],
+            depth=config["depth"],
+            max_nodes=config["max_nodes"],
+            prune=config["prune"],
+            aggregate=config["aggregate"],
             rules=(
                 _read_rules(reader, config["rules"], f"{path}.rules")
                 if "rules" in config
@@ -169,13 +206,12 @@ class SearchConfig:
 
 def _read_rules(reader: Reader, value: object, path: str) -> int:
     """The bit set of a config's ``rules``: a list of rule names."""
-    names = [
-        reader.string(name, f"{path}[{i}]") for i, name in enumerate(reader.array(value, path))
-    ]
-    try:
-        return rule_bits(names)
-    except SpecError as error:
-        raise reader.fail(path, str(error)) from None
+    names = reader.check(Array(Text(tuple(RULES))), value, path)
+    bits = rule_bits(names)
+    if tuple(names) != rule_names(bits):
+        # One spelling per set of rules: each once, in the order of their bits.
+        raise reader.expected(path, f"{list(rule_names(bits))}", repr(names))
+    return bits
 
 
 @dataclass(frozen=True, slots=True)
@@ -256,50 +292,46 @@ class Result:
 
         Examples
         --------
-        >>> Result.from_json({"format": "romanesco.result/1"})
+        >>> Result.from_json({"format": "x"})
         Traceback (most recent call last):
         ...
-        romanesco.errors.ResultFormatError: result: $: missing key 'version'
+        romanesco.errors.ResultFormatError: result: $.format: expected 'romanesco.result/1', got 'x'
         """
-        from romanesco._documents import Reader, check_format, show
+        from romanesco._documents import Reader, check_format
 
         reader = Reader(ResultFormatError, name)
         check_format(reader, data, RESULT_FORMAT)
-        document = reader.fields(data, "$", required=_RESULT_KEYS, optional=("discretiser",))
+        document = reader.check(RESULT_DOCUMENT.root, data)
         config = SearchConfig.from_json(document["config"], reader, "$.config")
-        env = reader.string(document["env"], "$.env")
+        env = document["env"]
         if env != config.env:
-            raise reader.fail("$.env", f"must be the config's env {config.env!r}, got {env!r}")
+            raise reader.expected("$.env", f"the config's env {config.env!r}", repr(env))
         try:
             tree = TreeDocument.from_json(document["tree"])
         except RomanescoError as error:
-            raise reader.fail("$.tree", str(error)) from None
+            # The tree's own paths start at its "$"; here it is "$.tree".
+            where, _, message = str(error).partition(": ")
+            raise reader.fail("$.tree" + where.removeprefix("$"), message) from None
         n = len(config.initial_states)
-        returns = tuple(
-            reader.number_or_nonfinite(value, f"$.returns[{i}]")
-            for i, value in enumerate(_count(reader, document["returns"], "$.returns", n))
-        )
-        reached = tuple(
-            reader.boolean(value, f"$.reached_goal[{i}]")
-            for i, value in enumerate(_count(reader, document["reached_goal"], "$.reached_goal", n))
-        )
-        score = reader.number_or_nonfinite(document["score"], "$.score")
+        for key in ("returns", "reached_goal"):
+            if len(document[key]) != n:
+                raise reader.expected(
+                    f"$.{key}", f"one value per initial state ({n})", f"{len(document[key])}"
+                )
+        returns = tuple(float(value) for value in document["returns"])
+        reached = tuple(document["reached_goal"])
+        score = float(document["score"])
         expected = aggregate(np.array(returns), config.aggregate == "mean")
         if not (score == expected or (math.isnan(score) and math.isnan(expected))):
-            raise reader.fail(
-                "$.score",
-                f"must be the {config.aggregate} of the returns, {expected!r}, got {score!r}",
+            raise reader.expected(
+                "$.score", f"the {config.aggregate} of the returns, {expected!r}", repr(score)
             )
-        goal = reader.boolean(document["goal"], "$.goal")
+        goal = document["goal"]
         if goal != all(reached):
-            raise reader.fail(
-                "$.goal",
-                f"must say whether every reached_goal is true ({all(reached)}), got {goal}",
+            raise reader.expected(
+                "$.goal", f"whether every reached_goal is true ({all(reached)})", str(goal)
             )
-        stats = reader.fields(document["stats"], "$.stats", required=_STATS_KEYS)
-        discretiser = document.get("discretiser")
-        if discretiser is not None and not isinstance(discretiser, dict):
-            raise reader.fail("$.discretiser", f"must be an object, got {show(discretiser)}")
+        stats = document["stats"]
         return cls(
             config=config,
             tree=tree,
@@ -307,15 +339,15 @@ class Result:
             goal=goal,
             returns=returns,
             reached_goal=reached,
-            proven_optimal=reader.boolean(document["proven_optimal"], "$.proven_optimal"),
+            proven_optimal=document["proven_optimal"],
             stats=SearchStats(
-                reader.integer(stats["trees_considered"], "$.stats.trees_considered", minimum=0),
-                reader.integer(stats["rollouts"], "$.stats.rollouts", minimum=0),
-                reader.integer(stats["env_steps"], "$.stats.env_steps", minimum=0),
-                reader.number(stats["seconds"], "$.stats.seconds"),
+                stats["trees_considered"],
+                stats["rollouts"],
+                stats["env_steps"],
+                float(stats["seconds"]),
             ),
-            version=reader.string(document["version"], "$.version"),
-            discretiser=discretiser,
+            version=document["version"],
+            discretiser=document.get("discretiser"),
         )
 
     @classmethod
@@ -339,10 +371,3 @@ class Result:
 def _number(value: float) -> float | str:
     # JSON has no NaN or infinities; a diverging environment can produce them.
     return value if math.isfinite(value) else repr(value)
-
-
-def _count(reader: Reader, value: object, path: str, n: int) -> list[Any]:
-    items = reader.array(value, path)
-    if len(items) != n:
-        raise reader.fail(path, f"must hold one value per initial state ({n}), got {len(items)}")
-    return items

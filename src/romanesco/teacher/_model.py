@@ -14,8 +14,20 @@ from typing import Any
 import numpy as np
 
 from romanesco._atomic import write_bytes_atomic, write_text_atomic
+from romanesco._documents import (
+    AnyOf,
+    Array,
+    Document,
+    Integer,
+    Json,
+    Null,
+    Number,
+    Object,
+    Text,
+    load,
+)
 from romanesco.envs import gymnasium_id_of, make
-from romanesco.errors import SpecError
+from romanesco.errors import SpecError, TeacherFormatError
 from romanesco.teacher._deps import one_torch_thread, require
 from romanesco.teacher._hyperparameters import hyperparameters_for
 
@@ -30,6 +42,31 @@ __all__ = [
 ]
 
 TEACHER_FORMAT = "romanesco.teacher/1"
+
+#: The shape of ``romanesco.teacher/1``, the record beside a teacher's weights.
+TEACHER_DOCUMENT = Document(
+    TEACHER_FORMAT,
+    Object(
+        {
+            "format": Text((TEACHER_FORMAT,)),
+            "env": Text(non_empty=True),
+            "gymnasium_id": Text(non_empty=True),
+            "algorithm": Text(("TD3",)),
+            "hyperparameters": Object(
+                {"net_arch": Array(Integer(minimum=1), min_items=1)}, values=Json()
+            ),
+            "seed": AnyOf((Integer(), Null()), "an integer or null"),
+            "timesteps": Integer(minimum=0),
+            "training_seconds": Number(minimum=0.0),
+            "versions": Object(values=Text()),
+        },
+        {"evaluation": Object(values=Json()), "weights": Text(non_empty=True)},
+    ),
+    "The record saved beside a TD3 teacher's weights (the .pt file of the same name): the "
+    "environment, the training hyperparameters (net_arch sizes the networks the weights "
+    "load into), seed, timesteps and seconds, the library versions and the teacher's "
+    "evaluation rollouts.",
+)
 
 # The environments with a trained teacher in romanesco/teacher/models/.
 SHIPPED = ("MountainCarContinuous-v0", "Pendulum-v1", "CartPoleContinuous-v1")
@@ -238,12 +275,8 @@ def load_teacher(path: str | Path) -> Teacher:
     for needed in (weights, record):
         if not needed.is_file():
             raise SpecError(f"teacher must be a saved teacher, no file {str(needed)!r}")
-    try:
-        metadata = json.loads(record.read_text())
-    except (OSError, ValueError) as error:
-        raise SpecError(f"teacher record {str(record)!r} is not readable JSON: {error}") from None
-    if not isinstance(metadata, dict) or metadata.get("format") != TEACHER_FORMAT:
-        raise SpecError(f"teacher record {str(record)!r} must have format {TEACHER_FORMAT!r}")
+    reader, metadata = load(record, TEACHER_FORMAT, TeacherFormatError, "teacher record")
+    reader.check(TEACHER_DOCUMENT.root, metadata)
     env_id = metadata["env"]
     policy = _new_policy(env_id, metadata["hyperparameters"]["net_arch"])
     try:

@@ -10,14 +10,27 @@ from pathlib import Path
 from typing import Any
 
 from romanesco._atomic import write_text_atomic
+from romanesco._documents import (
+    AnyOf,
+    Array,
+    Document,
+    Integer,
+    Number,
+    Object,
+    Reader,
+    Ref,
+    Schema,
+    Text,
+    check_format,
+    parse,
+    show,
+)
 from romanesco.errors import SpecError, TreeFormatError
 from romanesco.tree._nodes import (
     MAX_DEPTH,
     Leaf,
     Node,
     Split,
-    finite_float_or_none,
-    index_or_none,
 )
 
 __all__ = ["TREE_FORMAT", "TreeDocument", "dumps_tree", "loads_tree", "read_tree", "write_tree"]
@@ -25,8 +38,26 @@ __all__ = ["TREE_FORMAT", "TreeDocument", "dumps_tree", "loads_tree", "read_tree
 #: The format tag every tree document carries.
 TREE_FORMAT = "romanesco.tree/1"
 
-_LEAF_KEYS = ("action",)
-_SPLIT_KEYS = ("feature", "threshold", "le", "gt")
+
+def _node() -> Schema:
+    leaf = Object({"action": Number()})
+    split = Object({"feature": Integer(minimum=0), "threshold": Number(), "le": _NODE, "gt": _NODE})
+    return AnyOf((leaf, split), "a leaf {action} or a split {feature, threshold, le, gt}")
+
+
+_NODE = Ref("node", _node)
+
+#: The shape of ``romanesco.tree/1`` (see :mod:`romanesco._documents`).
+TREE_DOCUMENT = Document(
+    TREE_FORMAT,
+    Object({"format": Text((TREE_FORMAT,)), "features": Array(Text()), "root": _NODE}),
+    "A decision tree: the names of the features it reads and its nodes. A leaf holds an "
+    "action; a split sends an observation obs to le when obs[feature] <= threshold, else "
+    "to gt. features are distinct non-empty names, feature is an index into them, and the "
+    f"tree is at most {MAX_DEPTH} splits deep. Numbers are JSON numbers written with "
+    "Python's repr, which reads back to the same float64 (-0.0 included).",
+    (_NODE,),
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,8 +89,8 @@ class TreeDocument:
             raise SpecError(f"features must be a tuple of names, got {self.features!r}")
         problem = _names_problem(self.features)
         if problem is not None:
-            index, message = problem
-            raise SpecError(f"features[{index}] {message}")
+            index, what, got = problem
+            raise SpecError(f"features[{index}] must be {what}, got {got}")
         if self.root.n_features_required > len(self.features):
             raise SpecError(
                 f"features must name every feature the tree reads "
@@ -99,24 +130,19 @@ class TreeDocument:
         ...                         "root": {"action": float("nan")}})
         Traceback (most recent call last):
         ...
-        romanesco.errors.TreeFormatError: $.root.action: must be a finite number, got nan
+        romanesco.errors.TreeFormatError: $.root.action: expected a finite number, got nan
         """
-        document = _object(document, "$")
-        if "format" not in document:
-            raise TreeFormatError(f"$: missing key 'format' (expected {TREE_FORMAT!r})")
-        if document["format"] != TREE_FORMAT:
-            raise TreeFormatError(
-                f"$.format: must be {TREE_FORMAT!r}, got {_show(document['format'])}"
-            )
-        _expect_keys(document, ("format", "features", "root"), "$", "a tree document")
-        features = document["features"]
-        if not isinstance(features, list):
-            raise TreeFormatError(f"$.features: must be a list of names, got {_show(features)}")
+        reader = Reader(TreeFormatError, "")
+        check_format(reader, document, TREE_FORMAT)
+        data = reader.check(TREE_DOCUMENT.root, document)
+        features = data["features"]
         problem = _names_problem(features)
         if problem is not None:
-            index, message = problem
-            raise TreeFormatError(f"$.features[{index}]: {message}")
-        return cls(_node_from_json(document["root"], "$.root", 0, len(features)), tuple(features))
+            index, what, got = problem
+            raise reader.expected(f"$.features[{index}]", what, got)
+        return cls(
+            _node_from_json(reader, data["root"], "$.root", 0, len(features)), tuple(features)
+        )
 
 
 def dumps_tree(document: TreeDocument) -> str:
@@ -152,15 +178,7 @@ def loads_tree(text: str) -> TreeDocument:
     >>> loads_tree('{"format": "romanesco.tree/1", "features": ["x"], "root": {"action": 2}}').root
     Leaf(action=2.0)
     """
-    try:
-        document = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise TreeFormatError(f"$: must be JSON text, got a syntax error: {error}") from error
-    except RecursionError as error:
-        raise TreeFormatError(
-            f"$: must nest at most {MAX_DEPTH} splits deep, got text nested too deep to parse"
-        ) from error
-    return TreeDocument.from_json(document)
+    return TreeDocument.from_json(parse(text, Reader(TreeFormatError, "")))
 
 
 def write_tree(document: TreeDocument, path: str | os.PathLike[str]) -> None:
@@ -189,11 +207,12 @@ def read_tree(path: str | os.PathLike[str]) -> TreeDocument:
     TreeFormatError
         If the file is not UTF-8 text holding a valid ``romanesco.tree/1`` document.
     """
-    data = Path(path).read_bytes()
+    data = Path(path).read_bytes()  # an OSError is the caller's to name
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
-        raise TreeFormatError(f"$: must be UTF-8 text, got {error}") from error
+        reader = Reader(TreeFormatError, f"tree {str(path)!r}")
+        raise reader.expected("$", "UTF-8 text", str(error)) from None
     return loads_tree(text)
 
 
@@ -208,75 +227,33 @@ def _node_to_json(node: Node) -> dict[str, Any]:
     }
 
 
-def _node_from_json(node: object, path: str, level: int, n_features: int) -> Node:
-    node = _object(node, path)
-    if "action" in node and "feature" in node:
-        raise TreeFormatError(
-            f"{path}: must be a leaf ('action') or a split ('feature', ...), got both keys"
-        )
+def _node_from_json(reader: Reader, node: dict[str, Any], path: str, level: int, n: int) -> Node:
+    # The shape is TREE_DOCUMENT's already; what remains is what a JSON Schema cannot say.
     if "action" in node:
-        _expect_keys(node, _LEAF_KEYS, path, "a leaf")
-        return Leaf(_number(node["action"], f"{path}.action"))
-    if "feature" not in node:
-        raise TreeFormatError(
-            f"{path}: must be a leaf {{'action'}} or a split "
-            f"{{'feature', 'threshold', 'le', 'gt'}}, got keys {sorted(node)}"
-        )
-    _expect_keys(node, _SPLIT_KEYS, path, "a split")
+        return Leaf(float(node["action"]))
     if level >= MAX_DEPTH:
-        raise TreeFormatError(
-            f"{path}: tree depth must be <= {MAX_DEPTH}, got a split at depth {level + 1}"
+        raise reader.expected(
+            path, f"a tree at most {MAX_DEPTH} deep", f"a split at depth {level + 1}"
         )
-    feature = index_or_none(node["feature"])
-    if feature is None or feature >= n_features:
-        raise TreeFormatError(
-            f"{path}.feature: must be an index into features (0 <= feature < {n_features}), "
-            f"got {_show(node['feature'])}"
+    if node["feature"] >= n:
+        raise reader.expected(
+            f"{path}.feature", f"an index into features (0 <= feature < {n})", show(node["feature"])
         )
     return Split(
-        feature,
-        _number(node["threshold"], f"{path}.threshold"),
-        _node_from_json(node["le"], f"{path}.le", level + 1, n_features),
-        _node_from_json(node["gt"], f"{path}.gt", level + 1, n_features),
+        node["feature"],
+        float(node["threshold"]),
+        _node_from_json(reader, node["le"], f"{path}.le", level + 1, n),
+        _node_from_json(reader, node["gt"], f"{path}.gt", level + 1, n),
     )
 
 
-def _object(value: object, path: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise TreeFormatError(f"{path}: must be an object, got {_show(value)}")
-    return value
-
-
-def _expect_keys(node: dict[str, Any], keys: Sequence[str], path: str, what: str) -> None:
-    for key in keys:
-        if key not in node:
-            raise TreeFormatError(f"{path}: missing key {key!r} in {what}")
-    for key in node:
-        if key not in keys:
-            raise TreeFormatError(
-                f"{path}: unknown key {key!r} in {what} (expected only {', '.join(keys)})"
-            )
-
-
-def _number(value: object, path: str) -> float:
-    number = finite_float_or_none(value)
-    if number is None:
-        raise TreeFormatError(f"{path}: must be a finite number, got {_show(value)}")
-    return number
-
-
-def _names_problem(names: Sequence[object]) -> tuple[int, str] | None:
-    """Return the index and description of the first bad feature name, or None."""
+def _names_problem(names: Sequence[object]) -> tuple[int, str, str] | None:
+    """The index of the first bad feature name, what it must be and what it is; or None."""
     seen: dict[str, int] = {}
     for index, name in enumerate(names):
         if not isinstance(name, str) or not name:
-            return index, f"must be a non-empty string, got {_show(name)}"
+            return index, "a non-empty string", show(name)
         if name in seen:
-            return index, f"must be a new name, got {name!r} again (first at index {seen[name]})"
+            return index, "a new name", f"{name!r} again (first at index {seen[name]})"
         seen[name] = index
     return None
-
-
-def _show(value: object) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
