@@ -119,19 +119,22 @@ def draw_from(
     required = schema.get("required", [])
     extra = schema.get("additionalProperties", False)
 
-    @st.composite
-    def objects(draw: st.DrawFn) -> dict[str, Any]:
-        value = {key: draw(draw_from(properties[key], defs, depth + 1)) for key in required}
-        for key in properties:
-            if key not in required and draw(st.booleans()):
-                value[key] = draw(draw_from(properties[key], defs, depth + 1))
-        if extra is not False:
-            for key in draw(st.lists(KEYS, max_size=2)):
-                if key not in properties:
-                    value[key] = draw(draw_from(extra, defs, depth + 1))
-        return value
-
-    return objects()
+    base = st.fixed_dictionaries(
+        {key: draw_from(properties[key], defs, depth + 1) for key in required},
+        optional={
+            key: draw_from(item, defs, depth + 1)
+            for key, item in properties.items()
+            if key not in required
+        },
+    )
+    if extra is False:
+        return base
+    others = st.dictionaries(
+        KEYS.filter(lambda key: key not in properties),
+        draw_from(extra, defs, depth + 1),
+        max_size=2,
+    )
+    return st.tuples(base, others).map(lambda parts: {**parts[1], **parts[0]})
 
 
 def documents(name: str) -> st.SearchStrategy[Any]:

@@ -18,11 +18,13 @@ from romanesco._documents import (
     Number,
     Object,
     Text,
+    document_schema,
 )
-from romanesco.tree._json import TREE_DOCUMENT
+from romanesco.tree import TREE_FORMAT
 
 __all__ = ["REACH_DOCUMENT", "REPORT_DOCUMENT"]
 
+_TREE = document_schema(TREE_FORMAT)
 _NUMBERS = Array(Number())
 
 
@@ -37,7 +39,7 @@ REACH_DOCUMENT = Document(
         {
             "format": Text(("romanesco.reach/1",)),
             "env": Text(non_empty=True),
-            "tree": TREE_DOCUMENT.root,
+            "tree": _TREE.root,
             "state_variables": Array(Text(non_empty=True), min_items=1),
             "box": Object({"lo": _NUMBERS, "hi": _NUMBERS}),
             "property": Object(
@@ -76,7 +78,7 @@ REACH_DOCUMENT = Document(
     "return), then the sub-boxes it split the box into, each proved, refuted (with a "
     "counterexample state) or unknown, and the share of the box's volume each verdict and "
     "method covers.",
-    TREE_DOCUMENT.refs,
+    _TREE.refs,
 )
 
 _OUTCOME = _or_null(

@@ -12,9 +12,7 @@ import numpy as np
 
 from romanesco.envs import make
 from romanesco.errors import SpecError
-from romanesco.search import SearchConfig
-from romanesco.search._actions import ActionSet
-from romanesco.search._grid import PredicateGrid
+from romanesco.search import ActionSet, PredicateGrid, SearchConfig
 from romanesco.tree import Leaf, Node, Split
 
 __all__ = ["outside_space", "spec_problems"]

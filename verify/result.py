@@ -43,8 +43,7 @@ from romanesco._documents import Reader
 from romanesco._version import __version__
 from romanesco.envs import make
 from romanesco.errors import DocumentError, ResultFormatError
-from romanesco.search import Result, SearchConfig, better
-from romanesco.search._checkpoint import config_digest
+from romanesco.search import Checkpoint, Result, SearchConfig, better
 from romanesco.tree import Leaf, TreeDocument
 
 from ._space import outside_space, spec_problems
@@ -195,6 +194,12 @@ def _tree_bits(tree: object) -> object:
     return tree
 
 
+def _config_digest(config: SearchConfig) -> str:
+    """The SHA-256 that ties a checkpoint to its search (``--resume``'s), of ``config``."""
+    digest: str = Checkpoint.start(config).to_json()["config_digest"]
+    return digest
+
+
 def _trace_problems(result: Result, fresh: Trace, trace: Trace) -> list[str]:
     """How ``trace`` differs from the trace of the result (empty when it is that trace)."""
     source = trace.config.source
@@ -205,8 +210,8 @@ def _trace_problems(result: Result, fresh: Trace, trace: Trace) -> list[str]:
         theirs = SearchConfig.from_json(source["config"], reader, "$.config.source.config")
     except DocumentError as error:
         return [str(error)]
-    if config_digest(theirs) != config_digest(result.config):
-        digests = config_digest(theirs)[:16], config_digest(result.config)[:16]
+    if _config_digest(theirs) != _config_digest(result.config):
+        digests = _config_digest(theirs)[:16], _config_digest(result.config)[:16]
         return [
             "$.config.source.config (trace): another search's config "
             f"(sha256 {digests[0]}..., the result's {digests[1]}...)"
@@ -280,7 +285,7 @@ def _search_optimum(config: SearchConfig, send: Any) -> None:
 
     from romanesco.errors import RomanescoError
     from romanesco.search import search_pruned
-    from romanesco.search._rules import ALL_RULES
+    from romanesco.search.rules import ALL_RULES
 
     try:
         # Every pruning rule is exact: the pruned search finds the optimum of the space.

@@ -44,12 +44,12 @@ from romanesco._documents import (
     Object,
     Reader,
     Text,
+    document_schema,
 )
 from romanesco.envs import make
 from romanesco.errors import CertificateFormatError, RomanescoError, SpecError
 from romanesco.search import Result, aggregate, better, evaluate
-from romanesco.tree import Leaf, Node, TreeDocument
-from romanesco.tree._json import TREE_DOCUMENT
+from romanesco.tree import TREE_FORMAT, Leaf, Node, TreeDocument
 
 from ._space import outside_space
 
@@ -61,6 +61,8 @@ __all__ = [
     "read_theorem1",
 ]
 
+_TREE = document_schema(TREE_FORMAT)
+
 #: The shape of a cheap-trees result's ``discretiser`` record, its Theorem 1 certificate.
 CERTIFICATE_DOCUMENT = Document(
     None,
@@ -70,7 +72,7 @@ CERTIFICATE_DOCUMENT = Document(
                 Object(
                     {
                         "actions": Array(Number(), min_items=1),
-                        "tree": TREE_DOCUMENT.root,
+                        "tree": _TREE.root,
                         "score": NUMBER_OR_NONFINITE,
                     },
                     {"goal": Boolean()},
@@ -98,7 +100,7 @@ CERTIFICATE_DOCUMENT = Document(
     "the top trees (all samples without it); the certificate records the best sample's "
     "score, the final score, whether the final space holds every top tree "
     "(precondition_holds) and whether the final tree scores at least as well (holds).",
-    TREE_DOCUMENT.refs,
+    _TREE.refs,
     name="theorem1-certificate",
 )
 

@@ -55,16 +55,15 @@ from romanesco._documents import (
     Reader,
     Text,
     check_format,
+    document_schema,
     parse,
     read_text,
 )
 from romanesco.envs import Environment, StepResult, make
 from romanesco.envs import roll_out as roll_out_rows
 from romanesco.errors import RomanescoError, SpecError, TraceDigestError, TraceFormatError
-from romanesco.search import Result
-from romanesco.search._result import CONFIG_SCHEMA, RESULT_FORMAT
-from romanesco.tree import TreeDocument
-from romanesco.tree._json import TREE_DOCUMENT
+from romanesco.search import RESULT_FORMAT, Result
+from romanesco.tree import TREE_FORMAT, TreeDocument
 
 __all__ = [
     "TRACE_FORMAT",
@@ -87,6 +86,7 @@ TRACE_FORMAT = "romanesco.trace/1"
 #: The version of the layout below ``format``; readers refuse others.
 TRACE_VERSION = 1
 
+_TREE = document_schema(TREE_FORMAT)
 _HEX = HexFloat()
 _ROW = Array(_HEX)
 _STEP = Object(
@@ -111,7 +111,12 @@ _EPISODE = Object(
 )
 #: What a trace of a search result records of it (see :func:`trace_of_result`).
 _SOURCE = Object(
-    {"format": Text((RESULT_FORMAT,)), "config": CONFIG_SCHEMA, "returns": Array(_HEX)}
+    {
+        "format": Text((RESULT_FORMAT,)),
+        # A result's config, read as a result reads it.
+        "config": document_schema(RESULT_FORMAT).root.required["config"],
+        "returns": Array(_HEX),
+    }
 )
 
 #: The shape of ``romanesco.trace/1`` (see :mod:`romanesco._documents`).
@@ -125,7 +130,7 @@ TRACE_DOCUMENT = Document(
             "config": Object(
                 {
                     "env": Text(non_empty=True),
-                    "tree": TREE_DOCUMENT.root,
+                    "tree": _TREE.root,
                     "initial_states": Array(_ROW, min_items=1),
                     "horizon": Integer(minimum=0),
                     "source": AnyOf((_SOURCE, Null()), "a result's config and returns, or null"),
@@ -141,7 +146,7 @@ TRACE_DOCUMENT = Document(
     "termination flag. Every float is its float.hex() string, so -0.0 and infinities "
     "survive. digest is the SHA-256 of everything else as canonical JSON (sorted keys, no "
     "whitespace, ASCII).",
-    TREE_DOCUMENT.refs,
+    _TREE.refs,
 )
 
 

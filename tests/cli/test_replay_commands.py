@@ -133,7 +133,7 @@ def test_replay_names_an_unreadable_input_and_a_missing_directory(
     broken = tmp_path / "broken.json"
     broken.write_text("{")
     code, _, err = run(capsys, "replay", str(broken), "--env", "broccoli/mcc", "-o", "t.json")
-    assert code == 2 and "is not JSON" in err
+    assert code == 2 and "': $: expected JSON text, got a syntax error" in err
     nowhere = tmp_path / "no" / "t.json"
     code, _, err = run(
         capsys, "replay", str(tree_file), "--env", "broccoli/mcc", "-o", str(nowhere)

@@ -69,7 +69,7 @@ def test_bad_files_and_combinations_exit_2(
     assert "--incumbent" in capsys.readouterr().err
     (tmp_path / "bad.json").write_text("{")
     assert main([*SMALL, *out, "--incumbent", str(tmp_path / "bad.json")]) == 2
-    assert "must be JSON text" in capsys.readouterr().err
+    assert "expected JSON text" in capsys.readouterr().err
     write_tree(TreeDocument(Leaf(0.0), FEATURES), tmp_path / "leaf.json")
     assert main([*SMALL, *out, "--oracle", "--incumbent", str(tmp_path / "leaf.json")]) == 2
     assert "--incumbent seeds a single pruned search, not --oracle" in capsys.readouterr().err

@@ -120,7 +120,7 @@ def test_the_record_round_trips_through_the_result_json(result: Result) -> None:
     assert "discretiser" not in plain.to_json()
     assert Result.from_json(plain.to_json()).discretiser is None
     with pytest.raises(
-        ResultFormatError, match=exactly("result: $.discretiser: must be an object, got [1]")
+        ResultFormatError, match=exactly("result: $.discretiser: expected an object, got [1]")
     ):
         Result.from_json({**plain.to_json(), "discretiser": [1]})
 

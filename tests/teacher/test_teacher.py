@@ -125,7 +125,7 @@ def test_bad_teacher_files_are_refused(tmp_path: Path, tiny: Teacher) -> None:
     with pytest.raises(SpecError, match=r"teacher weights '.*t.pt' cannot be loaded"):
         load_teacher(weights)
     record.write_text('{"format": "other"}')
-    with pytest.raises(SpecError, match=r"must have format 'romanesco.teacher/1'"):
+    with pytest.raises(SpecError, match=r"\$\.format: expected 'romanesco.teacher/1', got 'other'"):
         load_teacher(weights)
 
 

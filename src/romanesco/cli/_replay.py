@@ -11,15 +11,15 @@ implementations.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
+from romanesco._documents import Reader, parse
 from romanesco.cli._common import COMMAND_HELP, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
 from romanesco.cli._out import check_output_file
 from romanesco.cli._states import check_initial_states
-from romanesco.errors import RomanescoError, SpecError
+from romanesco.errors import DocumentError, RomanescoError, SpecError
 from romanesco.search import RESULT_FORMAT, Result
 from romanesco.verify import Trace, record_trace, trace_of_result
 
@@ -76,11 +76,13 @@ def run(args: argparse.Namespace) -> int:
 def _trace(args: argparse.Namespace) -> Trace:
     path = args.source
     try:
-        document = json.loads(Path(path).read_text(encoding="utf-8"))
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as error:
         raise SpecError(f"TREE_OR_RESULT {path!r} cannot be read: {error.strerror}") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise SpecError(f"TREE_OR_RESULT {path!r} is not JSON: {error}") from None
+    except UnicodeDecodeError as error:
+        raise SpecError(f"TREE_OR_RESULT {path!r} is not UTF-8 text: {error}") from None
+    # The one reader's parse: a repeated key is refused where the document is checked.
+    document = parse(text, Reader(DocumentError, f"TREE_OR_RESULT {path!r}"))
     kind = document.get("format") if isinstance(document, dict) else None
     if kind == RESULT_FORMAT:
         for flag, value in (

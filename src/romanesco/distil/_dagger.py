@@ -30,19 +30,28 @@ from typing import Any
 
 import numpy as np
 
-from romanesco._documents import Array, Document, Integer, Json, Number, Object, Text
+from romanesco._documents import (
+    Array,
+    Document,
+    Integer,
+    Json,
+    Number,
+    Object,
+    Text,
+    document_schema,
+)
 from romanesco.distil._sklearn import require_sklearn, tree_from_sklearn
 from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
 from romanesco.search import evaluate
 from romanesco.teacher import one_torch_thread
-from romanesco.tree import Leaf, Node, TreeDocument
-from romanesco.tree._json import TREE_DOCUMENT
+from romanesco.tree import TREE_FORMAT, Leaf, Node, TreeDocument
 
 __all__ = ["DISTIL_FORMAT", "Distillation", "distil"]
 
 #: The format tag of the record :meth:`Distillation.to_json` writes.
 DISTIL_FORMAT = "romanesco.distil/1"
+_TREE = document_schema(TREE_FORMAT)
 
 #: The shape of ``romanesco.distil/1``, the record ``distil`` writes beside its tree.
 DISTIL_DOCUMENT = Document(
@@ -58,12 +67,12 @@ DISTIL_DOCUMENT = Document(
             "chosen_round": Integer(minimum=0),
             "seconds": Number(minimum=0.0),
             "versions": Object(values=Text()),
-            "tree": TREE_DOCUMENT.root,
+            "tree": _TREE.root,
         }
     ),
     "What distil did: the imitation baseline's settings, the teacher it imitated, each "
     "DAgger round's tree and scores, the round chosen and its tree.",
-    TREE_DOCUMENT.refs,
+    _TREE.refs,
 )
 
 # DAgger's default schedule: the teacher acts with probability 0.5 ** round.

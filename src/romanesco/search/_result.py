@@ -24,14 +24,14 @@ from romanesco._documents import (
     Number,
     Object,
     Text,
+    document_schema,
 )
 from romanesco.errors import DocumentError, ResultFormatError, RomanescoError, SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._rollout import aggregate
 from romanesco.search._rules import ALL_RULES, RULES, check_rules, rule_bits, rule_names
-from romanesco.tree import TreeDocument, dumps_tree
-from romanesco.tree._json import TREE_DOCUMENT
+from romanesco.tree import TREE_FORMAT, TreeDocument, dumps_tree
 
 if TYPE_CHECKING:
     from romanesco._documents import Reader
@@ -40,6 +40,7 @@ __all__ = ["RESULT_FORMAT", "Result", "SearchConfig", "SearchStats"]
 
 RESULT_FORMAT = "romanesco.result/1"
 AGGREGATES = ("min", "mean")
+_TREE = document_schema(TREE_FORMAT)
 _SPEC = AnyOf((Text(), Null()), "a string or null")
 
 #: The shape of a search's config, in a result and in a checkpoint.
@@ -80,7 +81,7 @@ RESULT_DOCUMENT = Document(
             "version": Text(non_empty=True),
             "env": Text(non_empty=True),
             "config": CONFIG_SCHEMA,
-            "tree": TREE_DOCUMENT.root,
+            "tree": _TREE.root,
             "score": NUMBER_OR_NONFINITE,
             "goal": Boolean(),
             "returns": Array(NUMBER_OR_NONFINITE, min_items=1),
@@ -96,7 +97,7 @@ RESULT_DOCUMENT = Document(
     "score (the aggregate of its returns, one per initial state), whether it reached the "
     "goal from every initial state, whether the search ran to the end (proven_optimal) and "
     "what it did (stats). A non-finite number is written as 'nan', 'inf' or '-inf'.",
-    TREE_DOCUMENT.refs,
+    _TREE.refs,
 )
 
 
