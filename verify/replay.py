@@ -195,20 +195,21 @@ def _replay_gymnasium(trace: Trace, by_ir: Callable[[np.ndarray], list[float]]) 
     act = None
     values = replay.discrete_actions
     if values is not None:
+        # Bit for bit: -0.0 is not the action 0.0.
+        index = {float(value).hex(): i for i, value in enumerate(values)}
         for episode in trace.episodes:
             for step in episode.steps:
-                if step.action not in values:
+                if step.action.hex() not in index:
                     return ReplayResult(
                         "gymnasium",
                         "not applicable",
                         f"action {step.action!r} has no {gym_id} counterpart "
                         f"(only {', '.join(repr(v) for v in values)})",
                     )
-        table = np.array(values, dtype=np.float64)
 
         def act(actions: np.ndarray) -> np.ndarray:
             # The action's place in the declared values is gymnasium's action index.
-            return np.array([float(np.flatnonzero(table == a)[0]) for a in actions])
+            return np.array([float(index[float(a).hex()]) for a in actions])
 
     with _quiet_gymnasium():
         env = from_gymnasium(gym_id, goal=ours.spec.goal)

@@ -61,7 +61,10 @@ def run_replay(args: argparse.Namespace) -> int:
     print(replay_table(results))
     failures = [result for result in results if not result.ok]
     for result in failures:
-        print(f"\n{result.implementation}: {result.status}: {result.detail}")
+        # One line each: a divergence refutes the trace; an implementation that could not run
+        # leaves it unchecked.
+        verdict = "cannot check" if result.status == "failed" else "refuted"
+        print(f"\n{verdict}: {result.implementation}: {result.status}: {result.detail}")
     return EXIT_FAILED if failures else EXIT_OK
 
 
