@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from romanesco import synthesise
 from romanesco.cli import main
@@ -318,3 +320,34 @@ def test_verify_result_search_says_what_its_budget_left_unchecked(
     code, out = run(capsys, "verify", "result", str(path), "--search-budget", "0")
     assert code == 0
     assert "not checked: optimality: the search took longer than the budget (0.0 s)" in out
+
+
+def _paths(value: Any, path: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    found = [path]
+    if isinstance(value, dict):
+        for key, item in value.items():
+            found += _paths(item, (*path, key))
+    if isinstance(value, list):
+        for index, item in enumerate(value):
+            found += _paths(item, (*path, index))
+    return found
+
+
+ODD = [None, True, -1, 10**400, 1e308, "x", "nan", [], {}, -0.0, 0.5, [1.0], {"a": 1}]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_no_edit_of_a_result_ends_in_a_traceback(
+    result: Result, tmp_path_factory: pytest.TempPathFactory, data: st.DataObject
+) -> None:
+    document = json.loads(result.dumps())
+    where = data.draw(st.sampled_from(_paths(document)[1:]))
+    target = document
+    for key in where[:-1]:
+        target = target[key]
+    target[where[-1]] = data.draw(st.sampled_from(ODD))
+    path = tmp_path_factory.mktemp("edit") / "result.json"
+    path.write_text(json.dumps(document))
+    code = main(["verify", "result", str(path)])
+    assert code in (0, 1)
