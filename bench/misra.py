@@ -38,6 +38,8 @@ STDINT = (
 )
 #: The deviations kept, each advisory, and why.
 DEVIATIONS = {
+    "2.3": "the double variant's typedef POLICY_NEEDS_DOUBLE_CONSTANTS is never used: it "
+    "exists to stop the build under gcc -fsingle-precision-constant (its size is then -1)",
     "2.5": "POLICY_N_FEATURES is unused inside the header: it is the interface callers size "
     "obs with",
     "15.5": "one return per leaf: the function is the tree, leaf for leaf, which the proof "

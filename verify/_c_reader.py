@@ -341,6 +341,8 @@ def read_c(text: str) -> CPolicy:
         unit = c_parser.CParser().parse(code, filename="artifact")
     except c_parser.ParseError as error:
         raise ExportError(f"c artifact: cannot parse: {error}") from error
+    except AssertionError as error:  # pycparser's own, on an unmatched brace
+        raise ExportError("c artifact: cannot parse: unbalanced braces") from error
     items = unit.ext[_PRELUDE_ITEMS:]
     functions = [item for item in items if isinstance(item, c_ast.FuncDef)]
     if len(functions) != 1:

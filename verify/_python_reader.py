@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ast
 import re
+import warnings
 from dataclasses import dataclass
 
 from romanesco.errors import ExportError
@@ -73,7 +74,9 @@ def read_python(text: str) -> PythonPolicy:
         On a syntax error or anything outside the exported subset.
     """
     try:
-        module = ast.parse(text)
+        with warnings.catch_warnings():  # "invalid decimal literal" and the like: not output
+            warnings.simplefilter("ignore", SyntaxWarning)
+            module = ast.parse(text)
     except SyntaxError as error:
         raise ExportError(f"python artifact, line {error.lineno}: {error.msg}") from error
     functions = [node for node in module.body if isinstance(node, ast.FunctionDef)]
