@@ -41,6 +41,32 @@ __all__ = ["SmtFunction", "SmtRules", "read_smt_function", "read_smt_rules"]
 _FP64 = "(_ FloatingPoint 11 53)"
 _FP64_SORTS = {_FP64, "Float64"}
 
+#: Core and theory symbols a function may not be named: z3 overloads them, other solvers refuse.
+_RESERVED = frozenset(
+    [
+        "true",
+        "false",
+        "not",
+        "and",
+        "or",
+        "xor",
+        "ite",
+        "distinct",
+        "let",
+        "forall",
+        "exists",
+        "match",
+        "par",
+        "as",
+        "div",
+        "mod",
+        "abs",
+        "fp",
+        "RNE",
+        "roundNearestTiesToEven",
+    ]
+)
+
 #: The z3 operations a read-back term may use: total and fully specified in SMT-LIB.
 _OPERATIONS = frozenset(
     getattr(z3, f"Z3_OP_{name}")
@@ -237,8 +263,9 @@ def _check_terms(terms: list[Any], known: list[Any], what: str) -> None:
         elif kind == z3.Z3_OP_DIV:
             divisor = z3.simplify(node.arg(1))
             if not z3.is_rational_value(divisor) or divisor.as_fraction() == 0:
+                divided = str(node.arg(1)).replace("romanesco_input_", "parameter ")
                 raise ExportError(
-                    f"{what} artifact: / by {node.arg(1)}: only division by a non-zero numeral "
+                    f"{what} artifact: / by {divided}: only division by a non-zero numeral "
                     "is specified in SMT-LIB"
                 )
         elif kind not in _OPERATIONS:
@@ -271,7 +298,7 @@ def read_smt_function(text: str, n_inputs: int, real: bool) -> SmtFunction:
     if len(command) != 6 or not isinstance(command[2], _Token) or not isinstance(command[3], list):
         raise ExportError(f"{where}: expected (define-fun NAME ((P S) ...) S BODY)")
     name = command[2].text
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name) or name in _RESERVED:
         raise ExportError(f"{where}: the function's name must be a plain symbol, got {name}")
     parameters = command[3][1:]
     if len(parameters) != n_inputs:

@@ -274,6 +274,10 @@ def test_duplicate_smt_parameters_are_refused() -> None:
     text = str(export(two, "smtlib")).replace("(obs_1 Real)", "(obs_0 Real)")
     check = check_export(two, "smtlib", artifact=text, differential=False)
     assert check.proof is not None and "the parameter obs_0 is declared twice" in check.proof.detail
+    # z3 lets a function be named true (by arity); SMT-LIB and other solvers do not.
+    named = str(export(DOCUMENT, "smtlib")).replace("(define-fun policy", "(define-fun true")
+    z3.parse_smt2_string(named + "(declare-const y Real)(assert (= y (true 0.0)))")
+    assert "the function's name must be a plain symbol, got true" in refused("smtlib", named)
 
 
 # -- class 7: the proof alone, without the differential build -------------------------------
