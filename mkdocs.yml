@@ -26,6 +26,7 @@ nav:
   - Experiments: experiments.md
   - Speed: speed.md
   - Command line: cli.md
+  - One front door: front-door.md
   - Python API: api.md
   # Formats: one page per JSON format, docs/formats/*.md, listed by docs/hooks/formats_nav.py.
 

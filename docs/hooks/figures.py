@@ -270,6 +270,26 @@ def _mutations(record: Record) -> Rendered:
     return header, rows, f"load {_load(record['load'])}"
 
 
+def _hostile_builds(record: Record) -> Rendered:
+    variants = record["variants"]
+    rows = [
+        [build, *(_outcome(cells[variant]) for variant in variants)]
+        for build, cells in record["table"].items()
+    ]
+    header = ["build", *variants]
+    return header, rows, f"outcomes, not timings; the run took {record['seconds']:.0f} s"
+
+
+def _outcome(cell: Record) -> str:
+    """``exact (2,250 points)``, ``DIFFERS (72 of 2,250)``, ``#error``, ``builds``."""
+    result = cell["result"]
+    if "wrong" in cell:
+        return f"{result} ({cell['wrong']:,} of {cell['points']:,})"
+    if "points" in cell:
+        return f"{result} ({cell['points']:,} points)"
+    return str(result)
+
+
 def _exports(record: Record) -> Rendered:
     rows = [
         [
@@ -363,6 +383,7 @@ TABLES: dict[str, tuple[str, Callable[[Any], Rendered]]] = {
     "misra": ("misra.json", _misra),
     "mutations": ("mutations.json", _mutations),
     "exports": ("exports.json", _exports),
+    "hostile_builds": ("hostile_builds.json", _hostile_builds),
     "reach": ("reach/summary.json", _reach),
     "exp2_cpc": ("exp2_cpc.json", _exp2_cpc),
     "test_cache": ("test_cache.json", _test_cache),
