@@ -11,7 +11,8 @@ from typing import Any
 
 import pytest
 
-from romanesco.cli import _synth, main
+import romanesco
+from romanesco.cli import main
 from romanesco.cli._out import lock_directory, lock_output_file
 from romanesco.search import Checkpoint, CheckpointWriter, SearchInterrupted, resolve_config
 
@@ -28,7 +29,7 @@ def no_search(monkeypatch: pytest.MonkeyPatch) -> None:
     def refuse(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("the search started")
 
-    monkeypatch.setattr(_synth, "search_pruned", refuse)
+    monkeypatch.setattr(romanesco, "synthesise", refuse)
 
 
 def _unwritable(tmp_path: Path) -> dict[str, tuple[str, str]]:
@@ -56,7 +57,7 @@ def test_synth_refuses_an_unwritable_out_before_searching(
     [
         (["replay", "TREE", "--env", "broccoli/mcc", "-o"], "-o"),
         (["export", "TREE", "--to", "c", "-o"], "-o"),
-        (["teacher", "train", "--env", "Pendulum-v1", "--out"], "--out"),
+        (["teacher", "train", "--env", "Pendulum-v1", "-o"], "-o"),
         (["experiment", "exp1", "--quick", "--out"], "--out"),
     ],
 )
@@ -114,7 +115,7 @@ def test_a_folder_created_for_a_run_that_writes_nothing_is_removed(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     out = tmp_path / "new"
-    monkeypatch.setattr(_synth, "search_pruned", _interrupted_at_once)
+    monkeypatch.setattr(romanesco, "synthesise", _interrupted_at_once)
     assert main([*SMALL, "--out", str(out), "--checkpoint-every", "0"]) == 130
     assert not out.exists()
 
@@ -138,12 +139,12 @@ def test_a_second_teacher_training_into_one_out_is_refused_naming_the_first(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "teacher.pt"
-    train = ["teacher", "train", "--env", "Pendulum-v1", "--timesteps", "1", "--out", str(out)]
-    with lock_output_file(out, "--out"):
+    train = ["teacher", "train", "--env", "Pendulum-v1", "--timesteps", "1", "-o", str(out)]
+    with lock_output_file(out, "-o"):
         assert main(train) == 2
     err = capsys.readouterr().err
-    assert f"--out {str(out)!r} is being written by another run (pid {os.getpid()}: " in err
-    assert "wait for it to end or choose another --out" in err
+    assert f"-o {str(out)!r} is being written by another run (pid {os.getpid()}: " in err
+    assert "wait for it to end or choose another -o" in err
     assert list(tmp_path.iterdir()) == []
 
 

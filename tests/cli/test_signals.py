@@ -14,7 +14,9 @@ from typing import IO, Any
 import pytest
 
 import romanesco.verify
-from romanesco.cli import _synth, _verify_checks, main
+from romanesco.cli import _verify_checks, main
+from romanesco.discretise import _api as discretise_api
+from romanesco.search import _api as search_api
 
 SMALL = [
     "synth", "--env", "broccoli/mcc", "--depth", "1", "--actions", "uniform:2",
@@ -35,7 +37,7 @@ def _terminate(*args: Any, **kwargs: Any) -> None:
 def test_ctrl_c_during_start_up_exits_130_without_a_traceback(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(_synth, "make", _interrupt)
+    monkeypatch.setattr(search_api, "make", _interrupt)
     assert main(SMALL) == 130
     assert capsys.readouterr().err == "romanesco synth: interrupted\n"
 
@@ -43,7 +45,7 @@ def test_ctrl_c_during_start_up_exits_130_without_a_traceback(
 def test_sigterm_during_start_up_exits_143(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(_synth, "make", _terminate)
+    monkeypatch.setattr(search_api, "make", _terminate)
     assert main(SMALL) == 143
     assert capsys.readouterr().err == "romanesco synth: interrupted\n"
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
@@ -248,7 +250,9 @@ def test_a_ctrl_c_swallowed_while_the_kernels_load_ends_synth_with_130_writing_n
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # resolve_config builds the environment's compiled kernels: numba's compile, the first time.
-    monkeypatch.setattr(_synth, "resolve_config", _swallowing_first(_synth.resolve_config))
+    monkeypatch.setattr(
+        discretise_api, "resolve_config", _swallowing_first(discretise_api.resolve_config)
+    )
     out = tmp_path / "out"
     assert main([*SMALL, "--out", str(out), "--no-verify"]) == 130
     assert capsys.readouterr().err == "romanesco synth: interrupted\n"

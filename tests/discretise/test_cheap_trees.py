@@ -253,7 +253,7 @@ def test_the_command_says_a_sample_search_was_interrupted(
     def interrupted(*args: object, **kwargs: object) -> Result:
         raise SearchInterrupted(None)  # as a search does on Ctrl-C before scoring a tree
 
-    monkeypatch.setattr("romanesco.cli._synth.search_pruned", interrupted)
+    monkeypatch.setattr("romanesco.discretise._api.search_pruned", interrupted)
     argv = [
         "synth", "--env", "broccoli/mcc", "--depth", "1", "--grid", "count:3",
         "--initial-states", "list:-0.5,0", "--horizon", "300",
