@@ -257,3 +257,10 @@ def test_teacher_train_takes_output_and_its_old_spelling(
         main(["teacher", "train", "--help"])
     shown = capsys.readouterr().out
     assert "-o FILE, --output FILE" in shown and "--out " not in shown
+
+
+def test_a_searching_discretiser_on_the_block_kernel_writes_no_checkpoint(tmp_path: Path) -> None:
+    """The default checkpoint is a single search's: cheap-trees with --strategy blocks has none."""
+    argv = [*SMALL, "--actions", "cheap-trees:n=2,k=2,m=1", "--strategy", "blocks"]
+    assert main([*argv, "--out", str(tmp_path), "--quiet", "--no-verify"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json", "tree.json"]

@@ -169,8 +169,9 @@ def run(args: argparse.Namespace) -> int:
     if budget is not None and not args.quiet:
         print(budget.describe(), file=sys.stderr)
     warn_of_ended_states(synthesis.environment, synthesis.config.initial_state_array, "synth")
-    if args.checkpoint is None and synthesis.strategy in ("blocks", "exhaustive"):
-        # The lazy search keeps no checkpoint; the block kernel's every minute.
+    checkpointable = not synthesis.staged and synthesis.strategy in ("blocks", "exhaustive")
+    if args.checkpoint is None and checkpointable:
+        # The lazy search keeps no checkpoint; the block kernel's, of a single search, every minute.
         synthesis = synthesis.with_checkpoint(_writer(out, 60.0))
     # The environment's kernels are loaded (compiled, the first time): a Ctrl-C
     # swallowed by the compiler ends the command here (romanesco._ctrl_c).
