@@ -71,13 +71,13 @@ def test_export_writes_the_file_and_png_needs_it(
             "argument --name: name must be a C and Python identifier",
         ),
         (["--to", "python", "--name", "while"], "got 'while'"),
-        (["--to", "python", "--c-type", "float"], "c_type applies only to the C targets"),
+        (["--to", "python", "--c-type", "float"], "--c-type applies only to the C targets"),
         (["--to", "c", "--c-compare", "int"], "argument --c-compare: invalid choice: 'int'"),
         (
             ["--to", "c", "--c-type", "fixed:Q16.16", "--c-compare", "bits"],
-            "c_compare bits applies to the double and float variants",
+            "--c-compare bits applies to the double and float variants",
         ),
-        (["--to", "dot", "--c-compare", "bits"], "c_compare applies only to the C targets"),
+        (["--to", "dot", "--c-compare", "bits"], "--c-compare applies only to the C targets"),
     ],
 )
 def test_export_usage_errors_name_the_flag_and_value(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable, Iterator
 
-from romanesco.errors import RomanescoError
+from romanesco.errors import DocumentError, RomanescoError
 
 __all__ = [
     "COMMANDS",
@@ -92,7 +92,8 @@ def flagged(error: RomanescoError, parser: argparse.ArgumentParser) -> str:
     The one place where the library's parameter names (``initial_states``)
     become the command line's flags (``--initial-states``): the flag of the
     argument whose destination is the error's ``parameter`` (for an error
-    that names none, the message's first word if it is one). A message that
+    that names none, the message's first word if it is one, unless the error
+    is a document's). A message that
     starts with the parameter's name has it replaced; any other gets the
     flag in front.
 
@@ -111,7 +112,9 @@ def flagged(error: RomanescoError, parser: argparse.ArgumentParser) -> str:
     message = str(error)
     flags = _flags(parser)
     parameter = getattr(error, "parameter", None)
-    if parameter is None:
+    if parameter is None and not isinstance(error, DocumentError):
+        # A document's message starts with its kind ("result 'out/result.json': ..."), not
+        # with a parameter.
         first = message.split(" ", 1)[0].split(":", 1)[0]
         parameter = first if first in flags else None
     flag = flags.get(parameter) if parameter is not None else None

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 import romanesco
 from romanesco._atomic import write_text_atomic
 from romanesco._ctrl_c import raise_if_pressed
+from romanesco._parameters import naming
 from romanesco.cli._common import (
     COMMAND_HELP,
     EXIT_FAILED,
@@ -213,7 +214,8 @@ def _writer(out: Path, every: float) -> CheckpointWriter:
 def _checkpoint(out: Path) -> Checkpoint:
     from romanesco.search import Checkpoint
 
-    return Checkpoint.read(out)
+    with naming("resume"):  # a bad checkpoint is a bad --resume
+        return Checkpoint.read(out)
 
 
 def _search(args: argparse.Namespace, synthesis: Synthesis, out: Path) -> int:
