@@ -92,8 +92,8 @@ def flagged(error: RomanescoError, parser: argparse.ArgumentParser) -> str:
     The one place where the library's parameter names (``initial_states``)
     become the command line's flags (``--initial-states``): the flag of the
     argument whose destination is the error's ``parameter`` (for an error
-    that names none, the message's first word if it is one, unless the error
-    is a document's). A message that
+    that names none, the message's first word if it is one; of a document's
+    error, if it is an option). A message that
     starts with the parameter's name has it replaced; any other gets the
     flag in front.
 
@@ -112,11 +112,14 @@ def flagged(error: RomanescoError, parser: argparse.ArgumentParser) -> str:
     message = str(error)
     flags = _flags(parser)
     parameter = getattr(error, "parameter", None)
-    if parameter is None and not isinstance(error, DocumentError):
-        # A document's message starts with its kind ("result 'out/result.json': ..."), not
-        # with a parameter.
+    if parameter is None:
         first = message.split(" ", 1)[0].split(":", 1)[0]
-        parameter = first if first in flags else None
+        # A document's message starts with its kind ("result 'out/result.json': ..."): the
+        # flag that reads such a document (--trace) is named, a positional is not.
+        named = first in flags and (
+            not isinstance(error, DocumentError) or flags[first].startswith("-")
+        )
+        parameter = first if named else None
     flag = flags.get(parameter) if parameter is not None else None
     if flag is None or parameter is None:
         return message
