@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 import romanesco
 from romanesco._atomic import write_text_atomic
 from romanesco._ctrl_c import raise_if_pressed
+from romanesco._parameters import naming
 from romanesco.cli._common import (
     COMMAND_HELP,
     EXIT_FAILED,
@@ -169,8 +170,9 @@ def run(args: argparse.Namespace) -> int:
     if budget is not None and not args.quiet:
         print(budget.describe(), file=sys.stderr)
     warn_of_ended_states(synthesis.environment, synthesis.config.initial_state_array, "synth")
-    if args.checkpoint is None and synthesis.strategy in ("blocks", "exhaustive"):
-        # The lazy search keeps no checkpoint; the block kernel's every minute.
+    checkpointable = not synthesis.staged and synthesis.strategy in ("blocks", "exhaustive")
+    if args.checkpoint is None and checkpointable:
+        # The lazy search keeps no checkpoint; the block kernel's, of a single search, every minute.
         synthesis = synthesis.with_checkpoint(_writer(out, 60.0))
     # The environment's kernels are loaded (compiled, the first time): a Ctrl-C
     # swallowed by the compiler ends the command here (romanesco._ctrl_c).
@@ -212,7 +214,8 @@ def _writer(out: Path, every: float) -> CheckpointWriter:
 def _checkpoint(out: Path) -> Checkpoint:
     from romanesco.search import Checkpoint
 
-    return Checkpoint.read(out)
+    with naming("resume"):  # a bad checkpoint is a bad --resume
+        return Checkpoint.read(out)
 
 
 def _search(args: argparse.Namespace, synthesis: Synthesis, out: Path) -> int:
