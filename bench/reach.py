@@ -27,17 +27,29 @@ The rows, each a tree, an environment, a start set and a property:
   theta_dot; from this box it lets the pendulum fall after 36 to 200+
   steps (20,000 sampled starts), so 30 steps is the window it keeps.
 
+Each row is one command-line call, which this script runs and records
+(``command`` in ``ROW/record.json``; ``python bench/reach.py --commands``
+prints them all, and ``docs/reach.md`` shows each beside its figures)::
+
+    romanesco verify reach bench/results/reach/trees/CartPoleContinuous-v1.json \
+        --env CartPoleContinuous-v1 --box=-0.05:0.05,-0.05:0.05,-0.05:0.05,-0.05:0.05 \
+        --safe 'x >= -2.4 and x <= 2.4' --horizon 500 --budget 2400 --cells 15 \
+        --out bench/results/reach/cartpole-gym
+
 The MountainCar, CartPole and Pendulum trees are those ``romanesco synth``
-finds with its defaults on each faithful environment (run here, or read
-from ``--trees DIR`` of earlier runs). Each row records the share proved
+finds with its defaults on each faithful environment, kept in
+``bench/results/reach/trees/ENV.json`` (synthesised here when missing, or
+copied from ``--trees DIR`` of earlier runs); the paper's mountain car's
+are written there from the experiments' results as ``mcc-exp2.json`` and
+``mcc-exp3.json``. Each row records the share proved
 (by the affine sets, by exhaustion and by cells), refuted (counterexamples replayed
 by the IR and gymnasium) and unknown, the boxes, the wall and CPU seconds
 and the 1-minute load average; then ``--samples`` random start states of
 the proved boxes are replayed with the exact kernel and gymnasium and
-must satisfy the property. Writes ``ROW/reach.{json,txt,png}`` per row and
-``summary.json``, ``summary.txt`` and ``summary.png``.
+must satisfy the property. Writes ``ROW/reach.{json,txt,png}`` per row (the
+command's own output) and ``summary.json``, ``summary.txt`` and ``summary.png``.
 
-    python bench/reach.py [--rows mc-gym,...] [--trees DIR] [--samples N]
+    python bench/reach.py [--rows mc-gym,...] [--trees DIR] [--samples N] [--commands]
 """
 
 from __future__ import annotations
@@ -47,6 +59,11 @@ import csv
 import io
 import json
 import os
+import resource
+import shlex
+import shutil
+import subprocess
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -57,10 +74,12 @@ import numpy as np
 from romanesco import synthesise
 from romanesco._atomic import write_bytes_atomic, write_text_atomic
 from romanesco.tree import TreeDocument, loads_tree, read_tree, write_tree
-from romanesco.verify.reach import ReachReport, check_reach
-from romanesco.verify.reach_report import COLOURS, write_reach
+from romanesco.verify.reach import ReachReport
+from romanesco.verify.reach_report import COLOURS
 
+ROOT = Path(__file__).parents[1]
 OUT = Path(__file__).parent / "results" / "reach"
+TREES = OUT / "trees"
 EXPERIMENTS = Path(__file__).parent / "results" / "experiments"
 CP_SAFE = "x >= -2.4 and x <= 2.4"
 
@@ -78,6 +97,24 @@ class Row:
     min_return: float | None
     budget: float
     cells: int = 12  # the resolution of the pole's cells (2**-cells wide in the angle)
+
+    @property
+    def tree_path(self) -> Path:
+        """The row's tree file, relative to the repository's root."""
+        name = self.env if self.tree == "synth" else f"{self.env.split('/')[-1]}-{self.tree}"
+        return (TREES / f"{name}.json").relative_to(ROOT)
+
+    def command(self, budget_scale: float = 1.0) -> list[str]:
+        """The row's ``romanesco verify reach`` call, run from the repository's root."""
+        box = ",".join(f"{lo!r}:{hi!r}" for lo, hi in zip(self.lo, self.hi, strict=True))
+        words = ["romanesco", "verify", "reach", str(self.tree_path), "--env", self.env]
+        words += [f"--box={box}"]
+        words += ["--goal"] if self.goal else ["--safe", str(self.safe)]
+        words += ["--horizon", str(self.horizon)]
+        if self.min_return is not None:
+            words += ["--min-return", f"{self.min_return!r}"]
+        words += ["--budget", f"{self.budget * budget_scale:g}", "--cells", str(self.cells)]
+        return [*words, "--out", str((OUT / self.name).relative_to(ROOT))]
 
 
 ROWS = (
@@ -176,33 +213,40 @@ def _load() -> float:
 
 
 def _tree(row: Row, trees: Path | None, record: dict[str, object]) -> TreeDocument:
-    """The row's tree: synthesised with the defaults, read from ``trees``, or an experiment's."""
-    if row.tree in ("exp2", "exp3"):
-        if row.tree == "exp3":
-            path = EXPERIMENTS / "exp3" / "exp3-broccoli-mcc-result.json"
-            data = json.loads(path.read_text(encoding="utf-8"))["tree"]
-            return loads_tree(json.dumps(data))
-        with (EXPERIMENTS / "exp2" / "exp2.csv").open(encoding="utf-8") as handle:
-            for line in csv.DictReader(handle):
-                if line["env"] == row.env and line["discretisation"] == "uniform":
-                    features = ("position", "velocity")
-                    text = json.dumps({"format": "romanesco.tree/1", "features": features})
-                    data = json.loads(text)
-                    data["root"] = json.loads(line["tree"])
-                    return loads_tree(json.dumps(data))
-        raise SystemExit(f"no exp2 uniform tree for {row.env}")
-    target = OUT / "trees" / f"{row.env}.json"
+    """The row's tree file, written when missing: from ``trees``, synthesised or an experiment's."""
+    target = ROOT / row.tree_path
+    if target.exists():
+        return read_tree(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
     source = None if trees is None else trees / f"{row.env}.json"
     if source is not None and source.exists():
-        return read_tree(source)
-    started = time.monotonic()
-    result = synthesise(row.env)
-    record[f"synth_seconds[{row.env}]"] = round(time.monotonic() - started, 1)
-    document = result.tree
-    assert isinstance(document, TreeDocument)
-    target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, target)
+        return read_tree(target)
+    if row.tree in ("exp2", "exp3"):
+        document = _experiment_tree(row)
+    else:
+        started = time.monotonic()
+        result = synthesise(row.env)
+        record[f"synth_seconds[{row.env}]"] = round(time.monotonic() - started, 1)
+        assert isinstance(result.tree, TreeDocument)
+        document = result.tree
     write_tree(document, target)
     return document
+
+
+def _experiment_tree(row: Row) -> TreeDocument:
+    """The paper's mountain car's tree of ``exp3`` (cheap trees) or ``exp2`` (uniform)."""
+    if row.tree == "exp3":
+        path = EXPERIMENTS / "exp3" / "exp3-broccoli-mcc-result.json"
+        data = json.loads(path.read_text(encoding="utf-8"))["tree"]
+        return loads_tree(json.dumps(data))
+    with (EXPERIMENTS / "exp2" / "exp2.csv").open(encoding="utf-8") as handle:
+        for line in csv.DictReader(handle):
+            if line["env"] == row.env and line["discretisation"] == "uniform":
+                data = {"format": "romanesco.tree/1", "features": ["position", "velocity"]}
+                data["root"] = json.loads(line["tree"])
+                return loads_tree(json.dumps(data))
+    raise SystemExit(f"no exp2 uniform tree for {row.env}")
 
 
 def _hull(boxes: list[Any]) -> dict[str, list[float]] | None:
@@ -284,12 +328,18 @@ def _text(records: list[dict[str, object]]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--rows", help="comma-separated row names (default: all)")
-    parser.add_argument("--trees", type=Path, help="read ENV.json trees from here instead of synth")
+    parser.add_argument("--trees", type=Path, help="copy missing ENV.json trees from here")
     parser.add_argument("--samples", type=int, default=200, help="soundness replays per row (200)")
     parser.add_argument("--budget-scale", type=float, default=1.0, help="multiply every budget")
     parser.add_argument("--summary-only", action="store_true", help="rebuild the summary only")
+    parser.add_argument("--commands", action="store_true", help="print each row's command only")
     args = parser.parse_args()
     wanted = None if args.rows is None else set(args.rows.split(","))
+    if args.commands:
+        for row in ROWS:
+            if wanted is None or row.name in wanted:
+                print(f"{row.name}: {shlex.join(row.command(args.budget_scale))}")
+        return
     OUT.mkdir(parents=True, exist_ok=True)
     if args.summary_only:
         _write_summary()
@@ -298,24 +348,26 @@ def main() -> None:
         if wanted is not None and row.name not in wanted:
             continue
         record: dict[str, object] = {"row": row.name, "env": row.env, "tree_source": row.tree}
-        document = _tree(row, args.trees, record)
-        load, cpu, started = _load(), time.process_time(), time.monotonic()
-        report = check_reach(
-            document,
-            row.env,
-            row.lo,
-            row.hi,
-            goal=row.goal,
-            safe=row.safe,
-            horizon=row.horizon,
-            budget=row.budget * args.budget_scale,
-            min_return=row.min_return,
-            cells=row.cells,
+        _tree(row, args.trees, record)
+        command = row.command(args.budget_scale)
+        load, before, started = (
+            _load(),
+            resource.getrusage(resource.RUSAGE_CHILDREN),
+            time.monotonic(),
         )
-        cpu = time.process_time() - cpu
-        write_reach(report, OUT / row.name)
+        done = subprocess.run(
+            [sys.executable, "-m", "romanesco", *command[1:]], cwd=ROOT, check=False
+        )
+        seconds = time.monotonic() - started
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if done.returncode not in (0, 1):
+            raise SystemExit(f"{row.name}: {shlex.join(command)} exited with {done.returncode}")
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        reach_json = OUT / row.name / "reach.json"
+        report = ReachReport.from_json(json.loads(reach_json.read_text(encoding="utf-8")))
         record.update(
             {
+                "command": shlex.join(command),
                 "box": {"lo": list(row.lo), "hi": list(row.hi)},
                 "property": report.property_text,
                 "proved_fraction": report.proved_fraction,
@@ -328,17 +380,19 @@ def main() -> None:
                 "counterexamples": len(
                     {b.counterexample for b in report.boxes if b.counterexample}
                 ),
-                "seconds": round(time.monotonic() - started, 1),
+                # The command's own wall and CPU seconds (its start-up included); the
+                # proof's seconds as reach.json records them.
+                "seconds": round(seconds, 1),
+                "proof_seconds": round(report.seconds, 1),
                 "cpu_seconds": round(cpu, 1),
                 "budget_seconds": row.budget * args.budget_scale,
-                "cells_resolution": row.cells,
+                "cells_resolution": report.cells,
                 "unknown_hull": _hull([b for b in report.boxes if b.verdict == "unknown"]),
                 "load": round((load + _load()) / 2, 2),
                 "cpus": os.cpu_count(),
             }
         )
         record["soundness"] = _sound(report, args.samples, seed=0)
-        print(report.text(), end="")
         print(json.dumps(record))
         write_text_atomic(OUT / row.name / "record.json", json.dumps(record, indent=1) + "\n")
         _write_summary()

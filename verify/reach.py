@@ -77,6 +77,7 @@ from typing import Any
 
 import numpy as np
 
+from romanesco._ctrl_c import raise_if_pressed
 from romanesco.envs import ENVIRONMENTS, Environment, StepResult, make, roll_out
 from romanesco.envs.pendulum import Pendulum
 from romanesco.errors import RomanescoError, SpecError
@@ -87,9 +88,12 @@ from .property import Formula
 from .reach_cells import (
     CellBounds,
     PendulumCells,
+    Tick,
     applies,
+    cells_memory,
     decide_cart,
     decide_pendulum,
+    late,
     pendulum_cells,
     pole_cells,
 )
@@ -101,6 +105,7 @@ __all__ = [
     "REACH_FORMAT",
     "VERDICTS",
     "ReachBox",
+    "ReachProgress",
     "ReachReport",
     "check_reach",
     "check_start_box",
@@ -120,6 +125,122 @@ _FINE_PARTS = 16  # ... this many parts
 _AFFINE_WIDTH = 2.0**-8  # a box the cells fail that is narrower in the angle tries the affine sets
 _CART_FINE = 10  # a cart-pole box's cart is cut to 2**-10 of the start box's before its pole
 _SAMPLES = 8  # random points tried per failed box, besides its center and corners
+# Memory per state rolled out at once by exhaustion (the lattice's rows, the states and
+# their observations, the kernel's buffers and the per-state verdicts), an upper estimate.
+_STATE_BYTES = 1024
+_MEMORY_FLOOR = 256 << 20  # a phase stops (its box unknown) when less than this is available
+_LOWER_CELLS = "lower --cells"  # the end of a reason why the cells do not fit in memory
+
+
+@dataclass(frozen=True, slots=True)
+class ReachProgress:
+    """How far :func:`check_reach` is: the shares decided so far, the phase and the clock.
+
+    ``proved``, ``refuted`` and ``unknown`` are the shares of the initial box
+    decided so far; ``open`` the share still queued (or being decided).
+    ``phase`` is what the proof does now: ``affine sets``, ``exhaustion``,
+    ``building cells``, ``pushing cells``, ``searching counterexamples``,
+    ``replaying a counterexample``, then ``done`` or ``interrupted``.
+    """
+
+    phase: str
+    seconds: float
+    budget: float
+    proved: float
+    refuted: float
+    unknown: float
+    boxes: int
+
+    @property
+    def open(self) -> float:
+        return max(1.0 - self.proved - self.refuted - self.unknown, 0.0)
+
+    @property
+    def remaining(self) -> float:
+        """Seconds of the budget left."""
+        return max(self.budget - self.seconds, 0.0)
+
+    def line(self) -> str:
+        """``proved 12.5 %, refuted 0 %, unknown 0 %, open 87.5 % (3 boxes) | ...``."""
+        shares = ", ".join(
+            f"{name} {100 * value:.4g} %"
+            for name, value in (
+                ("proved", self.proved),
+                ("refuted", self.refuted),
+                ("unknown", self.unknown),
+                ("open", self.open),
+            )
+        )
+        return (
+            f"{shares} ({self.boxes:,} {'box' if self.boxes == 1 else 'boxes'} decided) | "
+            f"{self.phase} | "
+            f"{self.seconds:.0f} s elapsed, {self.remaining:.0f} s of the budget left"
+        )
+
+
+class _MemoryLow(RomanescoError):
+    """The memory available fell below :data:`_MEMORY_FLOOR` during a phase."""
+
+
+class _Clock:
+    """The deadline, the shares decided so far and the progress reports; a :data:`Tick`.
+
+    Called with the phase's name wherever the work looks at its deadline:
+    raises the Ctrl-C a compiler swallowed (:func:`romanesco._ctrl_c.raise_if_pressed`),
+    :class:`_MemoryLow` when memory runs short (looked at once a second), and
+    reports the progress every ``every`` seconds and whenever the phase changes.
+    """
+
+    def __init__(
+        self,
+        budget: float,
+        on_progress: Callable[[ReachProgress], None] | None,
+        every: float,
+    ) -> None:
+        self.started = time.monotonic()
+        self.budget = float(budget)
+        self.deadline = self.started + self.budget
+        self.on_progress = on_progress
+        self.every = every
+        self.shares = dict.fromkeys(VERDICTS, 0.0)
+        self.boxes = 0
+        self.phase = "starting"
+        self.reported = -math.inf
+        self.looked = self.started
+
+    def __call__(self, phase: str) -> None:
+        raise_if_pressed()
+        changed, self.phase = phase != self.phase, phase
+        now = time.monotonic()
+        if now - self.looked >= 1.0:
+            from romanesco.cli._budget import available_memory
+
+            self.looked = now
+            available = available_memory()
+            if available is not None and available < _MEMORY_FLOOR:
+                raise _MemoryLow(
+                    f"the memory available fell to {available / 1e6:.0f} MB during {phase}"
+                )
+        if self.on_progress is not None and (changed or now - self.reported >= self.every):
+            self.report(phase, now)
+
+    def decided(self, boxes: Sequence[ReachBox]) -> None:
+        for box in boxes:
+            self.shares[box.verdict] += box.fraction
+            self.boxes += 1
+
+    def report(self, phase: str, now: float | None = None) -> None:
+        """Call ``on_progress`` now."""
+        if self.on_progress is None:
+            return
+        now = time.monotonic() if now is None else now
+        self.reported = now
+        self.on_progress(
+            ReachProgress(
+                phase, now - self.started, self.budget, self.shares["proved"],
+                self.shares["refuted"], self.shares["unknown"], self.boxes,
+            )
+        )  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)
@@ -174,6 +295,7 @@ class ReachReport:
     max_boxes: int | None = None
     min_return: float | None = None
     interrupted: bool = False
+    cells: int | None = None  # the resolution of the cells used (0: none), None: not recorded
 
     def share(self, verdict: str, method: str | None = None) -> float:
         """The share of the initial box's measure with this verdict (and method)."""
@@ -219,6 +341,7 @@ class ReachReport:
             },
             "budget_seconds": self.budget,
             "max_boxes": self.max_boxes,
+            "cells_resolution": self.cells,
             "seconds": self.seconds,
             "proved_fraction": self.proved_fraction,
             "refuted_fraction": self.share("refuted"),
@@ -261,7 +384,7 @@ class ReachReport:
             goal=bool(prop["goal"]), safe=prop["safe"], horizon=int(prop["horizon"]),
             budget=float(data["budget_seconds"]), seconds=float(data["seconds"]), boxes=boxes,
             max_boxes=data["max_boxes"], min_return=prop["min_return"],
-            interrupted=bool(data["interrupted"]),
+            interrupted=bool(data["interrupted"]), cells=data.get("cells_resolution"),
         )  # fmt: skip
 
     def replay(
@@ -332,6 +455,8 @@ class ReachReport:
             f"{len(self.boxes)} sub-boxes in {self.seconds:.1f} s (budget {self.budget:g} s)"
             + (", interrupted" if self.interrupted else ""),
         ]
+        if self.cells:
+            lines.append(f"cells 2**-{self.cells} wide in the angle (--cells {self.cells})")
         for verdict in VERDICTS:
             lines.append(
                 f"  {verdict:8} {100 * self.share(verdict):9.5f} % of the {measure}"
@@ -422,6 +547,8 @@ def check_reach(
     exhaust: int = 200_000,
     cells: int = 12,
     on_start: Callable[[], None] | None = None,
+    on_progress: Callable[[ReachProgress], None] | None = None,
+    progress_every: float = 1.0,
 ) -> ReachReport:
     """Prove or refute, box by box, that the tree's rollouts from ``[lo, hi]`` satisfy the property.
 
@@ -465,43 +592,69 @@ def check_reach(
         the pole only, in place of the affine sets; 0: never.
     on_start : callable, optional
         Called once the arguments are checked, before the proof starts.
+    on_progress : callable, optional
+        Called with a :class:`ReachProgress` at most every ``progress_every``
+        seconds while the proof runs (from within every phase), and once at
+        its end.
 
-    A Ctrl-C (``KeyboardInterrupt``) stops the work: the boxes not decided
-    yet are ``unknown`` and the report says ``interrupted``.
+    The memory a phase needs is estimated before it starts: ``exhaust``
+    states rolled out at once, and the first grid of the cells, are
+    refused with a :class:`SpecError` naming the flag when they cannot fit
+    in the memory available; a later grid or build of the cells that would
+    not fit leaves its box ``unknown``, the reason naming ``--cells``. The
+    budget is looked at within every phase (every step of a set or a
+    rollout, every sub-step of building the cells). A Ctrl-C
+    (``KeyboardInterrupt``, or a SIGTERM the command line turns into one)
+    at any moment after the arguments are checked stops the work: the
+    boxes not decided yet are ``unknown`` and the report says
+    ``interrupted``.
     """
     problem = _problem(document, env, lo, hi, goal, safe, horizon, budget, min_return)
-    checks = (("--max-boxes", max_boxes, 1), ("--exhaust", exhaust, 0), ("cells", cells, 0))
+    checks = (("--max-boxes", max_boxes, 1), ("--exhaust", exhaust, 0), ("--cells", cells, 0))
     for name, value, least in checks:
         if value is not None and (
             isinstance(value, bool) or not isinstance(value, int) or value < least
         ):
             raise SpecError(f"{name} must be a whole number >= {least}, got {value!r}")
+    if cells > 30:
+        raise SpecError(f"--cells must be at most 30 (cells 2**-cells wide), got {cells!r}")
+    if not (isinstance(progress_every, int | float) and progress_every >= 0):
+        raise SpecError(f"progress_every must be a number of seconds >= 0, got {progress_every!r}")
+    uses = cells if _cells_apply(problem) else 0
+    _check_memory(problem, exhaust, uses)
     if on_start is not None:
         on_start()
-    started = time.monotonic()
-    if cells > 30:
-        raise SpecError(f"cells must be at most 30 (cells 2**-cells wide), got {cells!r}")
-    search = _Search(
-        problem, started + budget, np.random.default_rng(seed), max_boxes, exhaust, cells
-    )
+    clock = _Clock(budget, on_progress, progress_every)
     counter = itertools.count()
     queue: list[_Entry] = [(-1.0, next(counter), problem.lo, problem.hi, 0, None)]
     boxes: list[ReachBox] = []
     interrupted = False
     try:
+        search = _Search(problem, clock, np.random.default_rng(seed), max_boxes, exhaust, uses)
         while queue:
             entry = queue[0]
-            decided, children = search.decide(entry)
+            try:
+                decided, children = search.decide(entry)
+            except _MemoryLow as low:
+                share = -entry[0]
+                reason = f"{low}: lower --cells or --exhaust"
+                decided, children = (
+                    [ReachBox(entry[2], entry[3], "unknown", None, reason, share)],
+                    [],
+                )
             # Only now is the box taken off the queue: a Ctrl-C while deciding it
             # leaves it there, to be reported unknown with the rest.
             heapq.heappop(queue)
             boxes.extend(decided)
+            clock.decided(decided)
             for share, _, child_lo, child_hi, depth, known in children:
                 heapq.heappush(queue, (share, next(counter), child_lo, child_hi, depth, known))
     except KeyboardInterrupt:
         interrupted = True
         for negative_share, _, box_lo, box_hi, _, _ in queue:
             boxes.append(ReachBox(box_lo, box_hi, "unknown", None, "interrupted", -negative_share))
+        clock.decided(boxes[len(boxes) - len(queue) :])
+    clock.report("interrupted" if interrupted else "done")
     boxes.sort(key=lambda box: (box.lo, box.hi))
     return ReachReport(
         env=problem.env.spec.id,
@@ -513,12 +666,50 @@ def check_reach(
         safe=safe,
         horizon=problem.horizon,
         budget=float(budget),
-        seconds=time.monotonic() - started,
+        seconds=time.monotonic() - clock.started,
         boxes=tuple(boxes),
         max_boxes=max_boxes,
         min_return=problem.min_return,
         interrupted=interrupted,
+        cells=uses,
     )
+
+
+def _cells_apply(problem: _Problem) -> bool:
+    """Whether the cells (:mod:`romanesco.verify.reach_cells`) may prove this problem."""
+    return (
+        applies(problem.root, problem.env)
+        and problem.formula is not None
+        and problem.min_return is None
+    )
+
+
+def _check_memory(problem: _Problem, exhaust: int, cells: int) -> None:
+    """Refuse, naming the flag, an exhaustion or a first grid of cells the memory cannot hold."""
+    from romanesco.cli._budget import available_memory
+
+    available = available_memory()
+    if available is None:
+        return
+    have = f"{available / 1e9:.2f} GB is available"
+    if exhaust * _STATE_BYTES > available:
+        raise SpecError(
+            f"--exhaust {exhaust} rolls out up to {exhaust:,} states at once, about "
+            f"{exhaust * _STATE_BYTES / 1e9:.2f} GB of memory, and {have}: lower --exhaust"
+        )
+    if cells:
+        angle = getattr(problem.env, "reach_angle", 0)
+        needed = cells_memory(
+            (problem.lo[angle], problem.hi[angle]),
+            (problem.lo[angle + 1], problem.hi[angle + 1]),
+            cells,
+            pendulum=isinstance(problem.env, Pendulum),
+        )
+        if needed > available:
+            raise SpecError(
+                f"--cells {cells}: the cells' first grid over the box needs about "
+                f"{needed / 1e9:.2f} GB of memory and {have}: lower --cells"
+            )
 
 
 # A queued box: minus its share (larger first), a tie-breaker, its bounds, its
@@ -532,14 +723,15 @@ class _Search:
     def __init__(
         self,
         problem: _Problem,
-        deadline: float,
+        clock: _Clock,
         rng: np.random.Generator,
         max_boxes: int | None,
         exhaust: int,
         cells: int = 0,
     ) -> None:
         self.problem = problem
-        self.deadline = deadline
+        self.clock = clock
+        self.deadline = clock.deadline
         self.rng = rng
         self.max_boxes = max_boxes
         self.exhaust = exhaust
@@ -549,14 +741,7 @@ class _Search:
         self.found_by: dict[tuple[float, ...], str] = {}
         # The pole's cells, where they apply, in place of the affine sets (whose
         # sets fork at every step of a chattering tree); one run per pole box.
-        self.cells = (
-            cells
-            if cells
-            and applies(problem.root, problem.env)
-            and problem.formula is not None
-            and problem.min_return is None
-            else 0
-        )
+        self.cells = cells if cells and _cells_apply(problem) else 0
         self.pole: dict[tuple[float, ...], CellBounds | PendulumCells] = {}
 
     def decide(self, entry: _Entry) -> tuple[list[ReachBox], list[_Entry]]:
@@ -565,7 +750,7 @@ class _Search:
         share = -negative_share
         problem = self.problem
         if known is None:
-            if time.monotonic() > self.deadline:
+            if late(self.deadline, self.clock, self.clock.phase):
                 return [ReachBox(lo, hi, "unknown", None, "budget ran out", share)], []
             if self.max_boxes is not None and self.attempts >= self.max_boxes:
                 return [ReachBox(lo, hi, "unknown", None, "box limit reached", share)], []
@@ -575,16 +760,21 @@ class _Search:
                 reason, snapshot = self._by_cells(lo, hi), None
                 if reason is None:
                     return [ReachBox(lo, hi, "proved", None, "", share, "cells")], []
+                if reason.endswith(_LOWER_CELLS):
+                    # Its halves would need as much: a coarser grid is the remedy.
+                    return [ReachBox(lo, hi, "unknown", None, reason, share)], []
                 # A narrow box is the affine sets' to try before its halves
                 # (whose cells would each be built anew).
                 angle = getattr(problem.env, "reach_angle", 0)
                 by_cells = reason == "budget ran out" or hi[angle] - lo[angle] >= _AFFINE_WIDTH
             if not by_cells:
-                reason, snapshot = _prove(problem, lo, hi, self.deadline, self.exhaust)
+                reason, snapshot = _prove(problem, lo, hi, self.deadline, self.exhaust, self.clock)
             if reason is None:
                 return [ReachBox(lo, hi, "proved", None, "", share, "affine")], []
             if reason != "budget ran out" and self.exhaust and not by_cells:
-                outcome = _exhaust(problem, lo, hi, snapshot, self.exhaust, self.deadline)
+                outcome = _exhaust(
+                    problem, lo, hi, snapshot, self.exhaust, self.deadline, self.clock
+                )
                 if isinstance(outcome, str):
                     return [ReachBox(lo, hi, "proved", None, outcome, share, "exhaustive")], []
                 if outcome is not None:
@@ -595,8 +785,8 @@ class _Search:
                 dims = self._cart_first(lo, hi)
             # The cart's parts share the pole's cells and take milliseconds to decide:
             # a search for a counterexample (seconds) waits for the pole's cut.
-            if known is None and dims is self.dims:
-                known = _search(problem, lo, hi, self.rng)
+            if known is None and dims is self.dims and reason != "budget ran out":
+                known = _search(problem, lo, hi, self.rng, self.deadline, self.clock)
                 if known is not None:
                     self.found_by.setdefault(known, "search")
         else:
@@ -617,6 +807,7 @@ class _Search:
         if known is None:
             return [ReachBox(lo, hi, "unknown", None, reason or "", share)], []
         if known not in self.confirmed:
+            self.clock("replaying a counterexample")
             self.confirmed[known] = _confirm(problem, known)
         why = self.confirmed[known]
         return [ReachBox(lo, hi, "refuted", known, why, share, self.found_by[known])], []
@@ -664,6 +855,7 @@ class _Search:
                     resolution=self.cells,
                     deadline=self.deadline,
                     params=getattr(problem.env, "params", None),
+                    tick=self.clock,
                 )
             found = self.pole[key]
             assert isinstance(found, PendulumCells) and problem.formula is not None
@@ -680,6 +872,7 @@ class _Search:
                 resolution=self.cells,
                 deadline=self.deadline,
                 params=getattr(problem.env, "params", None),
+                tick=self.clock,
             )
         bounds = self.pole[key]
         assert isinstance(bounds, CellBounds)
@@ -841,7 +1034,12 @@ def _set_values(problem: _Problem, state: State) -> list[Bounds]:
 
 
 def _prove(
-    problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], deadline: float, most: int
+    problem: _Problem,
+    lo: tuple[float, ...],
+    hi: tuple[float, ...],
+    deadline: float,
+    most: int,
+    tick: Tick | None = None,
 ) -> tuple[str | None, _Snapshot | None]:
     """None when the property is proved for the box, else why the proof stopped.
 
@@ -866,7 +1064,7 @@ def _prove(
         for step in range(problem.horizon):
             if not frontier:
                 return None, best
-            if time.monotonic() > deadline:
+            if late(deadline, tick, "affine sets"):
                 return "budget ran out", best
             successors: list[_Set] = []
             for current, low, high in frontier:
@@ -938,6 +1136,7 @@ def _exhaust(
     snapshot: _Snapshot | None,
     most: int,
     deadline: float,
+    tick: Tick | None = None,
 ) -> str | tuple[float, ...] | None:
     """Decide the box by rolling out every float state of it, or of its reached sets.
 
@@ -950,7 +1149,7 @@ def _exhaust(
     if lattice_size(ranges, "float64") <= most:
         points = lattice(ranges, "float64")
         initial = np.array([problem.env.make_state(tuple(row)) for row in points.tolist()])
-        why = _failures(problem, initial, deadline=deadline)
+        why = _failures(problem, initial, deadline=deadline, tick=tick, phase="exhaustion")
         if why is None:
             return None
         for point, reason in zip(points.tolist(), why, strict=True):
@@ -960,7 +1159,7 @@ def _exhaust(
     if snapshot is None:
         return None
     if problem.model.runs is not None and problem.formula is None:
-        return _roll_runs(problem, snapshot, most, deadline)
+        return _roll_runs(problem, snapshot, most, deadline, tick)
     for ranges_k, low in snapshot.boxes:
         states = lattice(ranges_k, "float32")
         why = _failures(
@@ -969,13 +1168,17 @@ def _exhaust(
             returns=np.full(len(states), low),
             first=snapshot.step,
             deadline=deadline,
+            tick=tick,
+            phase="exhaustion",
         )
         if why is None or any(reason is not None for reason in why):
             return None
     return f"all {snapshot.size} float32 states reached after step {snapshot.step} rolled out"
 
 
-def _roll_runs(problem: _Problem, snapshot: _Snapshot, most: int, deadline: float) -> str | None:
+def _roll_runs(
+    problem: _Problem, snapshot: _Snapshot, most: int, deadline: float, tick: Tick | None = None
+) -> str | None:
     """Roll out every float32 state of the snapshot as runs of the model's ``runs`` column.
 
     A run is one float32 value of every other column and a range of
@@ -1032,7 +1235,7 @@ def _roll_runs(problem: _Problem, snapshot: _Snapshot, most: int, deadline: floa
     for _ in range(snapshot.step, problem.horizon):
         if len(states) == 0:
             break
-        if len(states) > most or time.monotonic() > deadline:
+        if len(states) > most or late(deadline, tick, "exhaustion"):
             return None
         for threshold in thresholds:
             t32 = below32(threshold)
@@ -1050,7 +1253,7 @@ def _roll_runs(problem: _Problem, snapshot: _Snapshot, most: int, deadline: floa
         done_flag: list[np.ndarray] = []
         while len(states):
             finished = sum(len(part) for part in done_low)
-            if len(states) + finished > most or time.monotonic() > deadline:
+            if len(states) + finished > most or late(deadline, tick, "exhaustion"):
                 return None  # a run that spreads over too many states: not worth it
             at_low, at_high = states.copy(), states.copy()
             at_low[:, column], at_high[:, column] = low_v, high_v
@@ -1145,6 +1348,8 @@ def _failures(
     returns: np.ndarray | None = None,
     first: int = 0,
     deadline: float = math.inf,
+    tick: Tick | None = None,
+    phase: str = "exhaustion",
 ) -> list[str | None] | None:
     """Run every state exactly; why each fails (None when it satisfies the property).
 
@@ -1185,7 +1390,7 @@ def _failures(
         check(np.arange(n), done, first)
     if problem.fails_on_termination:
         done = np.array([w is not None for w in why], dtype=np.bool_)
-    late = False
+    gave_up = False
 
     def after_step(
         step: int,
@@ -1194,14 +1399,16 @@ def _failures(
         actions: np.ndarray,
         stepped: StepResult,
     ) -> bool:
-        nonlocal late
+        nonlocal gave_up
         check(rows, stepped.terminated, first + step)
         if problem.formula is not None:
             done[:] |= np.array([w is not None for w in why], dtype=np.bool_)
         # As before each step: an unfinished rollout past the deadline is given up.
-        late = step < problem.horizon - first and bool(np.any(~done))
-        late = late and time.monotonic() > deadline
-        return late
+        if tick is not None:
+            tick(phase)
+        gave_up = step < problem.horizon - first and bool(np.any(~done))
+        gave_up = gave_up and time.monotonic() > deadline
+        return gave_up
 
     def decide(rows: np.ndarray, observations: np.ndarray) -> np.ndarray:
         return problem.root.act_batch(observations)
@@ -1209,7 +1416,7 @@ def _failures(
     if np.any(~done) and problem.horizon > first and time.monotonic() > deadline:
         return None
     roll_out(env, decide, states, ret, done, problem.horizon - first, after_step=after_step)
-    if late:
+    if gave_up:
         return None
     for row in range(n):
         if why[row] is None and not done[row]:
@@ -1221,9 +1428,14 @@ def _failures(
 
 
 def _search(
-    problem: _Problem, lo: tuple[float, ...], hi: tuple[float, ...], rng: np.random.Generator
+    problem: _Problem,
+    lo: tuple[float, ...],
+    hi: tuple[float, ...],
+    rng: np.random.Generator,
+    deadline: float = math.inf,
+    tick: Tick | None = None,
 ) -> tuple[float, ...] | None:
-    """A concrete initial state of the box whose exact rollout fails, or None."""
+    """A concrete initial state of the box whose exact rollout fails, or None (also: too late)."""
     dims = [i for i in range(len(lo)) if lo[i] < hi[i]]
     points: list[tuple[float, ...]] = [tuple(lo[i] + (hi[i] - lo[i]) / 2.0 for i in range(len(lo)))]
     if len(dims) <= 4:
@@ -1236,8 +1448,9 @@ def _search(
         points.append(tuple(float(v) for v in rng.uniform(lo, hi)))
     points = [tuple(min(max(v, a), b) for v, a, b in zip(p, lo, hi, strict=True)) for p in points]
     rows = np.array([problem.env.make_state(p) for p in points])
-    why = _failures(problem, rows)
-    assert why is not None  # no deadline
+    why = _failures(problem, rows, deadline=deadline, tick=tick, phase="searching counterexamples")
+    if why is None:
+        return None
     for candidate, reason in zip(points, why, strict=True):
         if reason is not None:
             return candidate

@@ -78,7 +78,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -97,13 +97,20 @@ from .reach_safe import safe_over
 __all__ = [
     "CellBounds",
     "PendulumCells",
+    "Tick",
     "applies",
+    "cells_memory",
     "decide_cart",
     "decide_pendulum",
+    "late",
     "pendulum_cells",
     "pole_cells",
     "x_within",
 ]
+
+#: Called with the phase's name (``"building cells"``) wherever the work checks its
+#: deadline: the caller's progress report and its Ctrl-C check (it may raise).
+Tick = Callable[[str], None]
 
 # k in P = x_dot + k theta_dot: any constant keeps the identities exact; 2/3
 # is the one that cancels the force.
@@ -117,6 +124,55 @@ _ROUNDING = 2.0 * math.ulp(4.0)
 _MAX_CELLS = 24_000_000
 _GRID_SLACK = 1.25  # the grid's half-widths over the start's, before any doubling
 _ASPECT = 8.0  # a cell is this many times taller (theta_dot) than wide (theta)
+# Memory, estimated before it is taken: about 50 float64 arrays of the grid's size at
+# once (the grid's edges, the reached and the bounds' arrays, the kernel's outputs and
+# the pendulum's per-leaf tables), and per row of a span's boxes its table (8 values a
+# sub-step) twice while it is built and stacked, with the sub-steps' temporaries.
+_CELL_BYTES = 400
+_ROW_BYTES_PER_STEP = 2 * 8 * 8 + 40
+_CHUNK = 1 << 16  # cells built at once, between two looks at the deadline and the memory
+_RESERVE = 256 << 20  # memory left to the rest of the process
+
+
+def late(deadline: float, tick: Tick | None, phase: str) -> bool:
+    """Whether ``deadline`` has passed, after telling ``tick`` (if any) the phase."""
+    if tick is not None:
+        tick(phase)
+    return time.monotonic() > deadline
+
+
+def _short_of(needed: float, what: str, resolution: int) -> str | None:
+    """Why ``needed`` bytes do not fit in the memory available now (None: they do)."""
+    from romanesco.cli._budget import available_memory
+
+    available = available_memory()
+    if available is None or needed + _RESERVE <= available:
+        return None
+    return (
+        f"the cells need about {needed / 1e9:.2f} GB of memory for {what} and "
+        f"{available / 1e9:.2f} GB is available: lower --cells (now {resolution})"
+    )
+
+
+def cells_memory(
+    theta: tuple[float, float],
+    theta_dot: tuple[float, float],
+    resolution: int,
+    pendulum: bool = False,
+) -> int:
+    """Bytes the first grid of a start box's cells takes (the least a proof by cells needs)."""
+    half_theta, half_w = _halves(theta, theta_dot, resolution, pendulum)
+    return _Grid.count(half_theta, half_w, resolution) * _CELL_BYTES
+
+
+def _halves(
+    theta: tuple[float, float], theta_dot: tuple[float, float], resolution: int, pendulum: bool
+) -> tuple[float, float]:
+    """The first grid's half-widths in the angle and in its speed."""
+    width = 2.0**-resolution
+    half_theta = _GRID_SLACK * max(abs(theta[0]), abs(theta[1]), width)
+    least_w = 8.0 * width if pendulum else 0.5
+    return half_theta, _GRID_SLACK * max(abs(theta_dot[0]), abs(theta_dot[1]), least_w)
 
 
 @dataclass(frozen=True, slots=True)
@@ -275,9 +331,7 @@ class _Grid:
     def __init__(self, half_theta: float, half_w: float, resolution: int) -> None:
         self.d_theta = 2.0**-resolution
         self.d_w = _ASPECT * self.d_theta
-        # Half-widths that are whole multiples of the cell sizes keep every edge exact.
-        self.columns = 2 * math.ceil(half_theta / self.d_theta)
-        self.rows = 2 * math.ceil(half_w / self.d_w)
+        self.columns, self.rows = self.shape(half_theta, half_w, resolution)
         self.theta0 = -(self.columns // 2) * self.d_theta
         self.w0 = -(self.rows // 2) * self.d_w
         column, row = np.meshgrid(np.arange(self.columns), np.arange(self.rows), indexing="ij")
@@ -290,6 +344,18 @@ class _Grid:
     @property
     def size(self) -> int:
         return self.columns * self.rows
+
+    @staticmethod
+    def shape(half_theta: float, half_w: float, resolution: int) -> tuple[int, int]:
+        """The grid's columns and rows, before any array is made."""
+        d_theta = 2.0**-resolution
+        # Half-widths that are whole multiples of the cell sizes keep every edge exact.
+        return 2 * math.ceil(half_theta / d_theta), 2 * math.ceil(half_w / (_ASPECT * d_theta))
+
+    @classmethod
+    def count(cls, half_theta: float, half_w: float, resolution: int) -> int:
+        columns, rows = cls.shape(half_theta, half_w, resolution)
+        return columns * rows
 
     def index(
         self, lo: np.ndarray, hi: np.ndarray, start: float, width: float, count: int
@@ -316,6 +382,7 @@ def pole_cells(
     deadline: float = math.inf,
     params: CartPoleParams | None = None,
     span: int = 10,
+    tick: Tick | None = None,
 ) -> CellBounds:
     """Bound every rollout of the tree from the start box ``theta x theta_dot`` over the cells.
 
@@ -324,19 +391,30 @@ def pole_cells(
     ``reason`` says why (the cells reached the angle limit or left
     ``|theta| <= 0.5``, the deadline passed). The grid grows (its
     half-width doubled on each axis the cells leave), up to ``24,000,000``
-    cells. ``span`` steps go by between two cuts into cells.
+    cells. ``span`` steps go by between two cuts into cells. The memory a
+    grid and its rows need is estimated before they are made: where it does
+    not fit, ``reason`` says so, naming ``--cells``. ``tick`` is told the
+    phase (``building cells``, ``pushing cells``) at every look at the deadline.
     """
     p = CartPoleContinuous.params if params is None else params
     started = time.monotonic()
-    half_theta = _GRID_SLACK * max(abs(theta[0]), abs(theta[1]), 2.0**-resolution)
-    half_w = _GRID_SLACK * max(abs(theta_dot[0]), abs(theta_dot[1]), 0.5)
+    half_theta, half_w = _halves(theta, theta_dot, resolution, False)
     while True:
-        grid = _Grid(half_theta, half_w, resolution)
-        if grid.size > _MAX_CELLS:
+        size = _Grid.count(half_theta, half_w, resolution)
+        if size > _MAX_CELLS:
             return _failed(
                 horizon, resolution, p, f"the cells left a grid of {_MAX_CELLS:,}", started
             )
-        result = _run(root, grid, theta, theta_dot, horizon, resolution, deadline, p, started, span)
+        short = _short_of(size * _CELL_BYTES, f"a grid of {size:,} cells", resolution)
+        if short is not None:
+            return _failed(horizon, resolution, p, short, started)
+        if late(deadline, tick, "building cells"):
+            reason = "the budget ran out while building the cells"
+            return _failed(horizon, resolution, p, reason, started)
+        grid = _Grid(half_theta, half_w, resolution)
+        result = _run(
+            root, grid, theta, theta_dot, horizon, resolution, deadline, p, started, span, tick
+        )
         if isinstance(result, CellBounds):
             return result
         # Only the axes the cells leave grow: a narrow start box's grid would
@@ -431,6 +509,11 @@ class _Rows:
     j1: np.ndarray
     bad: np.ndarray
 
+    @property
+    def nbytes(self) -> int:
+        arrays = (self.source, self.table, *self.gain, *self.rise, self.i0, self.i1, self.j0)
+        return sum(array.nbytes for array in (*arrays, self.j1, self.bad))
+
     @staticmethod
     def join(parts: list[_Rows]) -> _Rows:
         def cat(name: str) -> np.ndarray:
@@ -453,7 +536,13 @@ class _Rows:
 
 
 def _build(
-    root: Node, grid: _Grid, cells: np.ndarray, p: CartPoleParams, span: int, deadline: float
+    root: Node,
+    grid: _Grid,
+    cells: np.ndarray,
+    p: CartPoleParams,
+    span: int,
+    deadline: float,
+    tick: Tick | None = None,
 ) -> _Rows | str:
     """The rows of ``cells`` (indices into the grid), or why they cannot be built."""
     limit = p.theta_threshold_radians
@@ -468,7 +557,7 @@ def _build(
     columns: list[list[np.ndarray]] = [[] for _ in range(8)]
     for _ in range(span):
         # A fine grid's boxes take long to build: the budget is checked here too.
-        if time.monotonic() > deadline:
+        if late(deadline, tick, "building cells"):
             return "the budget ran out while building the cells"
         try:
             cos, sin = _trig(*th)
@@ -562,6 +651,7 @@ def _run(
     p: CartPoleParams,
     started: float,
     span: int,
+    tick: Tick | None = None,
 ) -> CellBounds | tuple[bool, bool]:
     """The bounds on this grid, or whether the cells leave it in the angle and in its speed.
 
@@ -569,7 +659,11 @@ def _run(
     observations reach several leaves) before its image is cut into cells
     again: a cut lets the bound's path jump a cell, so fewer cuts leave the
     bound tighter. Only the cells reachable from the start box within the
-    horizon are pushed, found breadth first, a span per round.
+    horizon are pushed, found breadth first, a span per round, built
+    ``_CHUNK`` cells at a time: before each chunk the memory its rows (and
+    their final join) will take is estimated from the rows a cell has
+    forked into so far, and the build stops, naming ``--cells``, where it
+    does not fit.
     """
     start = (
         (grid.theta_lo <= theta[1])
@@ -579,17 +673,31 @@ def _run(
     )
     built = np.zeros(grid.size, dtype=np.bool_)
     frontier, parts = np.flatnonzero(start), list[_Rows]()
+    held, done_cells, done_rows = 0, 0, 0
+    row_bytes = _ROW_BYTES_PER_STEP * span
     for _ in range(0, horizon, span):
         if frontier.size == 0:
             break
-        part = _build(root, grid, frontier, p, span, deadline)
-        if isinstance(part, str):
-            return _failed(horizon, resolution, p, part, started)
-        parts.append(part)
+        reached = np.zeros(grid.size, dtype=np.bool_)
+        for first in range(0, frontier.size, _CHUNK):
+            cells = frontier[first : first + _CHUNK]
+            forks = max(done_rows / done_cells, 1.0) if done_cells else 2.0
+            # This chunk's rows while built, and the copy of every row the join makes.
+            needed = 2.0 * cells.size * forks * row_bytes + held
+            short = _short_of(needed, f"{done_rows:,} rows of boxes and more", resolution)
+            if short is not None:
+                return _failed(horizon, resolution, p, short, started)
+            part = _build(root, grid, cells, p, span, deadline, tick)
+            if isinstance(part, str):
+                return _failed(horizon, resolution, p, part, started)
+            parts.append(part)
+            held += part.nbytes
+            done_cells, done_rows = done_cells + cells.size, done_rows + part.source.size
+            reached |= _successors(part, grid.columns, grid.rows)
         built[frontier] = True
-        reached = _successors(part, grid.columns, grid.rows)
         frontier = np.flatnonzero(reached & ~built)
     rows = _Rows.join(parts)
+    del parts
     source, table, gain, rise = rows.source, rows.table, rows.gain, rows.rise
     i0, i1, j0, j1 = rows.i0, rows.i1, rows.j0, rows.j1
     bad = np.zeros(grid.size, dtype=np.bool_)
@@ -614,7 +722,7 @@ def _run(
     spans = np.arange(1, span + 1, dtype=np.float64)
     scale = (_down(p.tau * spans), _up(p.tau * spans))
     for t in range(0, horizon, span):
-        if time.monotonic() > deadline:
+        if late(deadline, tick, "pushing cells"):
             reason = f"the budget ran out at step {t + 1}"
             break
         if np.any(bad & alive):
@@ -695,7 +803,9 @@ def _f32(values: np.ndarray) -> np.ndarray:
     return values.astype(np.float32).astype(np.float64)
 
 
-@numba.njit(cache=False)
+# Cached (compiled once per machine, not at every run's first push: 5 to 20 s of a
+# budget on a loaded host, with no look at the clock while numba compiles).
+@numba.njit(cache=True)
 def _propagate(
     alive: np.ndarray,
     y_hi: np.ndarray,
@@ -895,6 +1005,7 @@ def pendulum_cells(
     resolution: int = 12,
     deadline: float = math.inf,
     params: PendulumParams | None = None,
+    tick: Tick | None = None,
 ) -> PendulumCells:
     """The cells every Pendulum-v1 rollout of the tree from the box is in, step by step.
 
@@ -904,14 +1015,18 @@ def pendulum_cells(
     ``cos``, ``sin`` and the speed may reach is enclosed outward, as for
     the cart-pole. The pendulum never terminates, so a property is a
     ``--safe`` expression checked on each step's hull (:func:`decide_pendulum`).
+    The memory of each grid is estimated before it is made, as for
+    :func:`pole_cells`; ``tick`` is told the phase at every step.
     """
     p = Pendulum.params if params is None else params
     started = time.monotonic()
-    half_theta = _GRID_SLACK * max(abs(theta[0]), abs(theta[1]), 2.0**-resolution)
-    half_w = _GRID_SLACK * max(abs(theta_dot[0]), abs(theta_dot[1]), 8.0 * 2.0**-resolution)
+    half_theta, half_w = _halves(theta, theta_dot, resolution, True)
     while True:
-        grid = _Grid(half_theta, half_w, resolution)
-        if grid.size > _MAX_CELLS or half_theta > 4.0:
+        size = _Grid.count(half_theta, half_w, resolution)
+        short = _short_of(size * _CELL_BYTES, f"a grid of {size:,} cells", resolution)
+        if late(deadline, tick, "building cells"):
+            short = "the budget ran out while building the cells"
+        if size > _MAX_CELLS or half_theta > 4.0 or short is not None:
             return PendulumCells(
                 horizon,
                 0,
@@ -919,11 +1034,12 @@ def pendulum_cells(
                 np.zeros((0, 2)),
                 0,
                 resolution,
-                f"the cells left a grid of {_MAX_CELLS:,} (or |theta| <= 4)",
+                short or f"the cells left a grid of {_MAX_CELLS:,} (or |theta| <= 4)",
                 time.monotonic() - started,
             )
+        grid = _Grid(half_theta, half_w, resolution)
         found = _run_pendulum(
-            root, grid, theta, theta_dot, horizon, resolution, deadline, p, started
+            root, grid, theta, theta_dot, horizon, resolution, deadline, p, started, tick
         )
         if found is not None:
             return found
@@ -940,6 +1056,7 @@ def _run_pendulum(
     deadline: float,
     p: PendulumParams,
     started: float,
+    tick: Tick | None = None,
 ) -> PendulumCells | None:
     edges = grid.theta0 + np.arange(grid.columns + 1) * grid.d_theta
     trig = np.array([cos_bounds(a, b) + sin_bounds(a, b) for a, b in itertools.pairwise(edges)])
@@ -952,6 +1069,17 @@ def _run_pendulum(
     ]
     tables = []
     for action, path in _leaves(root):
+        if late(deadline, tick, "building cells"):
+            return PendulumCells(
+                horizon,
+                0,
+                np.zeros((0, 2)),
+                np.zeros((0, 2)),
+                0,
+                resolution,
+                "the budget ran out while building the cells",
+                time.monotonic() - started,
+            )
         reach = np.ones(grid.size, dtype=np.bool_)
         for feature, threshold, goes_le in path:
             low, high = observed[feature]
@@ -981,7 +1109,7 @@ def _run_pendulum(
     theta_b[0], theta_dot_b[0] = theta, theta_dot
     reason, steps, seen = None, 0, alive.copy()
     for t in range(1, horizon + 1):
-        if time.monotonic() > deadline:
+        if late(deadline, tick, "pushing cells"):
             reason = f"the budget ran out at step {t}"
             break
         if np.any(outside & alive[source]):

@@ -12,6 +12,8 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
+
 from romanesco._atomic import write_bytes_atomic, write_text_atomic
 
 from .reach import ReachReport
@@ -26,41 +28,52 @@ def reach_png(report: ReachReport) -> bytes:
     """A map of the initial box coloured by verdict (two widest dimensions, or a bar in 1-D).
 
     Boxes that are not proved are drawn at least 0.3 % of an axis wide, so
-    that a tiny unknown or refuted region still shows.
+    that a tiny unknown or refuted region still shows. Each verdict's boxes
+    are one collection of rectangles, drawn at once: a map of a million
+    boxes takes seconds, not the minutes one patch a box took.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib import pyplot
-    from matplotlib.patches import Patch, Rectangle
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
 
     names = report.state_variables
     dims = [i for i in range(len(report.lo)) if report.lo[i] < report.hi[i]]
     dims.sort(key=lambda i: -(report.hi[i] - report.lo[i]))
     figure, axes = pyplot.subplots(figsize=(8, 2.4 if len(dims) < 2 else 6))
     # Proved boxes first; the others on top, at least 0.3 % of an axis wide so they show.
-    ordered = sorted(report.boxes, key=lambda box: box.verdict != "proved")
-    for box in ordered:
-        colour = COLOURS[box.verdict]
-        spans = []
-        for i in dims[:2]:
-            lo, hi = box.lo[i], box.hi[i]
-            least = 0.003 * (report.hi[i] - report.lo[i]) if box.verdict != "proved" else 0.0
-            if hi - lo < least:
+    for verdict in ("proved", "unknown", "refuted"):
+        boxes = [box for box in report.boxes if box.verdict == verdict]
+        if not boxes:
+            continue
+        corners = np.zeros((len(boxes), 2, 2))  # per box: (x, y) low, then high
+        corners[:, 1, :] = 1.0  # a fixed axis spans the plot
+        for axis, i in enumerate(dims[:2]):
+            lo = np.array([box.lo[i] for box in boxes])
+            hi = np.array([box.hi[i] for box in boxes])
+            if verdict != "proved":
+                least = 0.003 * (report.hi[i] - report.lo[i])
                 middle = lo + (hi - lo) / 2
-                lo, hi = middle - least / 2, middle + least / 2
-            spans.append((lo, hi - lo))
-        if len(spans) == 2:
-            xy, size = (spans[0][0], spans[1][0]), (spans[0][1], spans[1][1])
-        elif spans:
-            xy, size = (spans[0][0], 0.0), (spans[0][1], 1.0)
-        else:
-            xy, size = (0.0, 0.0), (1.0, 1.0)
+                thin = hi - lo < least
+                lo = np.where(thin, middle - least / 2, lo)
+                hi = np.where(thin, middle + least / 2, hi)
+            corners[:, 0, axis], corners[:, 1, axis] = lo, hi
+        (x0, y0), (x1, y1) = corners[:, 0].T, corners[:, 1].T
+        polygons = np.stack(
+            [np.stack(pair, axis=1) for pair in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))], axis=1
+        )
+        colour = COLOURS[verdict]
         # Boxes thinner than a pixel still show: a zero-width edge in the verdict's colour.
-        axes.add_patch(Rectangle(xy, *size, facecolor=colour, edgecolor=colour, linewidth=0.3))
-        if box.counterexample is not None and dims:
-            cy = box.counterexample[dims[1]] if len(dims) >= 2 else 0.5
-            axes.plot([box.counterexample[dims[0]]], [cy], "x", color="black", markersize=6)
+        axes.add_collection(
+            PolyCollection(list(polygons), facecolors=colour, edgecolors=colour, linewidths=0.3)
+        )
+    points = [box.counterexample for box in report.boxes if box.counterexample is not None]
+    if points and dims:
+        xs = [point[dims[0]] for point in points]
+        ys = [point[dims[1]] if len(dims) >= 2 else 0.5 for point in points]
+        axes.plot(xs, ys, "x", color="black", markersize=6, linestyle="none")
     if dims:
         axes.set_xlim(report.lo[dims[0]], report.hi[dims[0]])
         axes.set_xlabel(names[dims[0]])

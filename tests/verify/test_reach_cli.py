@@ -268,3 +268,162 @@ def test_ctrl_c_and_sigterm_exit_130_and_143_writing_the_partial_report(
     assert data["interrupted"] is True
     assert abs(sum(box["fraction"] for box in data["boxes"]) - 1.0) < 1e-12
     assert any(box["reason"] == "interrupted" for box in data["boxes"])
+
+
+CARTPOLE_TREE = Path(__file__).parents[2] / "bench/results/reach/trees/CartPoleContinuous-v1.json"
+CARTPOLE = ["--env", "CartPoleContinuous-v1", "--box=" + ",".join(["-0.05:0.05"] * 4)]
+CARTPOLE += ["--safe", "x >= -2.4 and x <= 2.4"]
+MC_BOX = ["--env", "MountainCarContinuous-v0", "--box=-0.5:-0.4,0:0", "--goal"]
+# Arguments that keep the proof in one phase for many seconds, entered soon.
+PHASES = {
+    # The whole start box of the mountain car: its sets are pushed for seconds.
+    "affine sets": ["--env", "MountainCarContinuous-v0", "--box=-0.6:-0.4,0:0", "--goal"],
+    # A tree that never pushes: the sets fail at the horizon; then 90,000 float64
+    # starts are rolled out for 3000 steps each.
+    "exhaustion": [
+        "--env",
+        "MountainCarContinuous-v0",
+        "--box=-0.6:-0.59999999999,0:0",
+        "--goal",
+        "--horizon",
+        "3000",
+    ],
+    # A fine grid: its cells' boxes take long to build.
+    "building cells": [*CARTPOLE, "--cells", "14", "--horizon", "500"],
+    # A coarse grid pushed for a very long horizon.
+    "pushing cells": [*CARTPOLE, "--cells", "9", "--horizon", "100000"],
+}
+
+
+def _tree_for(phase: str, tmp_path: Path) -> Path:
+    if "cells" in phase:
+        return CARTPOLE_TREE
+    path = tmp_path / "tree.json"
+    root = Leaf(0.0) if phase == "exhaustion" else SYNTH_TREE
+    write_tree(TreeDocument(root, FEATURES), path)
+    return path
+
+
+@pytest.mark.parametrize("phase", list(PHASES))
+@pytest.mark.parametrize(("signal_number", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_in_each_phase_writes_what_is_decided_and_exits_130_or_143(
+    tmp_path: Path, phase: str, signal_number: int, code: int
+) -> None:
+    out = tmp_path / "out"
+    command = [
+        sys.executable,
+        "-m",
+        "romanesco",
+        "verify",
+        "reach",
+        str(_tree_for(phase, tmp_path)),
+    ]
+    command += [*PHASES[phase], "--budget", "900", "--progress", "0.2", "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = []
+    try:
+        assert process.stderr is not None
+        # Progress lines name the phase: signal the run once it is in the one wanted.
+        for line in process.stderr:
+            seen.append(line)
+            if f"| {phase} |" in line:
+                break
+        else:
+            pytest.fail(f"the run ended before {phase}: {''.join(seen)}")
+        process.send_signal(signal_number)
+        printed, rest = process.communicate(timeout=600)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == code, rest
+    assert "Traceback" not in rest
+    assert "interrupted; the boxes not decided are unknown" in rest
+    # With stderr not a terminal, the last progress line is the final one.
+    finals = [line for line in rest.splitlines() if "| interrupted |" in line]
+    assert len(finals) == 1 and "open 0 %" in finals[0]
+    data = json.loads((out / "reach.json").read_text(encoding="utf-8"))
+    assert data["interrupted"] is True
+    assert abs(sum(box["fraction"] for box in data["boxes"]) - 1.0) < 1e-12
+    assert any(box["reason"] == "interrupted" for box in data["boxes"])
+    assert (out / "reach.txt").read_text(encoding="utf-8") in printed
+    assert (out / "reach.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_progress_lines_give_the_shares_phase_and_clock_and_a_final_line(
+    tree: Path, tmp_path: Path
+) -> None:
+    command = [sys.executable, "-m", "romanesco", "verify", "reach", str(tree)]
+    command += ["--env", "MountainCarContinuous-v0", "--box=-0.5:-0.4999,0:0", "--goal"]
+    command += ["--budget", "60", "--progress", "0.5", "--out", str(tmp_path / "out")]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600, check=False)
+    assert done.returncode == 0, done.stderr
+    lines = [line for line in done.stderr.splitlines() if " s of the budget left" in line]
+    assert lines, done.stderr
+    assert lines[-1].startswith("romanesco verify reach: proved 100 %, refuted 0 %, unknown 0 %")
+    assert "| done |" in lines[-1] and lines[-1] == done.stderr.splitlines()[-1]
+    for line in lines:
+        assert " s elapsed, " in line and "open" in line
+
+
+def test_out_is_checked_and_locked_before_any_work(tree: Path, tmp_path: Path) -> None:
+    base = [sys.executable, "-m", "romanesco", "verify", "reach", str(tree)]
+    base += ["--env", "MountainCarContinuous-v0", "--box=-0.6:-0.4,0:0", "--goal"]
+    # A file where the folder should be: refused at once, nothing proved.
+    afile = tmp_path / "a-file"
+    afile.write_text("keep\n", encoding="utf-8")
+    done = subprocess.run(
+        [*base, "--out", str(afile)], capture_output=True, text=True, timeout=300, check=False
+    )
+    assert done.returncode == 2 and "--out must be a directory" in done.stderr
+    assert "proving over" not in done.stderr and afile.read_text(encoding="utf-8") == "keep\n"
+    # A second run into the folder a run holds is refused, naming the first.
+    out = tmp_path / "out"
+    first = subprocess.Popen(
+        [*base, "--budget", "900", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert first.stderr is not None
+        assert "proving over" in first.stderr.readline()
+        second = subprocess.run(
+            [*base, "--budget", "5", "--out", str(out)],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+        assert second.returncode == 2, second.stderr
+        assert "is in use by another run (pid" in second.stderr
+        assert "proving over" not in second.stderr
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=300)
+    assert first.returncode == 130
+    assert json.loads((out / "reach.json").read_text(encoding="utf-8"))["interrupted"] is True
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (
+            [*MC_BOX, "--exhaust", "1000000000000000"],
+            "--exhaust 1000000000000000 rolls out up to",
+        ),
+        ([*CARTPOLE, "--cells", "30"], "--cells 30: the cells' first grid over the box needs"),
+    ],
+)
+def test_work_the_memory_cannot_hold_is_refused_up_front_naming_the_flag(
+    tree: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    arguments: list[str],
+    message: str,
+) -> None:
+    path = CARTPOLE_TREE if "--cells" in arguments else tree
+    out = tmp_path / "out"
+    code = main(["verify", "reach", str(path), *arguments, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and "lower " in err, err
+    assert "proving over" not in err and not out.exists()

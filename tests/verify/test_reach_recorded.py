@@ -7,13 +7,20 @@ hypothesis draws start states inside each proved box (its corners included)
 and rolls them out with the exact kernel: every one satisfies the row's
 property, and where gymnasium has the tree's actions its own environment
 replays the rollout bit for bit (gymnasium's own, where it has the tree's
-actions).
+actions). Each row is one ``romanesco verify reach`` call, recorded in its
+``record.json`` and built by ``bench/reach.py``: the fast ones are run
+again here through the command line and give the recorded shares.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
+import shlex
+import subprocess
+import sys
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 from hypothesis import given, settings
@@ -21,8 +28,65 @@ from hypothesis import strategies as st
 
 from romanesco.verify.reach import ReachReport
 
-RECORDED = Path(__file__).parents[2] / "bench" / "results" / "reach"
+ROOT = Path(__file__).parents[2]
+RECORDED = ROOT / "bench" / "results" / "reach"
 REPORTS = sorted(RECORDED.glob("*/reach.json"))
+RECORDS = sorted(RECORDED.glob("*/record.json"))
+FAST = 30.0  # seconds: rows whose recorded proof took at most this are run again
+
+
+def _bench() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("bench_reach", ROOT / "bench" / "reach.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _record(path: Path) -> dict[str, object]:
+    data = json.loads(path.read_text(encoding="utf-8"))
+    assert isinstance(data, dict)
+    return data
+
+
+def test_every_row_records_the_command_the_bench_runs() -> None:
+    rows = {row.name: row for row in _bench().ROWS}
+    assert {path.parent.name for path in RECORDS} == set(rows)
+    for path in RECORDS:
+        record = _record(path)
+        command = shlex.split(str(record["command"]))
+        assert command[:3] == ["romanesco", "verify", "reach"]
+        assert record["command"] == shlex.join(rows[path.parent.name].command())
+        assert command[command.index("--out") + 1] == f"bench/results/reach/{path.parent.name}"
+        assert (ROOT / command[3]).exists()
+        assert "load" in record and "cpus" in record
+
+
+@pytest.mark.parametrize(
+    "path",
+    [p for p in RECORDS if float(_record(p).get("proof_seconds", 1e9)) <= FAST],  # type: ignore[arg-type]
+    ids=lambda p: p.parent.name,
+)
+def test_a_fast_row_run_again_from_its_command_gives_the_recorded_shares(
+    path: Path, tmp_path: Path
+) -> None:
+    record = _record(path)
+    command = shlex.split(str(record["command"]))
+    command[command.index("--out") + 1] = str(tmp_path / "out")
+    done = subprocess.run(
+        [sys.executable, "-m", "romanesco", *command[1:]],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=1800,
+        check=False,
+    )
+    assert done.returncode in (0, 1), done.stderr
+    data = json.loads((tmp_path / "out" / "reach.json").read_text(encoding="utf-8"))
+    for key in ("proved_fraction", "refuted_fraction", "unknown_fraction"):
+        assert data[key] == record[key], (key, done.stdout)
+    assert len(data["boxes"]) == record["boxes"]
+    assert data["cells_resolution"] == record["cells_resolution"]
 
 
 def _report(path: Path) -> ReachReport:

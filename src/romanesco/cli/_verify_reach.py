@@ -3,22 +3,26 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import re
-import signal
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
-from typing import Any
+import threading
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TextIO
 
+from romanesco._ctrl_c import deferring_ctrl_c
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
+from romanesco.cli._out import lock_directory
 from romanesco.errors import SpecError
 
-__all__ = ["parse_box", "register_reach"]
+if TYPE_CHECKING:
+    from romanesco.tree import TreeDocument
+    from romanesco.verify.reach import ReachProgress
 
-#: The exit code of a run stopped by SIGTERM (128 + 15, as a shell reports it).
-EXIT_TERMINATED = 143
+__all__ = ["parse_box", "register_reach"]
 
 
 def parse_box(text: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -49,6 +53,18 @@ def _seconds(text: str) -> float:
     return value
 
 
+def _interval(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(
+            f"--progress must be a number of seconds >= 0, got {text!r}"
+        )
+    return value
+
+
 def _finite(text: str) -> float:
     try:
         value = float(text)
@@ -75,9 +91,14 @@ def register_reach(checks: Any) -> None:
             "unknown (budget). --min-return R also bounds every episode's return from "
             "below. Where the affine proof stalls, every float state of the box (or of its "
             "reached sets, float32 after MountainCar's first step) is rolled out when there "
-            "are at most --exhaust of them: a proof by exhaustion. Writes OUT/reach.json, "
-            "reach.txt and reach.png. Exit 0 when the whole box is proved, 1 otherwise, 2 on "
-            "bad input, 130 on Ctrl-C and 143 on SIGTERM (after writing what was decided)."
+            "are at most --exhaust of them: a proof by exhaustion. A --safe property of a "
+            "Pendulum-v1 tree, or of a CartPoleContinuous-v1 tree that splits on the pole "
+            "only, is proved over cells of the pole's plane (--cells). OUT is checked and "
+            "locked before the work starts; the progress (the shares decided, the phase, the "
+            "time left) goes to stderr. Writes OUT/reach.json, reach.txt and reach.png. Exit 0 "
+            "when the whole box is proved, 1 otherwise, 2 on bad input (or work the memory "
+            "cannot hold, naming the flag to lower), 130 on Ctrl-C and 143 on SIGTERM, at any "
+            "moment, after writing what was decided (the rest unknown)."
         ),
     )
     # Let "--box -0.6:-0.4,0:0", "--box -inf:0" and "--min-return -5" read as
@@ -123,78 +144,153 @@ def register_reach(checks: Any) -> None:
         help="roll out every float state of a stalled box when at most N (200000; 0: never)",
     )
     parser.add_argument(
+        "--cells",
+        type=whole_number("--cells"),
+        default=12,
+        metavar="N",
+        help=(
+            "the resolution of the pole's cells, 2**-N wide in the angle (12; 0: never; "
+            "each step up takes about 4 times the memory and time; at most 30)"
+        ),
+    )
+    parser.add_argument(
+        "--progress",
+        type=_interval,
+        default=5.0,
+        metavar="SECONDS",
+        help="seconds between progress lines when stderr is not a terminal (5; 0: the last only)",
+    )
+    parser.add_argument(
         "--out", default="romanesco-out", metavar="DIR", help="output directory (romanesco-out)"
     )
     parser.set_defaults(run=run_reach)
 
 
-@contextmanager
-def _terminate_as_interrupt(caught: list[int]) -> Iterator[None]:
-    """SIGTERM raises KeyboardInterrupt inside the block (noting it in ``caught``)."""
-
-    def handle(signum: int, frame: object) -> None:
-        caught.append(signum)
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, handle)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def run_reach(args: argparse.Namespace) -> int:
-    caught: list[int] = []
-    try:
-        with _terminate_as_interrupt(caught):
-            return _run(args, caught)
-    except KeyboardInterrupt:
-        print("romanesco verify reach: interrupted", file=sys.stderr)
-    return EXIT_TERMINATED if caught else EXIT_INTERRUPTED
+    document = load_tree(args.tree)
+    lows, highs = parse_box(args.box)
+    # --out is checked and held before any work (a second run into it is refused).
+    with lock_directory(Path(args.out), "--out"):
+        return _run(args, document, lows, highs)
 
 
-def _run(args: argparse.Namespace, caught: list[int]) -> int:
+def _run(
+    args: argparse.Namespace,
+    document: TreeDocument,
+    lows: tuple[float, ...],
+    highs: tuple[float, ...],
+) -> int:
     from romanesco.envs import make
     from romanesco.verify.reach import check_reach, start_box_warnings
     from romanesco.verify.reach_report import write_reach
 
-    document = load_tree(args.tree)
-    lows, highs = parse_box(args.box)
     if args.env in _reach_envs():
         for warning in start_box_warnings(make(args.env), lows, highs):
             print(f"romanesco verify reach: warning: {warning}", file=sys.stderr)
-    report = check_reach(
-        document,
-        args.env,
-        lows,
-        highs,
-        goal=args.goal,
-        safe=args.safe,
-        horizon=args.horizon,
-        budget=args.budget,
-        max_boxes=args.max_boxes,
-        min_return=args.min_return,
-        exhaust=args.exhaust,
-        on_start=lambda: print(
-            f"romanesco verify reach: proving over {args.box} for at most {args.budget:g} s "
-            "(Ctrl-C stops it and writes what is decided)",
-            file=sys.stderr,
-            flush=True,
-        ),
-    )
+    display = _Progress(sys.stderr, args.progress)
     try:
-        paths = write_reach(report, args.out)
+        report = check_reach(
+            document,
+            args.env,
+            lows,
+            highs,
+            goal=args.goal,
+            safe=args.safe,
+            horizon=args.horizon,
+            budget=args.budget,
+            max_boxes=args.max_boxes,
+            min_return=args.min_return,
+            exhaust=args.exhaust,
+            cells=args.cells,
+            on_start=lambda: display.start(
+                f"romanesco verify reach: proving over {args.box} for at most {args.budget:g} s "
+                "(Ctrl-C stops it and writes what is decided)"
+            ),
+            on_progress=display.update,
+            progress_every=0.25,
+        )
+    finally:
+        display.close()
+    interrupted = report.interrupted
+    try:
+        # What is decided is written whole, even when a second Ctrl-C comes meanwhile.
+        with deferring_ctrl_c():
+            paths = write_reach(report, args.out)
+    except KeyboardInterrupt:
+        interrupted = True
     except OSError as error:
         raise SpecError(f"--out {args.out!r} cannot be written: {error.strerror}") from error
     print(report.text(), end="")
     print("wrote " + ", ".join(str(path) for path in paths))
-    if report.interrupted:
+    if interrupted:
         print(
             "romanesco verify reach: interrupted; the boxes not decided are unknown",
             file=sys.stderr,
         )
-        return EXIT_TERMINATED if caught else EXIT_INTERRUPTED
+        # The command line makes it 143 after a SIGTERM (romanesco.cli._signals).
+        return EXIT_INTERRUPTED
     return EXIT_OK if report.proved else EXIT_FAILED
+
+
+class _Progress:
+    """The proof's progress on stderr, from a thread of its own so that it never stalls.
+
+    On a terminal one line, rewritten every second; elsewhere a line every
+    ``every`` seconds (none when 0) and, at the end, the last one. The
+    shares and the phase are the proof's latest report; the clock runs on
+    between reports (a kernel's compilation, a long step).
+    """
+
+    def __init__(self, stream: TextIO, every: float) -> None:
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.every = 1.0 if self.tty else every
+        self.latest: tuple[ReachProgress, float] | None = None
+        self.lock = threading.Lock()
+        self.stopped = threading.Event()
+        self.thread: threading.Thread | None = None
+        self.shown = False
+
+    def start(self, message: str) -> None:
+        print(message, file=self.stream, flush=True)
+        if self.every > 0:
+            self.thread = threading.Thread(target=self._loop, name="reach-progress", daemon=True)
+            self.thread.start()
+
+    def update(self, progress: ReachProgress) -> None:
+        with self.lock:
+            self.latest = (progress, time.monotonic())
+
+    def _loop(self) -> None:
+        while not self.stopped.wait(self.every):
+            self._show(final=False)
+
+    def _show(self, *, final: bool) -> None:
+        with self.lock:
+            if self.latest is None:
+                return
+            progress, at = self.latest
+            if not final:
+                seconds = progress.seconds + time.monotonic() - at
+                progress = dataclasses.replace(progress, seconds=seconds)
+            line = "romanesco verify reach: " + progress.line()
+            if self.tty:
+                self.stream.write("\r" + line + "\x1b[K" + ("\n" if final else ""))
+            else:
+                self.stream.write(line + "\n")
+            self.stream.flush()
+            self.shown = True
+
+    def close(self) -> None:
+        """Stop the thread; show the last report (a terminal's line ends)."""
+        self.stopped.set()
+        if self.thread is not None:
+            self.thread.join()
+        if self.latest is not None and self.latest[0].phase in ("done", "interrupted"):
+            self._show(final=True)
+        elif self.tty and self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
 
 
 def _reach_envs() -> tuple[str, ...]:
