@@ -286,3 +286,61 @@ def test_a_box_limit_gives_the_same_report_whatever_the_time() -> None:
     assert [b.to_json() for b in first.boxes] == [b.to_json() for b in again.boxes]
     assert any(box.reason == "box limit reached" for box in first.boxes)
     assert first.to_json()["max_boxes"] == 12
+
+
+def test_progress_reports_the_phases_and_ends_with_the_whole_box_decided() -> None:
+    seen: list = []
+    document = TreeDocument(SYNTH_TREE, ("position", "velocity"))
+    report = check_reach(
+        document, MC, (-0.5, 0.0), (-0.4999, 0.0), goal=True, budget=60,
+        on_progress=seen.append, progress_every=0.0,
+    )  # fmt: skip
+    assert report.proved
+    assert "affine sets" in {progress.phase for progress in seen}
+    last = seen[-1]
+    assert last.phase == "done" and last.boxes == len(report.boxes)
+    assert (last.proved, last.refuted, last.unknown, last.open) == (1.0, 0.0, 0.0, 0.0)
+    assert [p.seconds for p in seen] == sorted(p.seconds for p in seen)
+    assert all(0 <= p.remaining <= 60 for p in seen)
+
+
+CARTPOLE_FEATURES = ("cart_position", "cart_velocity", "pole_angle", "pole_angular_velocity")
+POLE_TREE = Split(
+    2, 0.0, Split(3, 0.0, Leaf(-1.0), Leaf(0.0)), Split(3, -0.2, Leaf(-1.0), Leaf(1.0))
+)
+
+
+@pytest.mark.parametrize(
+    ("phase", "env", "tree", "lo", "hi", "options"),
+    [
+        ("affine sets", MC, SYNTH_TREE, (-0.6, 0.0), (-0.4, 0.0), {"goal": True}),
+        (
+            "exhaustion", MC, Leaf(0.0), (-0.6, 0.0), (-0.5999999999999, 0.0),
+            {"goal": True, "horizon": 300},
+        ),
+        (
+            "building cells", "CartPoleContinuous-v1", POLE_TREE, (-0.05,) * 4, (0.05,) * 4,
+            {"safe": "x >= -2.4 and x <= 2.4", "horizon": 60, "cells": 9},
+        ),
+        (
+            "pushing cells", "CartPoleContinuous-v1", POLE_TREE, (-0.05,) * 4, (0.05,) * 4,
+            {"safe": "x >= -2.4 and x <= 2.4", "horizon": 60, "cells": 9},
+        ),
+    ],
+)  # fmt: skip
+def test_a_ctrl_c_in_any_phase_reports_what_is_decided_and_the_rest_unknown(
+    phase: str, env: str, tree: Node, lo: tuple, hi: tuple, options: dict
+) -> None:
+    features = CARTPOLE_FEATURES if "cells" in phase else ("position", "velocity")
+
+    def interrupt(progress: object) -> None:
+        if getattr(progress, "phase", None) == phase:
+            raise KeyboardInterrupt
+
+    report = check_reach(
+        TreeDocument(tree, features), env, lo, hi, budget=600, on_progress=interrupt,
+        progress_every=0.0, **options,
+    )  # fmt: skip
+    assert report.interrupted
+    assert math.isclose(math.fsum(box.fraction for box in report.boxes), 1.0, rel_tol=1e-12)
+    assert any(box.reason == "interrupted" for box in report.boxes)

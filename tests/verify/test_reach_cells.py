@@ -388,9 +388,12 @@ def test_a_pendulum_that_falls_is_refuted_not_proved() -> None:
     # From [-0.05, 0.05]^2 the tree lets the pendulum fall within 50 steps from
     # some starts (8 % of them leave cos_theta >= 0.95).
     document = TreeDocument(PEN_SYNTH, PEN_FEATURES)
+    # A box limit, not seconds, bounds the run: on a loaded host 60 s could all go
+    # to the cells, before any counterexample is searched for.
     report = check_reach(
-        document, PEN, (-0.05, -0.05), (0.05, 0.05), safe=UPRIGHT, horizon=50, budget=60, cells=10
-    )
+        document, PEN, (-0.05, -0.05), (0.05, 0.05), safe=UPRIGHT, horizon=50, budget=900,
+        max_boxes=4, cells=10,
+    )  # fmt: skip
     assert report.share("proved") < 1.0
     refuted = [box for box in report.boxes if box.verdict == "refuted"]
     assert refuted and all("gymnasium" in box.reason for box in refuted)

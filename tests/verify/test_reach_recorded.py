@@ -32,7 +32,7 @@ ROOT = Path(__file__).parents[2]
 RECORDED = ROOT / "bench" / "results" / "reach"
 REPORTS = sorted(RECORDED.glob("*/reach.json"))
 RECORDS = sorted(RECORDED.glob("*/record.json"))
-FAST = 30.0  # seconds: rows whose recorded proof took at most this are run again
+FAST = 60.0  # CPU seconds: rows whose recorded command took at most this are run again
 
 
 def _bench() -> ModuleType:
@@ -62,11 +62,13 @@ def test_every_row_records_the_command_the_bench_runs() -> None:
         assert "load" in record and "cpus" in record
 
 
-@pytest.mark.parametrize(
-    "path",
-    [p for p in RECORDS if float(_record(p).get("proof_seconds", 1e9)) <= FAST],  # type: ignore[arg-type]
-    ids=lambda p: p.parent.name,
-)
+def _fast(path: Path) -> bool:
+    """A row decided whole (one the budget cut is the machine's) in at most FAST CPU seconds."""
+    record = _record(path)
+    return record["unknown_fraction"] == 0 and float(record["cpu_seconds"]) <= FAST  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("path", [p for p in RECORDS if _fast(p)], ids=lambda p: p.parent.name)
 def test_a_fast_row_run_again_from_its_command_gives_the_recorded_shares(
     path: Path, tmp_path: Path
 ) -> None:

@@ -212,6 +212,7 @@ def _run(
     finally:
         display.close()
     interrupted = report.interrupted
+    paths: list[Path] = []
     try:
         # What is decided is written whole, even when a second Ctrl-C comes meanwhile.
         with deferring_ctrl_c():
@@ -221,7 +222,8 @@ def _run(
     except OSError as error:
         raise SpecError(f"--out {args.out!r} cannot be written: {error.strerror}") from error
     print(report.text(), end="")
-    print("wrote " + ", ".join(str(path) for path in paths))
+    if paths:
+        print("wrote " + ", ".join(str(path) for path in paths))
     if interrupted:
         print(
             "romanesco verify reach: interrupted; the boxes not decided are unknown",
