@@ -39,6 +39,8 @@ def _bench() -> ModuleType:
     spec = importlib.util.spec_from_file_location("bench_reach", ROOT / "bench" / "reach.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    # Its dataclasses look their module up while they are made.
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module
 
