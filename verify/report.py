@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from romanesco._budget import check_trace
 from romanesco.search import Result
 
 from .exports import ExportCheck, Outcome, check_exports
@@ -123,6 +124,8 @@ def self_check(result: Result, *, compilers: Any = None) -> SelfCheck:
     ``compilers`` is passed to :func:`~romanesco.verify.check_exports` (default:
     gcc and clang when on PATH); the replay uses the first of them.
     """
+    config = result.config
+    check_trace(len(config.initial_states), config.horizon, self_check=True)
     start = time.perf_counter()
     exports = check_exports(result.tree, _TARGETS, c_types=("double",), compilers=compilers)
     trace = trace_of_result(result)

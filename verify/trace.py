@@ -43,7 +43,8 @@ from typing import Any
 
 import numpy as np
 
-from romanesco._atomic import write_text_atomic
+from romanesco._atomic import check_member, write_text_atomic
+from romanesco._budget import check_trace
 from romanesco.envs import Environment, StepResult, make
 from romanesco.envs import roll_out as roll_out_rows
 from romanesco.errors import RomanescoError, SpecError, TraceDigestError, TraceFormatError
@@ -208,6 +209,7 @@ def record_trace(
             f"initial_states must be rows of {environment.state_size} values for {spec.id}, "
             f"got shape {states.shape}"
         )
+    check_trace(states.shape[0], horizon, self_check=False)
     root = document.root
     episodes = roll_out(environment, lambda obs: [root.act(row) for row in obs], states, horizon)
     config = TraceConfig(
@@ -316,6 +318,7 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
         raise TraceFormatError(f"trace {str(path)!r} cannot be read: {error.strerror}") from None
     except UnicodeDecodeError as error:
         raise TraceFormatError(f"trace {str(path)!r} is not UTF-8 text: {error}") from None
+    check_member(path)  # a result folder's file must be the one its manifest lists
     return loads_trace(text, name=str(path))
 
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from romanesco._atomic import check_member
 from romanesco.errors import RomanescoError
 
 __all__ = ["Reader", "check_format", "load", "show"]
@@ -158,6 +159,7 @@ def load(
         raise error(f"{reader.name} cannot be read: {failure.strerror}") from None
     except UnicodeDecodeError as failure:
         raise reader.fail("$", f"must be UTF-8 text, got {failure}") from None
+    check_member(path)  # a result folder's file must be the one its manifest lists
     try:
         data = json.loads(text)
     except json.JSONDecodeError as failure:

@@ -13,6 +13,7 @@ __all__ = [
     "DocumentError",
     "ExportError",
     "MissingExtraError",
+    "MixedFolderError",
     "ResultFormatError",
     "RomanescoError",
     "SearchCheckFailure",
@@ -81,6 +82,15 @@ class TraceDigestError(RomanescoError):
 
     The message names the file and both digests. It is a failed check (the
     command line exits with 1), not bad input.
+    """
+
+
+class MixedFolderError(DocumentError):
+    """A result folder's file is not the one its manifest lists: the folder is not one unit.
+
+    The file was edited, replaced or removed after the folder was written
+    (:func:`romanesco._atomic.write_folder`). The message names the file and
+    the manifest.
     """
 
 

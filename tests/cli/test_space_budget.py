@@ -6,7 +6,8 @@ from typing import Any
 
 import pytest
 
-from romanesco.cli import _budget, _synth, main
+from romanesco import _budget
+from romanesco.cli import _synth, main
 from romanesco.discretise import resolve_discretiser
 from romanesco.envs import make
 from romanesco.search import resolve_config

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from romanesco._atomic import write_text_atomic
+from romanesco._budget import check_distillation
 from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.cli._out import lock_directory
 from romanesco.cli._signals import EXIT_TERMINATED, interrupted_code
@@ -82,6 +83,15 @@ def run(args: argparse.Namespace) -> int:
     for flag, value in (("--episodes", args.episodes), ("--validation", args.validation)):
         if value < 1:
             return _usage(f"{flag} must be >= 1, got {value}")
+    try:
+        # Refused before the folder, the teacher and torch are touched.
+        check_distillation(
+            rounds=args.rounds, episodes=args.episodes, validation=args.validation,
+            horizon=environment.spec.horizon, features=len(environment.spec.features),
+            names=_FLAGS,
+        )  # fmt: skip
+    except SpecError as error:
+        return _usage(str(error))
     out = Path(args.out)
     from romanesco.distil import distil
 
@@ -160,7 +170,13 @@ def _probability(text: str) -> float:
 
 
 # Library messages name parameters; the user typed flags.
-_FLAGS = {"teacher": "--teacher", "depth": "--depth", "max_nodes": "--max-nodes"}
+_FLAGS = {
+    "teacher": "--teacher",
+    "depth": "--depth",
+    "max_nodes": "--max-nodes",
+    "episodes": "--episodes",
+    "rounds": "--rounds",
+}
 
 
 def _flagged(message: str) -> str:

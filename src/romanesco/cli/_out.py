@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -24,7 +25,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "check_checkpoint",
+    "check_folder_of",
     "check_output_file",
+    "folder_problem",
     "lock_directory",
     "lock_output_file",
     "prepare_directory",
@@ -191,3 +194,50 @@ def check_checkpoint(path: Path, name: str, config: SearchConfig, *, force: bool
         f"--out {str(path)!r} holds the checkpoint of another search ({why}): continue it "
         f"with --resume {path}, choose another --out, or pass --force to discard it"
     )
+
+
+def folder_problem(*paths: str | os.PathLike[str] | None) -> str | None:
+    """Why the result folders of ``paths`` are not one unit each, or None.
+
+    A ``verify`` command reads one file of a folder; the folder's other
+    files must belong with it. Each folder's manifest must list its files
+    as they are (:func:`romanesco._atomic.check_member`), and a
+    ``result.json`` beside a ``tree.json`` must hold that tree (a folder
+    written without a manifest, or whose manifest was edited with the
+    file, is compared by content).
+    """
+    from romanesco._atomic import check_member, read_manifest
+    from romanesco.errors import MixedFolderError, RomanescoError
+    from romanesco.search import Result
+    from romanesco.tree import read_tree
+
+    folders = {Path(p).parent for p in paths if p is not None}
+    for folder in sorted(folders):
+        try:
+            for name in read_manifest(folder):
+                check_member(folder / name)
+        except MixedFolderError as error:
+            return str(error)
+        result_path, tree_path = folder / "result.json", folder / "tree.json"
+        if not (result_path.is_file() and tree_path.is_file()):
+            continue
+        try:
+            same = Result.read(result_path).tree == read_tree(tree_path)
+        except (OSError, RomanescoError):
+            continue  # the command reads the file it was given and says what is wrong
+        if not same:
+            return (
+                f"{str(tree_path)!r} is not the tree of {str(result_path)!r}: the folder mixes "
+                "two runs or one of them was edited"
+            )
+    return None
+
+
+def check_folder_of(command: str, *paths: str | os.PathLike[str] | None) -> bool:
+    """Print ``FAILED: ...`` and return False when :func:`folder_problem` finds a problem."""
+    problem = folder_problem(*paths)
+    if problem is None:
+        return True
+    print(f"FAILED: the result folder is not one unit: {problem}")
+    print(f"romanesco {command}: the result folder is not one unit", file=sys.stderr)
+    return False

@@ -25,9 +25,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
-from romanesco._atomic import write_text_atomic
+from romanesco._atomic import write_folder
+from romanesco._budget import check_size, check_trace, estimate_counts
 from romanesco._ctrl_c import raise_if_pressed
-from romanesco.cli._budget import check_size
 from romanesco.cli._common import (
     COMMAND_HELP,
     EXIT_FAILED,
@@ -176,11 +176,8 @@ def run(args: argparse.Namespace) -> int:
         static = isinstance(discretiser, StaticDiscretiser)
         budget = check_size(
             environment.spec, grid=args.grid, actions=args.actions, depth=args.depth,
-            static=static, max_nodes=args.max_nodes,
+            static=static, max_nodes=args.max_nodes, names=_FLAGS,
         )  # fmt: skip
-        # A searching discretiser's own searches have spaces of their own (shown as they run).
-        if budget is not None and static and not args.quiet:
-            print(budget.describe(), file=sys.stderr)
         env, config = resolve_config(
             environment,
             depth=args.depth,
@@ -193,6 +190,20 @@ def run(args: argparse.Namespace) -> int:
             aggregate=args.aggregate,
         )
         check_initial_states(env, config.initial_state_array, "--initial-states", "synth")
+        if not args.no_verify:
+            # Refused now, not after a search whose result would be written unchecked.
+            check_trace(
+                len(config.initial_states), config.horizon, self_check=True, names=_FLAGS,
+                skip="--no-verify",
+            )  # fmt: skip
+        # A searching discretiser's own searches have spaces of their own (shown as they run);
+        # the size is the built grid's, the one the progress counts against.
+        if budget is not None and static and not args.quiet:
+            exact = estimate_counts(
+                tuple(len(t) for t in config.grid.thresholds), actions=len(config.actions.values),
+                depth=config.depth, max_nodes=config.max_nodes,
+            )  # fmt: skip
+            print((exact or budget).describe(), file=sys.stderr)
         # The environment's kernels are loaded (compiled, the first time): a Ctrl-C
         # swallowed by the compiler ends the command here (romanesco._ctrl_c).
         raise_if_pressed()
@@ -254,6 +265,7 @@ def _search(
         return _usage(str(error))
     bar = None if args.quiet else ProgressBar(sys.stderr)
     options = {"workers": args.workers, "executor": args.executor, "strategy": args.strategy}
+    started = time.perf_counter()
     try:
         if not isinstance(discretiser, StaticDiscretiser):
             stage = None if bar is None else bar.set_stage
@@ -271,37 +283,67 @@ def _search(
             bar.close()
         return _usage(_flagged(str(error)))
     except SearchInterrupted as interrupted:
+        args.search_seconds = time.perf_counter() - started
         if bar is not None:
             bar.close()
         if interrupted.result is None:
             reason = interrupted.reason or "interrupted before any tree was scored"
             print(f"romanesco synth: {reason}", file=sys.stderr)
             return EXIT_INTERRUPTED
-        _report(interrupted.result, out, args)
+        _report(interrupted.result, args)
+        if not _write(out, interrupted.result.files(), "the best tree so far"):
+            return EXIT_FAILED
         print("romanesco synth: interrupted; wrote the best tree so far", file=sys.stderr)
         if writer is not None:
             print(f"romanesco synth: continue with --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    args.search_seconds = time.perf_counter() - started
     if bar is not None:
         bar.close()
     # Nothing is written after a Ctrl-C, even one swallowed in a callback.
     raise_if_pressed()
-    _report(result, out, args)
+    _report(result, args)
+    files = result.files()
+    code = EXIT_OK
+    stream = sys.stderr if args.json else sys.stdout
+    if not args.no_verify:
+        # The self-check runs before anything is written: the result, its trace and its
+        # report are written together (romanesco._atomic.write_folder), or none of them.
+        try:
+            code = _self_check(result, files, stream)
+        except KeyboardInterrupt:
+            if not _write(out, files, "the result"):
+                return EXIT_FAILED
+            print(
+                f"romanesco synth: interrupted during the self-check; {out / 'result.json'} "
+                "is written, its check is not (romanesco verify result checks it)",
+                file=sys.stderr,
+            )
+            return EXIT_INTERRUPTED
+    if not _write(out, files, "the result"):
+        return EXIT_FAILED
     if writer is not None or resume is not None or args.force:
         # The result replaces the checkpoint it was resumed from or wrote, or was
         # told to discard (a search that writes none leaves it otherwise).
         (out / CHECKPOINT_NAME).unlink(missing_ok=True)
-    if args.no_verify:
-        return EXIT_OK
+    print(f"wrote {', '.join(str(out / name) for name in files)}", file=stream)
+    return code
+
+
+def _write(out: Path, files: dict[str, bytes], what: str) -> bool:
+    """Write the folder's files as one unit; False (said, nothing written) if that fails."""
+    # An earlier run's trace and report describe another tree: never leave them beside this one.
+    remove_stale(out, ("trace.json", "verify-report.json"))
     try:
-        return _self_check(result, out, sys.stderr if args.json else sys.stdout)
-    except KeyboardInterrupt:
+        write_folder(out, files)
+    except OSError as error:
         print(
-            f"romanesco synth: interrupted during the self-check; {out / 'result.json'} is "
-            "written, its check is not (romanesco verify result checks it)",
+            f"romanesco synth: error: --out {str(out)!r} cannot be written "
+            f"({error.strerror}); {what} is lost: nothing written",
             file=sys.stderr,
         )
-        return EXIT_INTERRUPTED
+        return False
+    return True
 
 
 def _incumbent(args: argparse.Namespace, features: tuple[str, ...], staged: bool) -> Node | None:
@@ -348,10 +390,7 @@ def seconds(flag: str) -> Callable[[str], float]:
     return parse
 
 
-def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
-    # An earlier run's trace and report describe another tree: never leave them beside this one.
-    remove_stale(out, ("trace.json", "verify-report.json"))
-    result_path, tree_path = result.write(out)
+def _report(result: Result, args: argparse.Namespace) -> None:
     if args.json:
         print(json.dumps(result.to_json(), indent=2))
         return
@@ -359,28 +398,31 @@ def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
     goal = "" if not result.goal else " (goal reached from every initial state)"
     print(f"score {result.score!r}{goal}")
     print(format_tree(result.tree.root, result.tree.features))
+    # A searching discretiser's result counts its last search; the command's own clock counts all.
+    seconds = max(stats.seconds, getattr(args, "search_seconds", 0.0))
     print(
-        f"{stats.trees_considered:,} trees, {stats.rollouts:,} rollouts, "
-        f"{stats.env_steps:,} steps in {stats.seconds:.1f} s; "
+        f"{_plural(stats.trees_considered, 'tree')}, {_plural(stats.rollouts, 'rollout')}, "
+        f"{_plural(stats.env_steps, 'step')} in {seconds:.1f} s; "
         f"proven optimal: {'yes' if result.proven_optimal else 'no'}"
     )
-    print(f"wrote {result_path} and {tree_path}")
 
 
-def _self_check(result: Result, out: Path, stream: TextIO) -> int:
-    """Prove the exports, replay the trace; write the trace and the report."""
+def _plural(count: int, word: str) -> str:
+    return f"{count:,} {word}{'' if count == 1 else 's'}"
+
+
+def _self_check(result: Result, files: dict[str, bytes], stream: TextIO) -> int:
+    """Prove the exports, replay the trace; add the trace and the report to ``files``."""
     # The verifiers (z3, the C reader) load only for a run that checks itself.
     from romanesco.verify import self_check
 
     report = self_check(result)
-    trace_path, report_path = out / "trace.json", out / "verify-report.json"
-    report.trace.write(trace_path)
-    write_text_atomic(report_path, json.dumps(report.to_json(), indent=2) + "\n")
+    files["trace.json"] = report.trace.dumps().encode("utf-8")
+    files["verify-report.json"] = (json.dumps(report.to_json(), indent=2) + "\n").encode()
     verdict = "all passed" if report.ok else "FAILED"
     print(f"self-check {verdict} in {report.seconds:.1f} s:", file=stream)
     for line in report.summary():
         print(f"  {line}", file=stream)
-    print(f"wrote {trace_path} and {report_path}", file=stream)
     return EXIT_OK if report.ok else EXIT_FAILED
 
 
@@ -423,22 +465,42 @@ class ProgressBar:
         self.shown = False
         self.stage = ""
         self.counted = False
+        # The first report that counted a tree: the rate is counted from it, so that a cold
+        # run's compilation (before any tree) does not lower it.
+        self.first: Progress | None = None
+        self.unshown: Progress | None = None
 
     def set_stage(self, stage: str) -> None:
         """Name the search that runs now (``sample 2/8``) at the start of the line."""
         self.stage = stage + "  "
         self.last = -1e9
         self.counted = False
+        self.first = None
 
     def __call__(self, progress: Progress) -> None:
         now = time.perf_counter()
         first_count = not self.counted and progress.trees_considered > 0
+        if first_count:
+            self.first = progress
         if now - self.last < (0.1 if self.tty else 5.0) and not first_count:
+            self.unshown = progress
             return
         self.last = now
         self.counted = self.counted or first_count
+        self._show(progress)
+
+    def _show(self, progress: Progress) -> None:
+        self.unshown = None
         fraction = progress.trees_considered / max(progress.space_size, 1)
-        rate = progress.trees_considered / max(progress.seconds, 1e-9)
+        since = self.first if self.first is not None else progress
+        elapsed = progress.seconds - since.seconds
+        counted = progress.trees_considered - since.trees_considered
+        # From the first counted tree on; a single report counts from the start.
+        rate = (
+            counted / elapsed
+            if elapsed > 0 and counted > 0
+            else progress.trees_considered / max(progress.seconds, 1e-9)
+        )
         best = "-" if progress.best_score is None else f"{progress.best_score:.6g}"
         width = 24
         filled = min(width, int(fraction * width))
@@ -455,6 +517,9 @@ class ProgressBar:
         self.shown = True
 
     def close(self) -> None:
+        # The last report, if the interval held it back: the display never ends stale.
+        if self.unshown is not None:
+            self._show(self.unshown)
         if self.tty and self.shown:
             self.stream.write("\n")
             self.stream.flush()

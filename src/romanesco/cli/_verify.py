@@ -12,6 +12,7 @@ from typing import Any
 
 from romanesco.cli._common import COMMAND_HELP, EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import c_type_argument, load_tree
+from romanesco.cli._out import check_folder_of
 from romanesco.cli._verify_checks import register_property, register_search, register_theorem1
 from romanesco.cli._verify_reach import register_reach
 from romanesco.cli._verify_replay import register_replay
@@ -89,6 +90,8 @@ SUBCOMMANDS = (
 
 
 def run_exports(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify exports", args.tree):
+        return EXIT_FAILED
     document = load_tree(args.tree)
     targets = args.to or list(VERIFIABLE_TARGETS)
     c_types = args.c_type or list(_DEFAULT_C_TYPES)

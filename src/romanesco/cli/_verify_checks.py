@@ -8,6 +8,7 @@ from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import load_tree
+from romanesco.cli._out import check_folder_of
 from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Result
 from romanesco.verify import check_property, check_search, check_theorem1, read_theorem1
@@ -61,6 +62,8 @@ def register_search(checks: Any) -> None:
 
 
 def run_search(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify search", args.config):
+        return EXIT_FAILED
     config = None
     if args.config is not None:
         try:
@@ -107,6 +110,8 @@ def register_theorem1(checks: Any) -> None:
 
 
 def run_theorem1(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify theorem1", args.result):
+        return EXIT_FAILED
     result, discretiser = read_theorem1(args.result)
     check = check_theorem1(result, discretiser)
     for sample in check.samples:
@@ -157,6 +162,8 @@ def register_property(checks: Any) -> None:
 
 
 def run_property(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify property", args.tree):
+        return EXIT_FAILED
     document = load_tree(args.tree)
     try:
         check = check_property(document, args.expression, include_nonfinite=args.include_nonfinite)

@@ -7,6 +7,7 @@ import sys
 from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
+from romanesco.cli._out import check_folder_of
 from romanesco.verify import (
     IMPLEMENTATIONS,
     ReplayResult,
@@ -48,6 +49,8 @@ def register_replay(checks: Any) -> None:
 
 
 def run_replay(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify replay", args.trace):
+        return EXIT_FAILED
     try:
         trace = read_trace(args.trace)
     except TraceDigestError as error:

@@ -7,6 +7,7 @@ import sys
 from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
+from romanesco.cli._out import check_folder_of
 from romanesco.errors import TraceDigestError
 from romanesco.search import Result
 from romanesco.verify import read_trace
@@ -34,6 +35,8 @@ def register_result(checks: Any) -> None:
 
 
 def run_result(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify result", args.result, args.trace):
+        return EXIT_FAILED
     result = Result.read(args.result)
     trace = None
     if args.trace is not None:

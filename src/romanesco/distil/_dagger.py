@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from romanesco._budget import check_distillation
 from romanesco.distil._sklearn import require_sklearn, tree_from_sklearn
 from romanesco.envs import Environment, make
 from romanesco.errors import RomanescoError, SpecError
@@ -142,6 +143,13 @@ def distil(
     _whole("horizon", steps, 1)
     if isinstance(beta, bool) or not isinstance(beta, int | float) or not 0.0 <= beta <= 1.0:
         raise SpecError(f"beta must be a number in [0, 1], got {beta!r}")
+    check_distillation(
+        rounds=rounds,
+        episodes=episodes,
+        validation=validation,
+        horizon=steps,
+        features=len(spec.features),
+    )
     sample = getattr(environment, "sample_state", None)
     if sample is None:
         raise SpecError(f"env {spec.id} cannot draw initial states for a teacher")

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from romanesco._atomic import write_text_atomic
+from romanesco._atomic import write_folder
 from romanesco.errors import DocumentError, ResultFormatError, RomanescoError, SpecError
 from romanesco.search._actions import ActionSet
 from romanesco.search._grid import PredicateGrid
@@ -326,14 +326,23 @@ class Result:
         reader, data = load(path, RESULT_FORMAT, ResultFormatError, "result")
         return cls.from_json(data, name=reader.name)
 
+    def files(self) -> dict[str, bytes]:
+        """``result.json`` and ``tree.json``: the files :meth:`write` writes, by name."""
+        return {
+            "tree.json": (dumps_tree(self.tree) + "\n").encode("utf-8"),
+            "result.json": (self.dumps() + "\n").encode("utf-8"),
+        }
+
     def write(self, out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
-        """Write ``result.json`` and ``tree.json`` into ``out_dir``, each atomically."""
+        """Write ``result.json`` and ``tree.json`` into ``out_dir`` as one unit.
+
+        With a manifest of their digests (:func:`romanesco._atomic.write_folder`):
+        a reader never sees this tree beside another search's result.
+        """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        tree_path, result_path = out / "tree.json", out / "result.json"
-        write_text_atomic(tree_path, dumps_tree(self.tree) + "\n")
-        write_text_atomic(result_path, self.dumps() + "\n")
-        return result_path, tree_path
+        write_folder(out, self.files())
+        return out / "result.json", out / "tree.json"
 
 
 def _number(value: float) -> float | str:

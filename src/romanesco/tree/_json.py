@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from romanesco._atomic import write_text_atomic
+from romanesco._atomic import check_member, write_text_atomic
 from romanesco.errors import SpecError, TreeFormatError
 from romanesco.tree._nodes import (
     MAX_DEPTH,
@@ -190,6 +190,7 @@ def read_tree(path: str | os.PathLike[str]) -> TreeDocument:
         If the file is not UTF-8 text holding a valid ``romanesco.tree/1`` document.
     """
     data = Path(path).read_bytes()
+    check_member(path, data)  # a result folder's file must be the one its manifest lists
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
