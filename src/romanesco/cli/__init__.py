@@ -76,12 +76,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    if sys.stdout is None:
+        # Started with its standard output closed (romanesco ... >&-).
+        print(
+            f"romanesco {args.command}: error: stdout is closed: give the command an open "
+            "standard output (> FILE, or > /dev/null to drop what it prints)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    from romanesco.cli._out import GuardedStdout
+
+    stdout = sys.stdout
     try:
+        sys.stdout = GuardedStdout(stdout)
         with handling_sigterm(), catching_ctrl_c():
             code: int = args.run(args)
             if code != EXIT_INTERRUPTED:
                 # A Ctrl-C swallowed where nothing asked after it (romanesco._ctrl_c).
                 raise_if_pressed()
+            # What is buffered is written now, while a failure can still be reported.
+            sys.stdout.flush()
     except KeyboardInterrupt:
         # Commands that can keep something catch it themselves; here nothing is left to keep.
         print(f"romanesco {args.command}: interrupted", file=sys.stderr)
@@ -91,8 +105,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     except BrokenPipeError:
         # The reader went away (romanesco ... | head): stop quietly, as other tools do.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        os.dup2(os.open(os.devnull, os.O_WRONLY), stdout.fileno())
         return EXIT_OK
+    finally:
+        sys.stdout = stdout
     return interrupted_code() if code == EXIT_INTERRUPTED else code
 
 

@@ -21,9 +21,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from romanesco._atomic import write_text_atomic
+from romanesco._atomic import write_folder
 from romanesco._budget import check_distillation
-from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
+from romanesco.cli._common import EXIT_FAILED, EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.cli._out import lock_directory
 from romanesco.cli._signals import EXIT_TERMINATED, interrupted_code
 from romanesco.envs import make
@@ -124,8 +124,16 @@ def run(args: argparse.Namespace) -> int:
             tree = dumps_tree(result.tree) + "\n"
             # Both files or neither: a signal now waits until they are written.
             with _signals_held():
-                write_text_atomic(out / "distil.json", record)
-                write_text_atomic(out / "tree.json", tree)
+                files = {"tree.json": tree.encode("utf-8"), "distil.json": record.encode("utf-8")}
+                try:
+                    write_folder(out, files)
+                except OSError as error:
+                    print(
+                        f"romanesco distil: error: --out {str(out)!r} cannot be written "
+                        f"({error.strerror}); the distilled tree is lost: nothing written",
+                        file=sys.stderr,
+                    )
+                    return EXIT_FAILED
                 written = True
     except SpecError as error:
         return _usage(_flagged(str(error)))

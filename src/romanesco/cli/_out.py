@@ -13,17 +13,20 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import stat
 import sys
 from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TextIO
 
-from romanesco.errors import SpecError
+from romanesco.errors import RomanescoError, SpecError
 
 if TYPE_CHECKING:
     from romanesco.search import SearchConfig
 
 __all__ = [
+    "GuardedStdout",
+    "StdoutError",
     "check_checkpoint",
     "check_folder_of",
     "check_output_file",
@@ -42,7 +45,12 @@ def prepare_directory(path: Path, flag: str) -> None:
     under a file, a read-only or virtual file system).
     """
     if path.exists() and not path.is_dir():
-        raise SpecError(f"{flag} must be a directory, got the file {str(path)!r}")
+        raise SpecError(f"{flag} must be a directory, got the {_kind(path)} {str(path)!r}")
+    if path.is_symlink() and not path.exists():
+        raise SpecError(
+            f"{flag} {str(path)!r} is a symbolic link to {os.readlink(path)!r}, which does not "
+            f"exist: create that folder, or choose another {flag}"
+        )
     try:
         path.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
@@ -55,13 +63,86 @@ def prepare_directory(path: Path, flag: str) -> None:
 
 
 def check_output_file(path: Path, flag: str) -> None:
-    """Check that ``path`` can be written (its folder exists and takes a new file)."""
+    """Check that ``path`` can be written (its folder exists and takes a new file).
+
+    ``path`` must be a new path or a regular file, which the write replaces
+    atomically. Anything else is refused: a FIFO, a device (``/dev/full``,
+    ``/dev/null``) or a socket would be replaced by a regular file, not
+    written to. A symbolic link is refused too, even to a regular file: the
+    write would replace the link, not its target (and writing through it
+    would change a file elsewhere that the command was not given); give
+    the target's own path instead (docs/cli-files.md).
+    """
+    if path.is_symlink():
+        raise SpecError(
+            f"{flag} {str(path)!r} is a symbolic link (to {os.readlink(path)!r}): give the "
+            "path of the file itself, or a new path"
+        )
     if path.is_dir():
         raise SpecError(f"{flag} must be a file, got the directory {str(path)!r}")
+    if path.exists() and not path.is_file():
+        raise SpecError(
+            f"{flag} must be a regular file or a new path, got the {_kind(path)} {str(path)!r}"
+        )
     if not path.parent.is_dir():
         problem = "no such directory" if not path.parent.exists() else "its parent is a file"
         raise SpecError(f"{flag} {str(path)!r} cannot be written: {problem}")
     _probe(path.parent, flag, str(path))
+
+
+def _kind(path: Path) -> str:
+    """``file``, ``FIFO``, ``character device``, ... : what ``path`` is, for a message."""
+    mode = path.stat().st_mode
+    for test, kind in (
+        (stat.S_ISREG, "file"),
+        (stat.S_ISFIFO, "FIFO"),
+        (stat.S_ISCHR, "character device"),
+        (stat.S_ISBLK, "block device"),
+        (stat.S_ISSOCK, "socket"),
+    ):
+        if test(mode):
+            return kind
+    return "special file"
+
+
+class StdoutError(RomanescoError):
+    """Standard output cannot be written (full, closed, an I/O error); the message says why."""
+
+
+class GuardedStdout:
+    """``sys.stdout`` whose write errors are a :class:`StdoutError` (a broken pipe stays one).
+
+    A full disk or ``> /dev/full`` fails a write, or the flush at the
+    command's end, with an OSError; the command line turns this one into a
+    line naming stdout, where an OSError from elsewhere means something else.
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except OSError as error:
+            raise _stdout_error(error) from None
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except OSError as error:
+            raise _stdout_error(error) from None
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _stdout_error(error: OSError) -> OSError | StdoutError:
+    if isinstance(error, BrokenPipeError):
+        return error
+    # What is buffered would fail again at the interpreter's exit: send it nowhere.
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.__stdout__.fileno())  # type: ignore[union-attr]
+    return StdoutError(f"stdout cannot be written: {error.strerror or error}")
 
 
 def _probe(directory: Path, flag: str, shown: str) -> None:

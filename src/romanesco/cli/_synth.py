@@ -36,7 +36,7 @@ from romanesco.cli._common import (
     EXIT_USAGE,
     whole_number,
 )
-from romanesco.cli._out import check_checkpoint, lock_directory, remove_stale
+from romanesco.cli._out import StdoutError, check_checkpoint, lock_directory, remove_stale
 from romanesco.cli._states import check_initial_states
 from romanesco.discretise import (
     DISCRETISERS,
@@ -302,16 +302,29 @@ def _search(
         bar.close()
     # Nothing is written after a Ctrl-C, even one swallowed in a callback.
     raise_if_pressed()
-    _report(result, args)
     files = result.files()
     code = EXIT_OK
     stream = sys.stderr if args.json else sys.stdout
-    if not args.no_verify:
-        # The self-check runs before anything is written: the result, its trace and its
-        # report are written together (romanesco._atomic.write_folder), or none of them.
-        try:
+    try:
+        _report(result, args)
+        if not args.no_verify:
+            # The self-check runs before anything is written: the result, its trace and its
+            # report are written together (romanesco._atomic.write_folder), or none of them.
             code = _self_check(result, files, stream)
-        except KeyboardInterrupt:
+    except StdoutError as error:
+        # The search's work is kept; what it would have printed is not.
+        files = result.files()
+        if not _write(out, files, "the result"):
+            return EXIT_FAILED
+        print(
+            f"romanesco synth: error: {error}; wrote {out / 'result.json'} and "
+            f"{out / 'tree.json'}, not self-checked",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        if not args.no_verify:
+            files = result.files()
             if not _write(out, files, "the result"):
                 return EXIT_FAILED
             print(
@@ -320,6 +333,7 @@ def _search(
                 file=sys.stderr,
             )
             return EXIT_INTERRUPTED
+        raise
     if not _write(out, files, "the result"):
         return EXIT_FAILED
     if writer is not None or resume is not None or args.force:

@@ -235,9 +235,15 @@ def load_teacher(path: str | Path) -> Teacher:
     weights, record = given.with_suffix(".pt"), given.with_suffix(".json")
     if given.suffix not in (".pt", ".json"):
         weights = given
-    for needed in (weights, record):
+    if not given.is_file():
+        raise SpecError(f"teacher must be a saved teacher, no file {str(given)!r}")
+    for needed, what in ((weights, "weights"), (record, "record")):
         if not needed.is_file():
-            raise SpecError(f"teacher must be a saved teacher, no file {str(needed)!r}")
+            raise SpecError(
+                f"teacher {str(given)!r} must be a saved teacher, a weights file (.pt) with its "
+                f"record (.json) beside it (romanesco teacher train writes both); its {what} "
+                f"{str(needed)!r} is missing"
+            )
     try:
         metadata = json.loads(record.read_text())
     except (OSError, ValueError) as error:
