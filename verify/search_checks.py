@@ -514,8 +514,11 @@ def check_search(
     config: SearchConfig | None = None,
     max_trees: int = MAX_TREES,
     check: Callable[[Instance], None] = check_instance,
+    progress: Callable[[int, int], None] | None = None,
 ) -> SearchCheckReport:
     """Run ``check`` on ``examples`` instances drawn with ``seed``; shrink any failure.
+
+    ``progress(examples, shrink_runs)`` is called after each run of ``check``.
 
     With ``config``, instances are cut down from it (:func:`shrunk_instances`);
     otherwise they are drawn over every environment, to depth 2
@@ -552,6 +555,9 @@ def check_search(
         except Exception as error:
             failing.append((instance, f"{type(error).__name__}: {error}"))
             raise
+        finally:
+            if progress is not None:
+                progress(counts["examples"], counts["shrink_runs"])
 
     start = time.perf_counter()
     try:

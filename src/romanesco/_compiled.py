@@ -169,7 +169,7 @@ def load_module(
         if module is not None:
             return module
         try:
-            folder.mkdir(parents=True, exist_ok=True)
+            _make_folder(folder)
             with locked(folder / "lock"):
                 module = _prepare(folder, name, source, signatures)
         except OSError as error:
@@ -180,6 +180,18 @@ def load_module(
         _file_digests(folder.parent).save()
         _LOADED[folder] = module
         return module
+
+
+def _make_folder(folder: Path) -> None:
+    """Create the cache's ``folder``; a file (or a dangling link) in its place is a broken entry.
+
+    The cache is romanesco's alone: what stands where a folder belongs is
+    removed and the folder made, so the entry is rebuilt as any other
+    broken one is, instead of the cache being called unwritable.
+    """
+    if (folder.is_symlink() and not folder.exists()) or (folder.exists() and not folder.is_dir()):
+        folder.unlink()
+    folder.mkdir(parents=True, exist_ok=True)
 
 
 def compile_counts() -> dict[str, int]:
@@ -265,7 +277,7 @@ def _extension(
     if not recorded(aot, [output]):
         if aot.is_dir():
             clear(aot)
-        aot.mkdir(exist_ok=True)
+        _make_folder(aot)
         module = _import(path, f"romanesco._generated.{key}")
         try:
             _aot.build(module, samples, output, cache_dir() / "aot-runtime")

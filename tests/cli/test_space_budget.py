@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import re
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -10,8 +14,10 @@ from romanesco import _budget
 from romanesco.cli import _synth, main
 from romanesco.discretise import resolve_discretiser
 from romanesco.envs import make
+from romanesco.errors import SpecError
 from romanesco.search import resolve_config
 from romanesco.search._problem import Problem
+from romanesco.tree import Leaf, TreeDocument, write_tree
 
 
 @pytest.mark.parametrize(
@@ -88,7 +94,7 @@ def test_a_space_that_cannot_fit_is_refused_naming_the_flag(
     assert main(["synth", "--env", "broccoli/mcc", *flags, "--quiet"]) == 2
     err = capsys.readouterr().err
     assert f"romanesco synth: error: {message}" in err
-    assert "is available: " in err
+    assert "is available, a run takes at most half: " in err
 
 
 def test_the_refusal_follows_the_memory_available(
@@ -97,19 +103,109 @@ def test_the_refusal_follows_the_memory_available(
     monkeypatch.setattr(_budget, "available_memory", lambda: 10_000)
     assert main(["synth", "--env", "broccoli/mcc", "--actions", "uniform:100", "--quiet"]) == 2
     assert (
-        "--actions 'uniform:100' gives 100 actions, about 12 kB of memory; 10 kB is available: "
-        "choose fewer --actions"
+        "--actions 'uniform:100' gives 100 actions, about 12 kB of memory; 10 kB is available, "
+        "a run takes at most half: choose fewer --actions"
     ) in capsys.readouterr().err
 
 
-def test_the_size_is_shown_before_the_search(
-    capsys: pytest.CaptureFixture[str], nothing_built: None
+def test_an_action_set_of_half_the_memory_is_refused_before_it_is_built(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, nothing_built: None
 ) -> None:
-    with pytest.raises(AssertionError, match="resolve_config ran"):
-        main(["synth", "--env", "broccoli/mcc", "--depth", "3", "--actions", "uniform:5"])
-    budget = _budget.estimate(
-        make("broccoli/mcc").spec, grid="count:9", actions=5, depth=3, max_nodes=None
+    # The audit's machine: about 12 GB for the actions, 22 GB available, 11 GB RSS reached.
+    monkeypatch.setattr(_budget, "available_memory", lambda: 22 * 10**9)
+    assert main(["synth", "--actions", "uniform:100000000", "--quiet"]) == 2
+    assert capsys.readouterr().err == (
+        "romanesco synth: error: --actions 'uniform:100000000' gives 100,000,000 actions, about "
+        "12 GB of memory; 22 GB is available, a run takes at most half: choose fewer --actions\n"
     )
-    assert budget is not None
-    assert capsys.readouterr().err == budget.describe() + "\n"
-    assert budget.describe().startswith("search space: 249,956,403,606,455 trees (26 shapes, 723 ")
+
+
+def test_the_size_shown_is_the_one_the_progress_counts_against(tmp_path: Path) -> None:
+    # An increment grid's count is an upper bound before the grid is built; the line shown
+    # is the built grid's, so the two numbers are one.
+    grid = "increment:0.05,0.004"
+    done = _run(
+        "synth", "--env", "broccoli/mcc", "--grid", grid, "--actions", "uniform:2",
+        "--depth", "1", "--no-verify", "--out", str(tmp_path / "out"),
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    first, *progress = done.stderr.splitlines()
+    (size,) = re.findall(r"^search space: ([\d,]+) trees", first)
+    upper = _budget.estimate(
+        make("broccoli/mcc").spec, grid=grid, actions=2, depth=1, max_nodes=None
+    )
+    assert upper is not None and f"{upper.trees:,}" != size  # the case of the audit
+    assert progress and all(f"(of at most {size})" in line for line in progress)
+    # The last progress line is the search's end, not a report from before it.
+    (trees,) = re.findall(r"^([\d,]+) trees, ", done.stdout, re.MULTILINE)
+    assert progress[-1].split("] ")[1].startswith(f"{trees} trees ")
+    # One of a thing is not "1 rollouts".
+    assert not re.search(r"(?<![\d,])1 (trees|rollouts|steps)\b", done.stdout)
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "romanesco", *args], capture_output=True, text=True, timeout=900
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["synth", "--horizon", "200000"],
+            "romanesco synth: error: --horizon 200000 with 10 initial states gives up to "
+            "2,000,000 steps for the self-check to record and replay, about 9 GB and 10 min; a "
+            "self-check may take at most 2 min: lower --horizon or pass --no-verify\n",
+        ),
+        (
+            ["synth", "--horizon", "20000000"],
+            "romanesco synth: error: --horizon 20000000 with 10 initial states gives up to "
+            "200,000,000 steps for the self-check to record and replay, about 900 GB and 16.7 h; ",
+        ),
+        (
+            ["distil", "--env", "Pendulum-v1", "--depth", "2", "--episodes", "1000000"],
+            "romanesco distil: error: --episodes 1000000 gives up to 1,800,000,000 samples over 9 "
+            "rounds of a horizon of 200, about 469 GB of memory; ",
+        ),
+    ],
+)
+def test_a_later_phase_that_cannot_fit_is_refused_before_the_first(
+    tmp_path: Path, args: list[str], message: str
+) -> None:
+    out = tmp_path / "out"
+    done = _run(*args, "--out", str(out), "--quiet")
+    assert done.returncode == 2
+    assert done.stderr.startswith(message) and done.stderr.count("\n") == 1
+    assert not out.exists()  # refused before the folder, the search or the teacher
+
+
+def test_replay_refuses_a_trace_that_cannot_fit_before_recording(tmp_path: Path) -> None:
+    tree = tmp_path / "tree.json"
+    write_tree(TreeDocument(Leaf(0.0), ("position", "velocity")), tree)
+    done = _run(
+        "replay", str(tree), "--env", "broccoli/mcc", "--horizon", "100000000",
+        "-o", str(tmp_path / "trace.json"),
+    )  # fmt: skip
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.startswith(
+        "romanesco replay: error: --horizon 100000000 with 10 initial states gives up to "
+        "1,000,000,000 steps for the trace to record, about 2 TB and "
+    )
+    assert "Traceback" not in done.stderr and not (tmp_path / "trace.json").exists()
+
+
+def test_the_library_refuses_as_the_command_line_does(tmp_path: Path) -> None:
+    from romanesco.verify import record_trace
+
+    with pytest.raises(SpecError, match=r"^horizon 100000000 with 1 initial states gives up to"):
+        record_trace(
+            TreeDocument(Leaf(0.0), ("position", "velocity")), "broccoli/mcc", [[-0.5, 0.0]],
+            100_000_000,
+        )  # fmt: skip
+    with pytest.raises(SpecError, match=r": lower horizon$"):
+        _budget.check_trace(10, 200_000, self_check=True)
+    from romanesco.distil import distil
+
+    with pytest.raises(SpecError, match=r"^episodes 1000000 gives up to .*: lower episodes or"):
+        distil("Pendulum-v1", depth=1, episodes=1_000_000)

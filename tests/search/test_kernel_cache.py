@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -131,6 +132,20 @@ def test_a_corrupt_cache_file_is_rebuilt_with_the_same_result(
     )  # fmt: skip
     # Rebuilt and recorded: the next process loads it again.
     assert _search_counts(_finish(_start(cache, mode)), kernel) == [0]
+
+
+def test_a_kernel_folder_replaced_by_a_file_is_rebuilt(
+    warm_cache: tuple[Path, dict[str, Any], str],
+) -> None:
+    cache, first, mode = warm_cache
+    (folder,) = cache.glob("search-*")
+    shutil.rmtree(folder)
+    folder.write_text("not a folder\n")
+    again = _finish(_start(cache, mode))  # not "the kernel cache folder must be writable"
+    assert folder.is_dir() and _search_counts(again) == [1]
+    assert (again["score"], again["tree"], again["trees"]) == (
+        first["score"], first["tree"], first["trees"],
+    )  # fmt: skip
 
 
 def test_a_truncated_index_is_rebuilt(warm_cache: tuple[Path, dict[str, Any], str]) -> None:

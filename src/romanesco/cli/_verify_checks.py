@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import Any
+import sys
+import time
+from typing import Any, TextIO
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import load_tree
@@ -70,7 +72,10 @@ def run_search(args: argparse.Namespace) -> int:
             config = Result.read(args.config).config
         except ResultFormatError as error:
             raise ResultFormatError(f"--config: {error}") from None
-    report = check_search(examples=args.examples, seed=args.seed, config=config)
+    report = check_search(
+        examples=args.examples, seed=args.seed, config=config,
+        progress=_SearchProgress(args.examples, sys.stderr),
+    )  # fmt: skip
     source = (
         "drawn over every environment"
         if config is None
@@ -90,6 +95,23 @@ def run_search(args: argparse.Namespace) -> int:
         f"counterexample (shrunk in {report.shrink_runs} further runs): {report.counterexample!r}"
     )
     return EXIT_FAILED
+
+
+class _SearchProgress:
+    """``example 12/100`` on stderr: the first at once, a line every few seconds, the last."""
+
+    def __init__(self, total: int, stream: TextIO) -> None:
+        self.total, self.stream = total, stream
+        self.last = -1e9
+
+    def __call__(self, examples: int, shrink_runs: int) -> None:
+        now = time.perf_counter()
+        if now - self.last < 5.0 and examples not in (1, self.total):
+            return
+        self.last = now
+        shrinking = f", shrinking a failure ({shrink_runs} runs)" if shrink_runs else ""
+        self.stream.write(f"example {examples}/{self.total}{shrinking}\n")
+        self.stream.flush()
 
 
 def register_theorem1(checks: Any) -> None:

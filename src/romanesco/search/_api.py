@@ -55,7 +55,7 @@ def resolve_config(
     elif not isinstance(actions, ActionSet):
         actions = ActionSet.of(actions, spec)
     if initial_states is None or isinstance(initial_states, str):
-        states_spec = initial_states or spec.default_initial_states
+        states_spec = spec.default_initial_states if initial_states is None else initial_states
         states = environment.initial_states(states_spec)
     else:
         states_spec = None
