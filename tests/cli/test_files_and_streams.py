@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from romanesco._atomic import MANIFEST, check_member, read_manifest, write_folder
+from romanesco.cli._out import folder_problem
 from romanesco.errors import MixedFolderError
 from romanesco.tree import Leaf, TreeDocument, read_tree
 
@@ -122,21 +123,45 @@ def test_synth_under_a_file_size_limit_writes_nothing_and_says_the_result_is_los
     # An earlier run's folder: the new run must not leave its tree beside the old result.
     out = _copy(result_folder, tmp_path)
     done = _run(
+        "synth", *SMALL, "--depth", "2", "--no-verify", "--out", str(out),
+        preexec_fn=_file_size_limit(1000),
+    )  # fmt: skip
+    assert done.returncode == 1
+    _one_line(
+        done.stderr,
+        f"romanesco synth: error: --out {str(out)!r} cannot be written (File too large); "
+        "the result is lost: nothing written",
+    )
+    left = {path.name for path in out.iterdir()}
+    assert not left & {"result.json", "tree.json", MANIFEST}, left
+
+
+def test_a_self_check_that_cannot_write_leaves_the_earlier_folder_whole(
+    tmp_path: Path, result_folder: Path
+) -> None:
+    out = _copy(result_folder, tmp_path)
+    before = {path.name: path.read_bytes() for path in out.iterdir()}
+    done = _run(
         "synth", *SMALL, "--depth", "2", "--out", str(out), preexec_fn=_file_size_limit(1000)
     )
     assert done.returncode == 1
-    assert done.stderr.endswith(
-        f"romanesco synth: error: --out {str(out)!r} cannot be written (File too large); "
-        "the result is lost: nothing written\n"
-    )
     assert "Traceback" not in done.stderr
-    left = {path.name for path in out.iterdir()}
-    assert not left & {"result.json", "tree.json", "trace.json", MANIFEST}, left
+    assert done.stderr.endswith(
+        "romanesco synth: error: the self-check cannot write a file (File too large); the "
+        "result is lost: nothing written\n"
+    )
+    assert {path.name: path.read_bytes() for path in out.iterdir()} == before
+    assert folder_problem(out / "result.json") is None
 
 
 def test_distil_under_a_file_size_limit_writes_nothing(tmp_path: Path) -> None:
     pytest.importorskip("sklearn")
     out = tmp_path / "out"
+    # A run without the limit first: the kernels it loads are cached (a cache that cannot
+    # be written is another message).
+    args = ["distil", "--env", "Pendulum-v1", "--depth", "1", "--rounds", "0", "--episodes"]
+    warm = _run(*args, "1", "--validation", "1", "--out", str(tmp_path / "warm"), "--quiet")
+    assert warm.returncode == 0, warm.stderr
     done = _run(
         "distil", "--env", "Pendulum-v1", "--depth", "1", "--rounds", "0", "--episodes", "1",
         "--validation", "1", "--out", str(out), "--quiet", preexec_fn=_file_size_limit(100),

@@ -129,7 +129,10 @@ def test_the_size_shown_is_the_one_the_progress_counts_against(tmp_path: Path) -
         "--depth", "1", "--no-verify", "--out", str(tmp_path / "out"),
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    first, *progress = done.stderr.splitlines()
+    # (Only romanesco's lines: a compiler run by a kernel build may print its own.)
+    first, *progress = (
+        line for line in done.stderr.splitlines() if line.startswith(("search space:", "["))
+    )
     (size,) = re.findall(r"^search space: ([\d,]+) trees", first)
     upper = _budget.estimate(
         make("broccoli/mcc").spec, grid=grid, actions=2, depth=1, max_nodes=None
@@ -189,9 +192,10 @@ def test_replay_refuses_a_trace_that_cannot_fit_before_recording(tmp_path: Path)
     )  # fmt: skip
     assert done.returncode == 2, done.stderr
     assert done.stderr.startswith(
-        "romanesco replay: error: --horizon 100000000 with 10 initial states gives up to "
-        "1,000,000,000 steps for the trace to record, about 2 TB and "
+        "romanesco replay: error: --horizon 100000000 with 1 initial states gives up to "
+        "100,000,000 steps for the trace to record, about 200 GB and "
     )
+    assert done.stderr.endswith(": lower --horizon\n")
     assert "Traceback" not in done.stderr and not (tmp_path / "trace.json").exists()
 
 

@@ -18,7 +18,14 @@ import sys
 from collections.abc import Sequence
 
 from romanesco._ctrl_c import catching_ctrl_c, raise_if_pressed
-from romanesco.cli._common import COMMAND_HELP, COMMANDS, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from romanesco.cli._common import (
+    COMMAND_HELP,
+    COMMANDS,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+)
 from romanesco.cli._signals import handling_sigterm, interrupted_code
 from romanesco.errors import RomanescoError
 
@@ -107,6 +114,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         # The reader went away (romanesco ... | head): stop quietly, as other tools do.
         os.dup2(os.open(os.devnull, os.O_WRONLY), stdout.fileno())
         return EXIT_OK
+    except OSError as error:
+        # A file no command expected to fail (a file-size limit, a full disk): one line, no
+        # traceback; what the command writes itself it writes atomically, so nothing is partial.
+        where = f" {error.filename!r}" if error.filename is not None else ""
+        print(
+            f"romanesco {args.command}: error: a file{where} cannot be written or read "
+            f"({error.strerror or error}); the command stopped",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     finally:
         sys.stdout = stdout
     return interrupted_code() if code == EXIT_INTERRUPTED else code

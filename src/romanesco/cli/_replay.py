@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from romanesco._budget import check_trace
 from romanesco.cli._common import COMMAND_HELP, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
 from romanesco.cli._out import check_output_file
@@ -106,6 +107,7 @@ def _trace(args: argparse.Namespace) -> Trace:
         states = env.initial_states(args.initial_states)
         check_initial_states(env, states, "--initial-states", "replay")
         horizon = env.spec.horizon if args.horizon is None else args.horizon
+        check_trace(len(states), horizon, self_check=False, names=_FLAGS)
         return record_trace(tree, env, states, horizon)
 
     return _flagged(record)

@@ -311,6 +311,15 @@ def _search(
             # The self-check runs before anything is written: the result, its trace and its
             # report are written together (romanesco._atomic.write_folder), or none of them.
             code = _self_check(result, files, stream)
+    except OSError as error:
+        # The self-check's own files (exports to compile, in a temporary folder).
+        where = "a file" if error.filename is None else repr(error.filename)
+        print(
+            f"romanesco synth: error: the self-check cannot write {where} "
+            f"({error.strerror}); the result is lost: nothing written",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
     except StdoutError as error:
         # The search's work is kept; what it would have printed is not.
         files = result.files()
@@ -509,19 +518,16 @@ class ProgressBar:
         since = self.first if self.first is not None else progress
         elapsed = progress.seconds - since.seconds
         counted = progress.trees_considered - since.trees_considered
-        # From the first counted tree on; a single report counts from the start.
-        rate = (
-            counted / elapsed
-            if elapsed > 0 and counted > 0
-            else progress.trees_considered / max(progress.seconds, 1e-9)
-        )
+        # From the first counted tree on (not over a cold run's compilation): none yet
+        # when this is the first report that counted one.
+        rate = f"{counted / elapsed:,.0f}" if elapsed > 0 and counted > 0 else "-"
         best = "-" if progress.best_score is None else f"{progress.best_score:.6g}"
         width = 24
         filled = min(width, int(fraction * width))
         line = (
             f"{self.stage}[{'#' * filled}{'.' * (width - filled)}] "
             f"{progress.trees_considered:,} trees "
-            f"(of at most {progress.space_size:,})  best {best}  {rate:,.0f} trees/s"
+            f"(of at most {progress.space_size:,})  best {best}  {rate} trees/s"
         )
         if self.tty:
             self.stream.write("\r" + line + "\x1b[K")
