@@ -164,7 +164,7 @@ def test_a_no_verify_rerun_leaves_no_old_trace_or_report(
     (out / "trace.json").write_text("{}")
     (out / "verify-report.json").write_text('{"ok": true}')
     assert main([*SMALL, "--out", str(out), "--no-verify"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["result.json", "tree.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "result.json", "tree.json"]
 
 
 def _checkpoint_of_another_search(out: Path) -> None:

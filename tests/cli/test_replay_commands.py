@@ -266,7 +266,7 @@ def test_synth_no_verify_skips_the_checks(
     out = tmp_path / "out"
     code, printed, _ = run(capsys, *SMALL, "--out", str(out), "--no-verify")
     assert code == 0
-    assert sorted(p.name for p in out.iterdir()) == ["result.json", "tree.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "result.json", "tree.json"]
     assert "self-check" not in printed
 
 

@@ -73,7 +73,11 @@ def test_result_json_round_trip_and_files(tmp_path: Path) -> None:
     result_path, tree_path = result.write(tmp_path / "out")
     assert Result.read(result_path) == result
     assert read_tree(tree_path) == result.tree
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["result.json", "tree.json"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "manifest.json",
+        "result.json",
+        "tree.json",
+    ]
     document = json.loads(result_path.read_text())
     assert document["format"] == "romanesco.result/1"
     assert document["env"] == "broccoli/cpc"

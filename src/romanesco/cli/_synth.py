@@ -495,6 +495,8 @@ class ProgressBar:
 
     def set_stage(self, stage: str) -> None:
         """Name the search that runs now (``sample 2/8``) at the start of the line."""
+        if self.unshown is not None:
+            self._show(self.unshown)  # the stage before ends with its last report
         self.stage = stage + "  "
         self.last = -1e9
         self.counted = False
