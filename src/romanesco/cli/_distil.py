@@ -69,7 +69,11 @@ def register(commands: Any) -> None:
         help="the teacher acts with probability BETA ** round (0.5)",
     )  # fmt: skip
     parser.add_argument("--seed", type=whole_number("--seed"), default=0, help="seed (0)")
-    parser.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (./{DEFAULT_OUT})")
+    parser.add_argument(
+        "--out", default=DEFAULT_OUT,
+        help=f"output directory (./{DEFAULT_OUT}), or a symbolic link to one; its files are "
+        "written as one unit with a manifest (docs/cli-files.md)",
+    )  # fmt: skip
     parser.add_argument("--quiet", action="store_true", help="no line per round")
     parser.set_defaults(run=run)
 

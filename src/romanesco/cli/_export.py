@@ -49,7 +49,11 @@ def register(commands: Any) -> None:
         "--name", default="policy", type=name_argument, help="the function's name (policy)"
     )
     parser.add_argument(
-        "-o", "--output", metavar="FILE", help="write here, atomically (stdout when omitted)"
+        "-o",
+        "--output",
+        metavar="FILE",
+        help="write here, atomically (stdout when omitted): a new path or a regular file, not "
+        "a symbolic link, FIFO or device (docs/cli-files.md)",
     )
     parser.set_defaults(run=run)
 

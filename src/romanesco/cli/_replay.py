@@ -51,7 +51,12 @@ def register(commands: Any) -> None:
         help="maximum actions per episode (bare tree; default: the environment's)",
     )
     parser.add_argument(
-        "-o", "--output", required=True, metavar="FILE", help="the trace file, written atomically"
+        "-o",
+        "--output",
+        required=True,
+        metavar="FILE",
+        help="the trace file, written atomically: a new path or a regular file, not a symbolic "
+        "link, FIFO or device (docs/cli-files.md)",
     )
     parser.set_defaults(run=run)
 

@@ -120,7 +120,11 @@ def register(commands: Any) -> None:
         "--oracle", action="store_true",
         help="run the reference naive search written for clarity (slow)",
     )  # fmt: skip
-    parser.add_argument("--out", default=None, help=f"output directory (default ./{DEFAULT_OUT})")
+    parser.add_argument(
+        "--out", default=None,
+        help=f"output directory (default ./{DEFAULT_OUT}), or a symbolic link to one; its files "
+        "are written as one unit with a manifest (docs/cli-files.md)",
+    )  # fmt: skip
     parser.add_argument(
         "--workers", type=worker_count, default=None,
         help="processes to search with (default: the lazy search in this process, the "

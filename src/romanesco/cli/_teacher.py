@@ -38,7 +38,11 @@ def register(commands: Any) -> None:
         help="environment steps to train for (default: the recorded hyperparameters')",
     )  # fmt: skip
     train.add_argument("--seed", type=whole_number("--seed"), default=0, help="seed (0)")
-    train.add_argument("--out", required=True, help="weights file to write, ending in .pt")
+    train.add_argument(
+        "--out", required=True,
+        help="weights file to write, ending in .pt: a new path or a regular file, not a "
+        "symbolic link (docs/cli-files.md)",
+    )  # fmt: skip
     train.set_defaults(run=run_train)
 
 
