@@ -213,7 +213,7 @@ class _Clock:
         changed, self.phase = phase != self.phase, phase
         now = time.monotonic()
         if now - self.looked >= 1.0:
-            from romanesco.cli._budget import available_memory
+            from romanesco._budget import available_memory
 
             self.looked = now
             available = available_memory()
@@ -695,7 +695,7 @@ def _cells_apply(problem: _Problem) -> bool:
 
 def _check_memory(problem: _Problem, exhaust: int, cells: int) -> None:
     """Refuse, naming the flag, an exhaustion or a first grid of cells the memory cannot hold."""
-    from romanesco.cli._budget import available_memory
+    from romanesco._budget import available_memory
 
     available = available_memory()
     if available is None:

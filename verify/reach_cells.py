@@ -143,7 +143,7 @@ def late(deadline: float, tick: Tick | None, phase: str) -> bool:
 
 def _short_of(needed: float, what: str, resolution: int) -> str | None:
     """Why ``needed`` bytes do not fit in the memory available now (None: they do)."""
-    from romanesco.cli._budget import available_memory
+    from romanesco._budget import available_memory
 
     available = available_memory()
     if available is None or needed + _RESERVE <= available:

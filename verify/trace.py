@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from romanesco._atomic import write_text_atomic
+from romanesco._budget import check_trace
 from romanesco._documents import (
     AnyOf,
     Array,
@@ -286,6 +287,7 @@ def record_trace(
             f"initial_states must be rows of {environment.state_size} values for {spec.id}, "
             f"got shape {states.shape}"
         )
+    check_trace(states.shape[0], horizon, self_check=False)
     root = document.root
     episodes = roll_out(environment, lambda obs: [root.act(row) for row in obs], states, horizon)
     config = TraceConfig(

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from romanesco._atomic import check_member
 from romanesco.errors import DocumentError
 
 __all__ = [
@@ -757,9 +758,12 @@ NUMBER_OR_NONFINITE = AnyOf(
 def read_text(path: str | os.PathLike[str], reader: Reader) -> str:
     """The UTF-8 text of the file at ``path``; ``reader``'s error when it cannot be read."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        data = Path(path).read_bytes()
     except OSError as failure:
         raise reader.error(f"{reader.name} cannot be read: {failure.strerror}") from None
+    check_member(path, data)  # a result folder's file must be the one its manifest lists
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError as failure:
         raise reader.expected("$", "UTF-8 text", str(failure)) from None
 

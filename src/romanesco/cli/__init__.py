@@ -21,6 +21,7 @@ from romanesco._ctrl_c import catching_ctrl_c, raise_if_pressed
 from romanesco.cli._common import (
     COMMAND_HELP,
     COMMANDS,
+    EXIT_FAILED,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_USAGE,
@@ -84,12 +85,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
+    if sys.stdout is None:
+        # Started with its standard output closed (romanesco ... >&-).
+        print(
+            f"romanesco {args.command}: error: stdout is closed: give the command an open "
+            "standard output (> FILE, or > /dev/null to drop what it prints)",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    from romanesco.cli._out import GuardedStdout
+
+    stdout = sys.stdout
     try:
+        sys.stdout = GuardedStdout(stdout)
         with handling_sigterm(), catching_ctrl_c():
             code: int = args.run(args)
             if code != EXIT_INTERRUPTED:
                 # A Ctrl-C swallowed where nothing asked after it (romanesco._ctrl_c).
                 raise_if_pressed()
+            # What is buffered is written now, while a failure can still be reported.
+            sys.stdout.flush()
     except KeyboardInterrupt:
         # Commands that can keep something catch it themselves; here nothing is left to keep.
         print(f"romanesco {args.command}: interrupted", file=sys.stderr)
@@ -101,8 +116,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     except BrokenPipeError:
         # The reader went away (romanesco ... | head): stop quietly, as other tools do.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        os.dup2(os.open(os.devnull, os.O_WRONLY), stdout.fileno())
         return EXIT_OK
+    except OSError as error:
+        # A file no command expected to fail (a file-size limit, a full disk): one line, no
+        # traceback; what the command writes itself it writes atomically, so nothing is partial.
+        where = f" {error.filename!r}" if error.filename is not None else ""
+        print(
+            f"romanesco {args.command}: error: a file{where} cannot be written or read "
+            f"({error.strerror or error}); the command stopped",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    finally:
+        sys.stdout = stdout
     return interrupted_code() if code == EXIT_INTERRUPTED else code
 
 

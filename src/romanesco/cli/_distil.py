@@ -21,8 +21,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from romanesco._atomic import write_text_atomic
-from romanesco.cli._common import EXIT_OK, EXIT_USAGE, whole_number
+from romanesco._atomic import write_folder
+from romanesco._budget import check_distillation
+from romanesco.cli._common import EXIT_FAILED, EXIT_OK, EXIT_USAGE, whole_number
 from romanesco.cli._out import lock_directory
 from romanesco.cli._signals import EXIT_TERMINATED, interrupted_code
 from romanesco.envs import make
@@ -67,7 +68,11 @@ def register(commands: Any) -> None:
         help="the teacher acts with probability BETA ** round (0.5)",
     )  # fmt: skip
     parser.add_argument("--seed", type=whole_number("--seed"), default=0, help="seed (0)")
-    parser.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (./{DEFAULT_OUT})")
+    parser.add_argument(
+        "--out", default=DEFAULT_OUT,
+        help=f"output directory (./{DEFAULT_OUT}), or a symbolic link to one; its files are "
+        "written as one unit with a manifest (docs/cli-files.md)",
+    )  # fmt: skip
     parser.add_argument("--quiet", action="store_true", help="no line per round")
     parser.set_defaults(run=run)
 
@@ -78,6 +83,11 @@ def run(args: argparse.Namespace) -> int:
     for flag, value in (("--episodes", args.episodes), ("--validation", args.validation)):
         if value < 1:
             return _usage(f"{flag} must be >= 1, got {value}")
+    # Refused before the folder, the teacher and torch are touched (main names the flag).
+    check_distillation(
+        rounds=args.rounds, episodes=args.episodes, validation=args.validation,
+        horizon=environment.spec.horizon, features=len(environment.spec.features),
+    )  # fmt: skip
     out = Path(args.out)
     from romanesco.distil import distil
 
@@ -110,8 +120,16 @@ def run(args: argparse.Namespace) -> int:
             tree = dumps_tree(result.tree) + "\n"
             # Both files or neither: a signal now waits until they are written.
             with _signals_held():
-                write_text_atomic(out / "distil.json", record)
-                write_text_atomic(out / "tree.json", tree)
+                files = {"tree.json": tree.encode("utf-8"), "distil.json": record.encode("utf-8")}
+                try:
+                    write_folder(out, files)
+                except OSError as error:
+                    print(
+                        f"romanesco distil: error: --out {str(out)!r} cannot be written "
+                        f"({error.strerror}); the distilled tree is lost: nothing written",
+                        file=sys.stderr,
+                    )
+                    return EXIT_FAILED
                 written = True
     except KeyboardInterrupt:
         # SIGTERM arrives as KeyboardInterrupt too (romanesco.cli._signals).

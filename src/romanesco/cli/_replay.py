@@ -14,6 +14,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from romanesco._budget import check_trace
 from romanesco._documents import Reader, parse
 from romanesco.cli._common import COMMAND_HELP, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
@@ -47,7 +48,12 @@ def register(commands: Any) -> None:
         help="maximum actions per episode (bare tree; default: the environment's)",
     )
     parser.add_argument(
-        "-o", "--output", required=True, metavar="FILE", help="the trace file, written atomically"
+        "-o",
+        "--output",
+        required=True,
+        metavar="FILE",
+        help="the trace file, written atomically: a new path or a regular file, not a symbolic "
+        "link, FIFO or device (docs/cli-files.md)",
     )
     parser.set_defaults(run=run)
 
@@ -105,4 +111,5 @@ def _trace(args: argparse.Namespace) -> Trace:
     states = env.initial_states(args.initial_states)
     warn_of_ended_states(env, states, "replay")
     horizon = env.spec.horizon if args.horizon is None else args.horizon
+    check_trace(len(states), horizon, self_check=False)
     return record_trace(tree, env, states, horizon)

@@ -25,7 +25,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
 
 import romanesco
-from romanesco._atomic import write_text_atomic
+from romanesco._atomic import write_folder
+from romanesco._budget import check_trace
 from romanesco._ctrl_c import raise_if_pressed
 from romanesco._parameters import naming
 from romanesco.cli._common import (
@@ -36,7 +37,7 @@ from romanesco.cli._common import (
     EXIT_USAGE,
     whole_number,
 )
-from romanesco.cli._out import check_checkpoint, lock_directory, remove_stale
+from romanesco.cli._out import StdoutError, check_checkpoint, lock_directory, remove_stale
 from romanesco.cli._states import warn_of_ended_states
 from romanesco.discretise import DISCRETISERS, STRATEGIES, Synthesis, SynthesisOptions, plan
 from romanesco.errors import RomanescoError, SpecError
@@ -115,7 +116,11 @@ def register(commands: Any) -> None:
         parser.add_argument(
             flag, action=StrategyFlag, dest="strategy", const=strategy, help=argparse.SUPPRESS
         )
-    parser.add_argument("--out", default=None, help=f"output directory (default ./{DEFAULT_OUT})")
+    parser.add_argument(
+        "--out", default=None,
+        help=f"output directory (default ./{DEFAULT_OUT}), or a symbolic link to one; its files "
+        "are written as one unit with a manifest (docs/cli-files.md)",
+    )  # fmt: skip
     parser.add_argument(
         "--workers", type=worker_count, default=None,
         help="processes to search with (default: the lazy search in this process, the "
@@ -170,6 +175,10 @@ def run(args: argparse.Namespace) -> int:
     if budget is not None and not args.quiet:
         print(budget.describe(), file=sys.stderr)
     warn_of_ended_states(synthesis.environment, synthesis.config.initial_state_array, "synth")
+    if not args.no_verify:
+        # Refused now, not after a search whose result would be written unchecked.
+        config = synthesis.config
+        check_trace(len(config.initial_states), config.horizon, self_check=True, skip="--no-verify")
     checkpointable = not synthesis.staged and synthesis.strategy in ("blocks", "exhaustive")
     if args.checkpoint is None and checkpointable:
         # The lazy search keeps no checkpoint; the block kernel's, of a single search, every minute.
@@ -222,43 +231,97 @@ def _search(args: argparse.Namespace, synthesis: Synthesis, out: Path) -> int:
     """Search, write the result, check it (``run``'s second half, with ``out`` locked)."""
     bar = None if args.quiet else ProgressBar(sys.stderr)
     writer = synthesis.options.checkpoint
+    started = time.perf_counter()
     try:
         result = romanesco.synthesise(
             synthesis, progress=bar, stage=None if bar is None else bar.set_stage
         )
     except SearchInterrupted as interrupted:
+        args.search_seconds = time.perf_counter() - started
         if bar is not None:
             bar.close()
         if interrupted.result is None:
             reason = interrupted.reason or "interrupted before any tree was scored"
             print(f"romanesco synth: {reason}", file=sys.stderr)
             return EXIT_INTERRUPTED
-        _report(interrupted.result, out, args)
+        _report(interrupted.result, args)
+        if not _write(out, interrupted.result.files(), "the best tree so far"):
+            return EXIT_FAILED
         print("romanesco synth: interrupted; wrote the best tree so far", file=sys.stderr)
         if writer is not None:
             print(f"romanesco synth: continue with --resume {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
+        args.search_seconds = time.perf_counter() - started
         if bar is not None:
             bar.close()
     # Nothing is written after a Ctrl-C, even one swallowed in a callback.
     raise_if_pressed()
-    _report(result, out, args)
+    files = result.files()
+    code = EXIT_OK
+    stream = sys.stderr if args.json else sys.stdout
+    try:
+        _report(result, args)
+        if not args.no_verify:
+            # The self-check runs before anything is written: the result, its trace and its
+            # report are written together (romanesco._atomic.write_folder), or none of them.
+            code = _self_check(result, files, stream)
+    except OSError as error:
+        # The self-check's own files (exports to compile, in a temporary folder).
+        where = "a file" if error.filename is None else repr(error.filename)
+        print(
+            f"romanesco synth: error: the self-check cannot write {where} "
+            f"({error.strerror}); the result is lost: nothing written",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    except StdoutError as error:
+        # The search's work is kept; what it would have printed is not.
+        files = result.files()
+        if not _write(out, files, "the result"):
+            return EXIT_FAILED
+        print(
+            f"romanesco synth: error: {error}; wrote {out / 'result.json'} and "
+            f"{out / 'tree.json'}, not self-checked",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        if not args.no_verify:
+            files = result.files()
+            if not _write(out, files, "the result"):
+                return EXIT_FAILED
+            print(
+                f"romanesco synth: interrupted during the self-check; {out / 'result.json'} "
+                "is written, its check is not (romanesco verify result checks it)",
+                file=sys.stderr,
+            )
+            return EXIT_INTERRUPTED
+        raise
+    if not _write(out, files, "the result"):
+        return EXIT_FAILED
     if writer is not None or synthesis.options.resume is not None or args.force:
         # The result replaces the checkpoint it was resumed from or wrote, or was
         # told to discard (a search that writes none leaves it otherwise).
         (out / CHECKPOINT_NAME).unlink(missing_ok=True)
-    if args.no_verify:
-        return EXIT_OK
+    print(f"wrote {', '.join(str(out / name) for name in files)}", file=stream)
+    return code
+
+
+def _write(out: Path, files: dict[str, bytes], what: str) -> bool:
+    """Write the folder's files as one unit; False (said, nothing written) if that fails."""
+    # An earlier run's trace and report describe another tree: never leave them beside this one.
+    remove_stale(out, ("trace.json", "verify-report.json"))
     try:
-        return _self_check(result, out, sys.stderr if args.json else sys.stdout)
-    except KeyboardInterrupt:
+        write_folder(out, files)
+    except OSError as error:
         print(
-            f"romanesco synth: interrupted during the self-check; {out / 'result.json'} is "
-            "written, its check is not (romanesco verify result checks it)",
+            f"romanesco synth: error: --out {str(out)!r} cannot be written "
+            f"({error.strerror}); {what} is lost: nothing written",
             file=sys.stderr,
         )
-        return EXIT_INTERRUPTED
+        return False
+    return True
 
 
 def _incumbent(path: str | None) -> TreeDocument | None:
@@ -336,10 +399,7 @@ def seconds(flag: str) -> Callable[[str], float]:
     return parse
 
 
-def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
-    # An earlier run's trace and report describe another tree: never leave them beside this one.
-    remove_stale(out, ("trace.json", "verify-report.json"))
-    result_path, tree_path = result.write(out)
+def _report(result: Result, args: argparse.Namespace) -> None:
     if args.json:
         print(json.dumps(result.to_json(), indent=2))
         return
@@ -347,28 +407,31 @@ def _report(result: Result, out: Path, args: argparse.Namespace) -> None:
     goal = "" if not result.goal else " (goal reached from every initial state)"
     print(f"score {result.score!r}{goal}")
     print(format_tree(result.tree.root, result.tree.features))
+    # A searching discretiser's result counts its last search; the command's own clock counts all.
+    seconds = max(stats.seconds, getattr(args, "search_seconds", 0.0))
     print(
-        f"{stats.trees_considered:,} trees, {stats.rollouts:,} rollouts, "
-        f"{stats.env_steps:,} steps in {stats.seconds:.1f} s; "
+        f"{_plural(stats.trees_considered, 'tree')}, {_plural(stats.rollouts, 'rollout')}, "
+        f"{_plural(stats.env_steps, 'step')} in {seconds:.1f} s; "
         f"proven optimal: {'yes' if result.proven_optimal else 'no'}"
     )
-    print(f"wrote {result_path} and {tree_path}")
 
 
-def _self_check(result: Result, out: Path, stream: TextIO) -> int:
-    """Prove the exports, replay the trace; write the trace and the report."""
+def _plural(count: int, word: str) -> str:
+    return f"{count:,} {word}{'' if count == 1 else 's'}"
+
+
+def _self_check(result: Result, files: dict[str, bytes], stream: TextIO) -> int:
+    """Prove the exports, replay the trace; add the trace and the report to ``files``."""
     # The verifiers (z3, the C reader) load only for a run that checks itself.
     from romanesco.verify import self_check
 
     report = self_check(result)
-    trace_path, report_path = out / "trace.json", out / "verify-report.json"
-    report.trace.write(trace_path)
-    write_text_atomic(report_path, json.dumps(report.to_json(), indent=2) + "\n")
+    files["trace.json"] = report.trace.dumps().encode("utf-8")
+    files["verify-report.json"] = (json.dumps(report.to_json(), indent=2) + "\n").encode()
     verdict = "all passed" if report.ok else "FAILED"
     print(f"self-check {verdict} in {report.seconds:.1f} s:", file=stream)
     for line in report.summary():
         print(f"  {line}", file=stream)
-    print(f"wrote {trace_path} and {report_path}", file=stream)
     return EXIT_OK if report.ok else EXIT_FAILED
 
 
@@ -386,29 +449,48 @@ class ProgressBar:
         self.shown = False
         self.stage = ""
         self.counted = False
+        # The first report that counted a tree: the rate is counted from it, so that a cold
+        # run's compilation (before any tree) does not lower it.
+        self.first: Progress | None = None
+        self.unshown: Progress | None = None
 
     def set_stage(self, stage: str) -> None:
         """Name the search that runs now (``sample 2/8``) at the start of the line."""
+        if self.unshown is not None:
+            self._show(self.unshown)  # the stage before ends with its last report
         self.stage = stage + "  "
         self.last = -1e9
         self.counted = False
+        self.first = None
 
     def __call__(self, progress: Progress) -> None:
         now = time.perf_counter()
         first_count = not self.counted and progress.trees_considered > 0
+        if first_count:
+            self.first = progress
         if now - self.last < (0.1 if self.tty else 5.0) and not first_count:
+            self.unshown = progress
             return
         self.last = now
         self.counted = self.counted or first_count
+        self._show(progress)
+
+    def _show(self, progress: Progress) -> None:
+        self.unshown = None
         fraction = progress.trees_considered / max(progress.space_size, 1)
-        rate = progress.trees_considered / max(progress.seconds, 1e-9)
+        since = self.first if self.first is not None else progress
+        elapsed = progress.seconds - since.seconds
+        counted = progress.trees_considered - since.trees_considered
+        # From the first counted tree on (not over a cold run's compilation): none yet
+        # when this is the first report that counted one.
+        rate = f"{counted / elapsed:,.0f}" if elapsed > 0 and counted > 0 else "-"
         best = "-" if progress.best_score is None else f"{progress.best_score:.6g}"
         width = 24
         filled = min(width, int(fraction * width))
         line = (
             f"{self.stage}[{'#' * filled}{'.' * (width - filled)}] "
             f"{progress.trees_considered:,} trees "
-            f"(of at most {progress.space_size:,})  best {best}  {rate:,.0f} trees/s"
+            f"(of at most {progress.space_size:,})  best {best}  {rate} trees/s"
         )
         if self.tty:
             self.stream.write("\r" + line + "\x1b[K")
@@ -419,6 +501,10 @@ class ProgressBar:
 
     def close(self) -> None:
         """End the line on a terminal (once, however often it is called)."""
+        # The last report, if the interval held it back: the display never ends stale.
+        if self.unshown is not None:
+            unshown, self.unshown = self.unshown, None
+            self._show(unshown)
         if self.tty and self.shown:
             self.stream.write("\n")
             self.stream.flush()

@@ -41,7 +41,8 @@ def register(commands: Any) -> None:
     hide_aliases(
         train.add_argument(
             "-o", "--output", "--out", required=True, metavar="FILE",
-            help="the weights file to write, ending in .pt (its record goes beside it)",
+            help="the weights file to write, ending in .pt (its record goes beside it): a new path "
+            "or a regular file, not a symbolic link (docs/cli-files.md)",
         ),
         "--out",
     )  # fmt: skip

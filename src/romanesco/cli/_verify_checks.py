@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import Any
+import sys
+import time
+from typing import Any, TextIO
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
 from romanesco.cli._export import load_tree
+from romanesco.cli._out import check_folder_of
 from romanesco.errors import ResultFormatError, SpecError
 from romanesco.search import Result
 from romanesco.verify import check_property, check_search, check_theorem1, read_theorem1
@@ -61,13 +64,18 @@ def register_search(checks: Any) -> None:
 
 
 def run_search(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify search", args.config):
+        return EXIT_FAILED
     config = None
     if args.config is not None:
         try:
             config = Result.read(args.config).config
         except ResultFormatError as error:
             raise ResultFormatError(f"--config: {error}") from None
-    report = check_search(examples=args.examples, seed=args.seed, config=config)
+    report = check_search(
+        examples=args.examples, seed=args.seed, config=config,
+        progress=_SearchProgress(args.examples, sys.stderr),
+    )  # fmt: skip
     source = (
         "drawn over every environment"
         if config is None
@@ -89,6 +97,23 @@ def run_search(args: argparse.Namespace) -> int:
     return EXIT_FAILED
 
 
+class _SearchProgress:
+    """``example 12/100`` on stderr: the first at once, a line every few seconds, the last."""
+
+    def __init__(self, total: int, stream: TextIO) -> None:
+        self.total, self.stream = total, stream
+        self.last = -1e9
+
+    def __call__(self, examples: int, shrink_runs: int) -> None:
+        now = time.perf_counter()
+        if now - self.last < 5.0 and examples not in (1, self.total):
+            return
+        self.last = now
+        shrinking = f", shrinking a failure ({shrink_runs} runs)" if shrink_runs else ""
+        self.stream.write(f"example {examples}/{self.total}{shrinking}\n")
+        self.stream.flush()
+
+
 def register_theorem1(checks: Any) -> None:
     parser = checks.add_parser(
         "theorem1",
@@ -107,6 +132,8 @@ def register_theorem1(checks: Any) -> None:
 
 
 def run_theorem1(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify theorem1", args.result):
+        return EXIT_FAILED
     result, discretiser = read_theorem1(args.result)
     check = check_theorem1(result, discretiser)
     for sample in check.samples:
@@ -157,6 +184,8 @@ def register_property(checks: Any) -> None:
 
 
 def run_property(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify property", args.tree):
+        return EXIT_FAILED
     document = load_tree(args.tree)
     try:
         check = check_property(document, args.expression, include_nonfinite=args.include_nonfinite)

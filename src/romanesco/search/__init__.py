@@ -19,6 +19,10 @@ from typing import TYPE_CHECKING
 from romanesco._lazy_names import lazy_names
 
 if TYPE_CHECKING:
+    from romanesco._budget import (
+        Budget,
+        estimate,
+    )
     from romanesco.search._actions import (
         ACTION_SPECS,
         ActionSet,
@@ -30,10 +34,6 @@ if TYPE_CHECKING:
         check_initial_states,
         resolve_config,
         resolve_environment,
-    )
-    from romanesco.search._budget import (
-        Budget,
-        estimate,
     )
     from romanesco.search._checkpoint import (
         Checkpoint,
@@ -135,8 +135,8 @@ _WHERE = {
     "check_initial_states": "_api",
     "resolve_config": "_api",
     "resolve_environment": "_api",
-    "Budget": "_budget",
-    "estimate": "_budget",
+    "Budget": "romanesco._budget",
+    "estimate": "romanesco._budget",
     "Checkpoint": "_checkpoint",
     "CheckpointWriter": "_checkpoint",
     "catching_ctrl_c": "_ctrl_c",

@@ -9,6 +9,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from romanesco._budget import check_size
 from romanesco._parameters import (
     boolean,
     choice,
@@ -21,7 +22,6 @@ from romanesco._parameters import (
 from romanesco.envs import Environment, make
 from romanesco.errors import SpecError
 from romanesco.search._actions import ActionSet
-from romanesco.search._budget import check_size
 from romanesco.search._grid import PredicateGrid
 from romanesco.search._result import AGGREGATES, SearchConfig
 from romanesco.search._rules import ALL_RULES
@@ -91,7 +91,7 @@ def resolve_config(
             actions = ActionSet.of(actions, spec)
     with naming("initial_states"):
         if initial_states is None or isinstance(initial_states, str):
-            states_spec = initial_states or spec.default_initial_states
+            states_spec = spec.default_initial_states if initial_states is None else initial_states
             states = environment.initial_states(states_spec)
         else:
             states_spec = None

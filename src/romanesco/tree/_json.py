@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from romanesco._atomic import write_text_atomic
+from romanesco._atomic import check_member, write_text_atomic
 from romanesco._documents import (
     AnyOf,
     Array,
@@ -207,7 +207,8 @@ def read_tree(path: str | os.PathLike[str]) -> TreeDocument:
     TreeFormatError
         If the file is not UTF-8 text holding a valid ``romanesco.tree/1`` document.
     """
-    data = Path(path).read_bytes()  # an OSError is the caller's to name
+    data = Path(path).read_bytes()
+    check_member(path, data)  # a result folder's file must be the one its manifest lists
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
