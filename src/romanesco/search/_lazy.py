@@ -194,27 +194,28 @@ TREES, ROLLOUTS, STEPS, CUT = 0, 1, 2, 3
 
 
 @register_jitable
-def _first_le(values: np.ndarray, lo: int, hi: int, v: float) -> int:
-    """The first index in ``[lo, hi)`` with ``v <= values[index]``; ``hi`` if none (NaN: none).
+def _first_le(values: np.ndarray, row: int, lo: int, hi: int, v: float) -> int:
+    """The first index in ``[lo, hi)`` with ``v <= values[row, index]``; ``hi`` if none (NaN: none).
 
-    ``values`` ascend and ``lo < hi``.
+    The row ascends and ``lo < hi``. (The grid's rows are read in place: a
+    row taken as an array of its own costs a reference count at every step.)
 
-    >>> values = np.array([0.0, 1.0, 2.0, 3.0])
-    >>> [_first_le(values, 0, 4, v) for v in (-1.0, 0.0, 0.5, 1.0, 2.5, 3.0, 4.0, np.nan)]
+    >>> values = np.array([[0.0, 1.0, 2.0, 3.0]])
+    >>> [_first_le(values, 0, 0, 4, v) for v in (-1.0, 0.0, 0.5, 1.0, 2.5, 3.0, 4.0, np.nan)]
     [0, 0, 1, 1, 3, 3, 4, 4]
-    >>> [_first_le(values, 1, 3, v) for v in (0.0, 1.5, 2.0, 2.5)]
+    >>> [_first_le(values, 0, 1, 3, v) for v in (0.0, 1.5, 2.0, 2.5)]
     [1, 2, 2, 3]
     """
     # Most steps meet a split whose whole interval lies on one side of ``v``:
     # the two ends decide it without a search (a NaN passes neither test).
-    if v <= values[lo]:
+    if v <= values[row, lo]:
         return lo
-    if v > values[hi - 1] or v != v:
+    if v > values[row, hi - 1] or v != v:
         return hi
     a, b = lo + 1, hi - 1
     while a < b:
         mid = (a + b) // 2
-        if v <= values[mid]:
+        if v <= values[row, mid]:
             b = mid
         else:
             a = mid + 1
@@ -395,6 +396,9 @@ def search_lazy(
     scratch = np.empty(inc_key.shape[0], dtype=np.int64)
     later = False
     dirty = True
+    # Whether the return bounds may have tightened since they were last taken (see below).
+    fresh = True
+    ub_term = ub_nonterm = np.inf
     work = 0
     while work < budget:
         work += 1
@@ -432,6 +436,7 @@ def search_lazy(
             ctl[C_FORCED] = alt
             ctl[C_PHASE] = STEP
             dirty = True
+            fresh = True
             continue
         if phase == START:
             i = ctl[C_I]
@@ -444,6 +449,7 @@ def search_lazy(
             ctl[C_STEPS] = 0
             stats[ROLLOUTS] += 1
             ctl[C_PHASE] = STEP
+            fresh = True
             continue
         # STEP
         have = incumbent[HAVE_BEST] != 0.0
@@ -491,22 +497,31 @@ def search_lazy(
                         recorded[row, 0] = 1.0 if goal else 0.0
                         recorded[row, 1] = score
                 stats[TREES] += 1
-            representative(tree, shape_masks, shape_ids, key, scratch)
-            if (
-                not have
-                or _kernel.better(goal, score, b_goal, b_score)
-                or (not _kernel.better(b_goal, b_score, goal, score) and _key_less(key, inc_key))
-            ):
-                incumbent[HAVE_BEST] = 1.0
-                incumbent[BEST_GOAL] = 1.0 if goal else 0.0
-                incumbent[BEST_SCORE] = score
-                for j in range(key.shape[0]):
-                    inc_key[j] = key[j]
+            # A leaf strictly worse than the incumbent needs no key.
+            if not (have and _kernel.better(b_goal, b_score, goal, score)):
+                representative(tree, shape_masks, shape_ids, key, scratch)
+                if (
+                    not have
+                    or _kernel.better(goal, score, b_goal, b_score)
+                    or _key_less(key, inc_key)
+                ):
+                    incumbent[HAVE_BEST] = 1.0
+                    incumbent[BEST_GOAL] = 1.0 if goal else 0.0
+                    incumbent[BEST_SCORE] = score
+                    for j in range(key.shape[0]):
+                        inc_key[j] = key[j]
             ctl[C_PHASE] = BACKTRACK
             continue
         checking = mid_checks and have
-        ub_term = ub_nonterm = np.inf
-        if checking:
+        if checking and fresh:
+            # Taken again only when they may have tightened: a step rewarded r_step >= 0
+            # leaves them where they were (ret + left r_step, or ret where r_step is 0),
+            # and nothing else they or the cut read changes within a rollout but the
+            # incumbent, which changes only between rollouts and kernel calls (fresh
+            # then), and ``later``, which the check after the walk covers. A bound taken
+            # earlier in the rollout holds for every completion still: the steps since
+            # only fixed more of the tree.
+            fresh = False
             ub_nonterm, ub_term = _kernel._nonterm_term_bounds(ret, horizon - steps, r_step, r_term)
             ub_term = _least(fl[F_WORST], ub_term)
             ub_nonterm = _least(fl[F_WORST], ub_nonterm)
@@ -571,7 +586,7 @@ def search_lazy(
             feature = tree[FEAT, p]
             lo = tree[LO, p]
             hi = tree[HI, p]
-            c = _first_le(grid_values[feature], lo, hi, obs[feature])
+            c = _first_le(grid_values, feature, lo, hi, obs[feature])
             if c == lo:
                 p = 2 * p + 1
             elif c == hi:
@@ -637,6 +652,8 @@ def search_lazy(
         fl[F_RET] = ret + reward
         ctl[C_DONE] = 1 if over else 0
         ctl[C_STEPS] = steps + 1
+        if not (reward == r_step and r_step >= 0.0):
+            fresh = True
     return False
 
 
@@ -775,8 +792,13 @@ SEED_DEPTH = 3
 # Work units (steps, decisions, backtracks) per kernel call: a few hundredths of
 # a second compiled, so progress and Ctrl-C are prompt.
 _BUDGET = 1 << 21
-#: Rows of the step memo (a row: the state, reward and end after one action).
-MEMO_NODES = 1 << 20
+#: Rows of the step memo (a row: the state, reward and end after one action). Measured
+#: on cart-pole with 5 actions at H 99999 (two starts of the paper's box, in one
+#: process, a loaded host): 2^20 rows (61 MB) took 4 to 10% fewer environment steps
+#: than 2^18 (15 MB) but more time (1.18 and 1.19 s against 0.92 and 0.92 s from one
+#: start; 2.46 against 2.11 and 2.29 s from the paper's): the larger memo is written
+#: to memory the caches do not hold, and each of its pages is cleared at first touch.
+MEMO_NODES = 1 << 18
 
 
 class LazyProblem:
