@@ -45,6 +45,7 @@ import resource
 import statistics
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -84,13 +85,14 @@ def measured(command: list[str], cwd: Path) -> dict[str, Any]:
 
 
 def interleaved(
-    commands: dict[str, list[str]], runs: int, cwd: Path, check: dict[str, Any]
+    commands: dict[str, list[str]], runs: int, cwd: Path, check: dict[str, Any], warm: bool
 ) -> dict[str, Any]:
     """Each command ``runs`` times, round by round; each run's output checked by ``check``.
 
-    One run of each first, not counted: the files are in the page cache for all.
+    With ``warm``, one run of each first, not counted: the files are in the page
+    cache for all.
     """
-    for name, command in commands.items():
+    for name, command in commands.items() if warm else ():
         check[name](measured(command, cwd))
     wall: dict[str, list[float]] = {name: [] for name in commands}
     cpu: dict[str, list[float]] = {name: [] for name in commands}
@@ -131,7 +133,9 @@ def cpc_rust_arguments(state: tuple[float, ...]) -> list[str]:
     return arguments
 
 
-def one_start(state: tuple[float, ...], rust: str, runs: int, scratch: Path) -> dict[str, Any]:
+def one_start(
+    state: tuple[float, ...], rust: str, runs: int, scratch: Path, warm: bool
+) -> dict[str, Any]:
     """The three programs from ``state``, interleaved; the medians and their ratios."""
     out = scratch / "out"
     commands = {
@@ -151,7 +155,7 @@ def one_start(state: tuple[float, ...], rust: str, runs: int, scratch: Path) -> 
         scores["rust"].add(float(found.group(1)))
 
     check = {"romanesco": ours, "rust": theirs, "numpy_import": lambda figures: None}
-    row = {"state": list(state), **interleaved(commands, runs, scratch, check)}
+    row = {"state": list(state), **interleaved(commands, runs, scratch, check, warm)}
     if len(scores["romanesco"]) != 1 or scores["rust"] != scores["romanesco"]:
         raise SystemExit(f"scores differ from {state}: {scores}")
     row["score"] = scores["romanesco"].pop()
@@ -166,15 +170,20 @@ def one_start(state: tuple[float, ...], rust: str, runs: int, scratch: Path) -> 
     return row
 
 
-def sweep(args: argparse.Namespace) -> dict[str, Any]:
-    """The cart-pole starts, one after another (see the module docstring)."""
+def sweep(args: argparse.Namespace, save: Callable[[dict[str, Any]], None]) -> None:
+    """The cart-pole starts, one after another (see the module docstring).
+
+    ``save`` gets the figures so far after each start (a stopped sweep keeps them).
+    """
     rows: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as scratch:
         # The Rust binary writes the best tree's rollouts into ./actions/.
         (Path(scratch) / "actions").mkdir()
         for name, state in starts(args.random, args.seed):
-            row = one_start(state, args.rust, args.runs, Path(scratch))
+            # The page cache is warmed once, at the first start.
+            row = one_start(state, args.rust, args.runs, Path(scratch), warm=not rows)
             rows[name] = row
+            save(summed(args, rows))
             verdict = "ahead" if row["ahead"] else "behind"
             if name == "rest":
                 verdict += ", within the numpy floor" if row["within_floor"] else ", over the floor"
@@ -185,11 +194,15 @@ def sweep(args: argparse.Namespace) -> dict[str, Any]:
                 f"{verdict}; load {row['load_average'][0]:.2f} to {row['load_average'][1]:.2f}",
                 flush=True,
             )
+    print(f"criterion met at {summed(args, rows)['criterion_met']} of {len(rows)} starts")
+
+
+def summed(args: argparse.Namespace, rows: dict[str, Any]) -> dict[str, Any]:
+    """The sweep's record: its configuration, the starts so far and how many meet the criterion."""
     # From rest the criterion is the floor; elsewhere ours at most Rust's.
     arguments = {k: v for k, v in CPC.search_arguments().items() if k != "initial_states"}
     met = [name for name, row in rows.items() if row["within_floor" if name == "rest" else "ahead"]]
     loads = [load for row in rows.values() for load in row["load_average"]]
-    print(f"criterion met at {len(met)} of {len(rows)} starts")
     return {
         "configuration": {"env": CPC.env, "actions": CPC_ACTIONS, **arguments},
         "seed": args.seed,
@@ -218,7 +231,7 @@ def configuration(args: argparse.Namespace) -> dict[str, Any]:
             assert score == search.score, (score, search.score)
 
         check = {"romanesco": ours, "rust": lambda figures: None}
-        row = interleaved(commands, args.runs, Path(scratch), check)
+        row = interleaved(commands, args.runs, Path(scratch), check, warm=True)
     row["romanesco_command"] = commands["romanesco"][1:]
     row["rust_command"] = commands["rust"][1:]
     row["score"] = search.score
@@ -265,11 +278,16 @@ def main() -> None:
     document["machine"] = machine()
     document["romanesco"] = romanesco.__version__
     document["kernels_from_extensions"] = _compiled.loaded_from_extension()
+
+    def save(key: str, value: dict[str, Any]) -> None:
+        document[key] = value
+        write_text_atomic(RESULTS, json.dumps(document, indent=1) + "\n")
+
     if args.config is None:
-        document["cartpole_starts"] = sweep(args)
+        sweep(args, lambda figures: save("cartpole_starts", figures))
     else:
-        document.setdefault("configurations", {})[args.config] = configuration(args)
-    write_text_atomic(RESULTS, json.dumps(document, indent=1) + "\n")
+        configurations = document.get("configurations", {})
+        save("configurations", {**configurations, args.config: configuration(args)})
     print(f"wrote {RESULTS}")
 
 
