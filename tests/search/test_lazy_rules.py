@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from romanesco.experiments._paper import FIGURE_4
 from romanesco.search import (
     Progress,
     SearchInterrupted,
@@ -141,3 +142,17 @@ def test_redundant_leaves_skip_only_a_split_of_two_equal_leaves(
     without = dataclasses.replace(config, rules=0)
     # The rule skips something on these cases, and loses nothing.
     assert _lazy.search(env, alone, seed=False).trees < _lazy.search(env, without, seed=False).trees
+
+
+def test_bounds_are_taken_afresh_on_every_branch() -> None:
+    # The paper's mcc with 5 actions (Figure 4: 95.85). Mid-rollout the kernel keeps the
+    # return bounds it took last until a step may have tightened them; a bound kept across
+    # a restore (the last branch's, taken further on with less return) cuts the next branch
+    # wrongly, and this search then ends at 95.125.
+    point = next(p for p in FIGURE_4 if p.n_actions == 5 and p.prune)
+    env, config = resolve_config(
+        "broccoli/mcc", depth=2, max_nodes=3, actions="uniform:5", grid="increment:0.1,0.014",
+        initial_states="list:-0.5,0", horizon=1000,
+    )  # fmt: skip
+    found = search_pruned(env, config, strategy="lazy")
+    assert round(found.score, 2) == point.score
