@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import platform
 import time
 from dataclasses import dataclass
@@ -68,12 +69,12 @@ class Teacher:
         """The deterministic actions for observation rows, clipped to the action bounds.
 
         The actor sees the observations as float32, as under gymnasium; the
-        actions are float32 values held in float64.
+        actions are float32 values held in float64. The actor's network is
+        evaluated by :func:`_fixed_order_forward`, not by torch, so that the
+        actions are the same on every CPU.
         """
-        torch = require("torch")
         obs = np.asarray(observations, dtype=np.float32).reshape(len(observations), -1)
-        with torch.no_grad():
-            squashed = self.policy.actor(torch.as_tensor(obs)).numpy()
+        squashed = _fixed_order_forward(self.policy.actor.mu, obs).astype(np.float32)
         actions = self.policy.unscale_action(squashed).astype(np.float32)
         space = self.policy.action_space
         return np.clip(actions, space.low, space.high)[:, 0].astype(np.float64)
@@ -115,6 +116,36 @@ class Teacher:
         metadata = dict(self.metadata, weights=weights.name)
         write_text_atomic(record, json.dumps(metadata, indent=2) + "\n")
         return weights, record
+
+
+def _fixed_order_forward(network: Any, inputs: np.ndarray) -> np.ndarray:
+    """A torch MLP (``Linear``, ``ReLU``, ``Tanh`` layers) evaluated in float64, in a fixed order.
+
+    torch's float32 matrix products pick their kernel by CPU and batch
+    shape, which sums in different orders: the shipped teachers' returns
+    differed in the 9th digit between machines, and a row's action
+    differed with the rows batched beside it. Here every output unit is
+    its bias plus the products with the inputs added one input at a time
+    in index order, each an IEEE-754 float64 operation on numpy arrays
+    (no BLAS), and ``tanh`` is the C library's; float32 inputs and weights
+    make the first layer's products exact.
+    """
+    torch = require("torch")
+    values = np.asarray(inputs, dtype=np.float64)
+    for layer in network:
+        if isinstance(layer, torch.nn.Linear):
+            weight = layer.weight.detach().double().numpy()
+            total = np.repeat(layer.bias.detach().double().numpy()[None, :], len(values), axis=0)
+            for column in range(weight.shape[1]):
+                total += values[:, column, None] * weight[None, :, column]
+            values = total
+        elif isinstance(layer, torch.nn.ReLU):
+            values = np.maximum(values, 0.0)
+        elif isinstance(layer, torch.nn.Tanh):
+            values = np.vectorize(math.tanh, otypes=[np.float64])(values)
+        else:
+            raise SpecError(f"teacher network layer must be Linear, ReLU or Tanh, got {layer}")
+    return values
 
 
 def _gym_id(env_id: str) -> str:
