@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +69,30 @@ def test_actions_stay_in_bounds_and_are_float32_values(tiny: Teacher) -> None:
     assert actions.shape == (64,)
     assert np.all((actions >= -2.0) & (actions <= 2.0))
     assert np.array_equal(actions.astype(np.float32).astype(np.float64), actions)
+
+
+def test_an_action_is_its_rows_own_and_summed_in_a_fixed_order(tiny: Teacher) -> None:
+    # torch's float32 kernels sum in an order chosen by CPU and batch shape; the
+    # actions must be the same whatever the machine and whatever rows are batched.
+    rng = np.random.default_rng(2)
+    obs = rng.normal(size=(24, 3)).astype(np.float32)
+    actions = tiny.act(obs)
+    for row, action in zip(obs, actions, strict=True):
+        assert tiny.act(row[None, :])[0].hex() == action.hex()
+        values = [float(v) for v in row]
+        layers = [m for m in tiny.policy.actor.mu if hasattr(m, "weight")]
+        for depth, layer in enumerate(layers):
+            weight, bias = layer.weight.detach().tolist(), layer.bias.detach().tolist()
+            sums = []
+            for unit, b in enumerate(bias):
+                total = b
+                for column, value in enumerate(values):
+                    total += value * weight[unit][column]
+                sums.append(total)
+            values = [max(v, 0.0) for v in sums] if depth < len(layers) - 1 else sums
+        squashed = np.array([[math.tanh(values[0])]], dtype=np.float32)
+        expected = np.clip(tiny.policy.unscale_action(squashed).astype(np.float32), -2.0, 2.0)
+        assert float(expected[0, 0]).hex() == action.hex()
 
 
 def test_the_critic_is_the_minimum_of_the_twin_critics(tiny: Teacher) -> None:
