@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 from romanesco._ctrl_c import deferring_ctrl_c
 from romanesco.cli._common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, whole_number
 from romanesco.cli._export import load_tree
-from romanesco.cli._out import lock_directory
+from romanesco.cli._out import check_folder_of, lock_directory
 from romanesco.errors import SpecError
 
 if TYPE_CHECKING:
@@ -167,6 +167,8 @@ def register_reach(checks: Any) -> None:
 
 
 def run_reach(args: argparse.Namespace) -> int:
+    if not check_folder_of("verify reach", args.tree):
+        return EXIT_FAILED
     document = load_tree(args.tree)
     lows, highs = parse_box(args.box)
     # --out is checked and held before any work (a second run into it is refused).
