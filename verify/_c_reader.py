@@ -55,8 +55,7 @@ from typing import Any, Literal
 from pycparser import c_ast, c_parser
 
 from romanesco.errors import ExportError
-from romanesco.exporters import GUARD_CONDITIONS, bits_prelude, constant_probe
-from romanesco.exporters._numbers import c_hex
+from romanesco.exporters import GUARD_CONDITIONS, bits_prelude, c_hex, constant_probe
 
 from ._domain import Domain, float_of_fraction
 from ._program import (

@@ -277,7 +277,13 @@ def _hostile_builds(record: Record) -> Rendered:
         for build, cells in record["table"].items()
     ]
     header = ["build", *variants]
-    return header, rows, f"outcomes, not timings; the run took {record['seconds']:.0f} s"
+    load = record["load"]
+    return (
+        header,
+        rows,
+        f"outcomes, not timings: the load does not change them (the run took "
+        f"{record['seconds']:.0f} s at load {_load([*load['before'], *load['after']])})",
+    )
 
 
 def _outcome(cell: Record) -> str:

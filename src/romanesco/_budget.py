@@ -56,12 +56,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from romanesco.envs import EnvSpec
 from romanesco.errors import SpecError
-from romanesco.search._actions import parse_parameters
-from romanesco.search._grid import PredicateGrid
+
+if TYPE_CHECKING:  # the search imports this module: its names are imported where used
+    from romanesco.search import PredicateGrid
 
 __all__ = [
     "SELF_CHECK_SECONDS",
@@ -145,6 +146,8 @@ def action_count(spec: str) -> int | None:
         return len(body.split(","))
     if name in ("uniform", "geo-progression", "geo-recession"):
         try:
+            from romanesco.search import parse_parameters
+
             return int(parse_parameters(spec, body, positional="n").get("n", ""))
         except (SpecError, ValueError):
             return None
@@ -153,8 +156,12 @@ def action_count(spec: str) -> int | None:
 
 def _threshold_counts(env: EnvSpec, grid: str | PredicateGrid) -> tuple[int, ...] | None:
     """Thresholds per feature of a grid (of a spec, an upper bound), or None if it cannot tell."""
+    from romanesco.search import PredicateGrid
+
     if isinstance(grid, PredicateGrid):
         return tuple(len(values) for values in grid.thresholds)
+    if not isinstance(grid, str):
+        return None
     kind, _, body = grid.partition(":")
     n = len(env.features)
     if kind == "list":
@@ -211,7 +218,7 @@ def estimate(
     ``actions`` is the number of actions (None for a searching discretiser:
     one is assumed). ``max_nodes`` None means a full tree.
     """
-    thresholds = _threshold_counts(env, grid) if isinstance(grid, str | PredicateGrid) else None
+    thresholds = _threshold_counts(env, grid)
     if thresholds is None:
         return None
     return estimate_counts(thresholds, actions=actions, depth=depth, max_nodes=max_nodes)
