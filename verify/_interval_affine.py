@@ -35,8 +35,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+
+from romanesco.envs.vocabulary import Undecided, both, either, negate
 
 from ._interval import (
     cos_bounds,
@@ -124,6 +127,119 @@ class Affine:
 
     def is_constant(self) -> bool:
         return self.error == 0.0 and not np.any(self.coeffs)
+
+    # --- an environment's source over the form (romanesco.envs.vocabulary) ---
+    # Each operator is the module function of the same operation, so a step
+    # written once over floats runs here as the hand-written chain would:
+    # ``x + 1.0`` is add_const, ``2.0 * x`` mul_const, ``1.0 - x`` sub_const.
+
+    __array_ufunc__ = None  # NumPy scalars defer to these operators
+
+    def __add__(self, other: Affine | float) -> Affine:
+        return add(self, other) if isinstance(other, Affine) else add_const(self, float(other))
+
+    def __radd__(self, other: float) -> Affine:
+        return add_const(self, float(other))
+
+    def __sub__(self, other: Affine | float) -> Affine:
+        if isinstance(other, Affine):
+            return sub(self, other)
+        return add_const(self, -float(other))
+
+    def __rsub__(self, other: float) -> Affine:
+        return sub_const(float(other), self)
+
+    def __mul__(self, other: Affine | float) -> Affine:
+        return mul(self, other) if isinstance(other, Affine) else mul_const(self, float(other))
+
+    def __rmul__(self, other: float) -> Affine:
+        return mul_const(self, float(other))
+
+    def __truediv__(self, other: Affine | float) -> Affine:
+        return div(self, other) if isinstance(other, Affine) else div_const(self, float(other))
+
+    def __rtruediv__(self, other: float) -> Affine:
+        return div(Affine.constant(float(other)), self)
+
+    def __neg__(self) -> Affine:
+        return mul_const(self, -1.0)
+
+    def __ge__(self, value: float) -> Any:
+        lo, hi = self.bounds()
+        return True if lo >= value else False if hi < value else _UNDECIDED
+
+    def __gt__(self, value: float) -> Any:
+        lo, hi = self.bounds()
+        return True if lo > value else False if hi <= value else _UNDECIDED
+
+    def __le__(self, value: float) -> Any:
+        return negate(self.__gt__(value))
+
+    def __lt__(self, value: float) -> Any:
+        return negate(self.__ge__(value))
+
+    def f32(self) -> Affine:
+        return round32(self)
+
+    def clip(self, low: float, high: float) -> Affine:
+        return clip(self, low, high)
+
+    def cos(self) -> Affine:
+        return cos(self)
+
+    def sin(self) -> Affine:
+        return sin(self)
+
+    def fmod(self, divisor: float) -> Affine:
+        """The kernel's ``fmod`` for ``|x| < 2 divisor`` (its exact fast path)."""
+        lo, hi = self.bounds()
+        if -divisor < lo and hi < divisor:
+            return self
+        if divisor <= lo and hi < 2.0 * divisor:
+            return add_const(self, -divisor)
+        if -2.0 * divisor < lo and hi <= -divisor:
+            return add_const(self, divisor)
+        if -2.0 * divisor < lo and hi < 2.0 * divisor:
+            # Straddles a wrap: the hull of the pieces' values.
+            pieces = []
+            if lo < divisor and hi > -divisor:
+                pieces.append((max(lo, -divisor), min(hi, divisor)))
+            if hi >= divisor:
+                pieces.append(add_const(Affine.interval(divisor, hi), -divisor).bounds())
+            if lo <= -divisor:
+                pieces.append(add_const(Affine.interval(lo, -divisor), divisor).bounds())
+            return Affine.interval(min(p[0] for p in pieces), max(p[1] for p in pieces))
+        raise OverflowError("an angle left the range the model wraps (|x| < 4 pi)")
+
+    def within(self, low: float, high: float, tolerance: float) -> Any:
+        """Broccoli's ``low <= x <= high`` with ``tolerance`` of slack on each side."""
+        lo, hi = self.bounds()
+
+        def near(bound: float) -> Any:
+            # fl(x - bound) is monotone in x, so its range is [fl(lo - bound), fl(hi - bound)].
+            d_lo, d_hi = lo - bound, hi - bound
+            if d_lo >= tolerance or d_hi <= -tolerance:
+                return False
+            if d_lo > -tolerance and d_hi < tolerance:
+                return True
+            return _UNDECIDED
+
+        return both(either(self > low, near(low)), either(self < high, near(high)))
+
+    @staticmethod
+    def hull_of(first: Affine | float, second: Affine | float) -> Affine:
+        """Every value of ``first`` and of ``second`` (a branch either way), as an interval."""
+        if not isinstance(first, Affine):
+            return hull(_as_affine(second), float(first))
+        if not isinstance(second, Affine):
+            return hull(first, float(second))
+        lo, hi = first.bounds()
+        low, high = second.bounds()
+        return Affine.interval(min(lo, low), max(hi, high))
+
+
+def _as_affine(x: Affine | float) -> Affine:
+    return x if isinstance(x, Affine) else Affine.constant(float(x))
 
 
 def _aligned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -402,3 +518,7 @@ def join(first: list[Affine], second: list[Affine]) -> list[Affine]:
         error = upper_sum(_rounding(center, coeffs), up(spread), max(x.error, y.error))
         joined.append(Affine(center, coeffs, error))
     return joined
+
+
+# What a comparison of a Affine the set does not decide returns.
+_UNDECIDED = Undecided(Affine)

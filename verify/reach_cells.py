@@ -86,11 +86,11 @@ import numba
 import numpy as np
 
 from romanesco.envs import Environment
-from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams
+from romanesco.envs.cartpole import CartPoleContinuous, CartPoleParams, pole_step
 from romanesco.envs.pendulum import Pendulum, PendulumParams
 from romanesco.tree import Leaf, Node, Split
 
-from ._interval import LIBM_ULPS, cos_bounds, sin_bounds
+from ._interval import LIBM_ULPS, Cells, cos_bounds, sin_bounds
 from .property import Formula
 from .reach_safe import safe_over
 
@@ -228,28 +228,21 @@ def _square(a: _Pair) -> _Pair:
 def _pole_step(
     theta: _Pair, theta_dot: _Pair, cos: _Pair, sin: _Pair, force: float, p: CartPoleParams
 ) -> tuple[_Pair, _Pair, _Pair, _Pair]:
-    """The kernel's step of the pole over cells, operation for operation.
+    """:func:`romanesco.envs.cartpole.pole_step` over cells (``cos``, ``sin`` of each row).
 
     Returns the enclosures of the stored ``theta'`` and ``theta_dot'``, of
     ``xacc + k thetaacc`` (real, for ``P``) and of ``|tau xacc|``'s and
-    ``|tau thetaacc|``'s operands (xacc, thetaacc), as in
-    :func:`romanesco.envs.cartpole.cartpole_dynamics`.
+    ``|tau thetaacc|``'s operands (xacc, thetaacc).
     """
-    n = theta[0].shape[0]
-    total_mass = p.masspole + p.masscart
-    polemass_length = p.masspole * p.length
-    constant = (np.full(n, 4.0 / 3.0), np.full(n, 4.0 / 3.0))
-    push = _mul(_scale(polemass_length, _square(theta_dot)), sin)
-    temp = _divide(_shift(force, push), total_mass)
-    numerator = _sub(_scale(p.gravity, sin), _mul(cos, temp))
-    squared = _divide(_scale(p.masspole, _square(cos)), total_mass)
-    denominator = _scale(p.length, _sub(constant, squared))
-    thetaacc = _div(numerator, denominator)
-    xacc = _sub(temp, _divide(_mul(_scale(polemass_length, thetaacc), cos), total_mass))
-    theta_next = _add(theta, _scale(p.tau, theta_dot))
-    theta_dot_next = _add(theta_dot, _scale(p.tau, thetaacc))
-    slow = _add(xacc, _scale(_K, thetaacc))
-    return theta_next, theta_dot_next, slow, _pair_max(xacc, thetaacc)
+    angle = Cells(theta[0], theta[1], trig=(cos, sin))
+    th_next, w_next, xacc, thetaacc = pole_step(angle, Cells(*theta_dot), force, p)
+    slow = xacc + _K * thetaacc
+    return (
+        (th_next.lo, th_next.hi),
+        (w_next.lo, w_next.hi),
+        (slow.lo, slow.hi),
+        _pair_max((xacc.lo, xacc.hi), (thetaacc.lo, thetaacc.hi)),
+    )
 
 
 def _pair_max(a: _Pair, b: _Pair) -> _Pair:
@@ -872,18 +865,10 @@ class PendulumCells:
 def _pendulum_step(
     theta: _Pair, theta_dot: _Pair, sin: _Pair, action: float, p: PendulumParams
 ) -> tuple[_Pair, _Pair]:
-    """:func:`romanesco.envs.pendulum.step_one` over cells, operation for operation."""
-    u = min(max(float(np.float32(action)), -p.max_torque), p.max_torque)
-    gravity = 3 * p.g / (2 * p.l)
-    torque = float(np.float32(3.0 / (p.m * p.l**2) * u))
-    acceleration = _shift(torque, _scale(gravity, sin))
-    speed = _add(theta_dot, _scale(p.dt, acceleration))
-    # min(max(v, -max_speed), max_speed) is monotone in v: exact on the bounds.
-    speed = (
-        np.clip(speed[0], -p.max_speed, p.max_speed),
-        np.clip(speed[1], -p.max_speed, p.max_speed),
-    )
-    return _add(theta, _scale(p.dt, speed)), speed
+    """:meth:`Pendulum.transition` over cells (``sin`` encloses each row's ``sin(theta)``)."""
+    angle = Cells(theta[0], theta[1], trig=(None, sin))
+    (th_next, w_next), _ = Pendulum.transition((angle, Cells(*theta_dot)), action, p)
+    return (th_next.lo, th_next.hi), (w_next.lo, w_next.hi)
 
 
 def pendulum_cells(

@@ -11,7 +11,8 @@ from numba import njit
 
 from romanesco.envs.kernel import fmod
 
-compiled_fmod = njit(fmod)
+# A vocabulary word is compiled where a kernel calls it (numba's overload).
+compiled_fmod = njit(lambda x, divisor: fmod(x, divisor))
 TWO_PI = 2.0 * math.pi
 
 

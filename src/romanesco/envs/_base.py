@@ -24,7 +24,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from romanesco.envs import kernel
+from romanesco.envs import _source, kernel
 from romanesco.envs._initial import parse_initial_states
 from romanesco.errors import SpecError
 
@@ -293,9 +293,13 @@ class KernelEnvironment(Environment):
     - ``params``: a ``NamedTuple`` of constants (numba compiles attribute
       access on it), which every other declaration derives from;
     - ``state_columns``: the names of the columns of one state row;
-    - ``step_one``, ``observe_one``, ``start_one``: the scalar kernels
-      (helpers in :mod:`romanesco.envs.kernel`);
-    - ``reward_bound``: the per-step reward bounds the search prunes with;
+    - ``transition``, ``reward``, ``observation``, ``initial``: the
+      physics, written once over :mod:`romanesco.envs.vocabulary`, from
+      which the scalar kernels ``step_one``, ``observe_one`` and
+      ``start_one`` are made (:mod:`romanesco.envs._source`), the reach
+      models run (``romanesco.verify.reach_models``) and the per-step
+      reward bounds the search prunes with are derived (:meth:`reward_bound`);
+      a class may instead give the three kernels itself;
     - ``state_bounds``: the range each state variable is kept in;
     - ``observation_dtype``: what gymnasium's observation and action spaces hold;
     - ``gymnasium_id``: the ID ``gymnasium.make`` builds it by, gymnasium's
@@ -321,6 +325,11 @@ class KernelEnvironment(Environment):
 
     params: Any
     state_columns: tuple[str, ...]
+    # The source (romanesco.envs._source), when the class declares one.
+    transition: Callable[..., tuple[Any, Any]]
+    reward: Callable[..., Any]
+    observation: Callable[..., tuple[Any, ...]]
+    initial: Callable[..., tuple[Any, Any]]
     step_one: Callable[..., tuple[float, bool]]
     observe_one: Callable[..., None]
     start_one: Callable[..., tuple[float, bool]]
@@ -330,8 +339,34 @@ class KernelEnvironment(Environment):
     reach_model: str | None = None
     reach_angle: int | None = None
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "transition" in cls.__dict__:
+            sources = {name: getattr(cls, name) for name in _source.SOURCE_FUNCTIONS}
+            kernels = _source.source_kernels(
+                cls, sources, len(cls.state_columns), len(cls.spec.features)
+            )
+            for name, function in kernels.items():
+                setattr(cls, name, staticmethod(function))
+
     def __init__(self, *, compiled: bool = True) -> None:
         self.compiled = compiled
+
+    def reward_bound(self, action: float) -> tuple[float, float]:
+        """Upper bounds on one step's reward, derived from the environment's ``reward``.
+
+        Its source is evaluated over every state of the state space (each
+        state variable in its :attr:`state_bounds`, every other column and
+        next state unbounded) with ``terminated`` False and True, in the
+        interpretation that bounds the floats the kernel computes
+        (:class:`romanesco.verify._interval.Values`); an environment without
+        a source declares nothing (``inf``).
+        """
+        if getattr(type(self), "reward", None) is None:
+            return super().reward_bound(action)
+        from romanesco.verify.reach_models import reward_bound
+
+        return reward_bound(self, action)
 
     @property
     def state_size(self) -> int:

@@ -8,14 +8,13 @@ float64 throughout. Their horizon counts actions: the paper's
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from romanesco._jit import register_jitable
 from romanesco.envs._base import EnvSpec, KernelEnvironment
 from romanesco.envs.cartpole import CartPoleParams, cartpole_dynamics
-from romanesco.envs.kernel import fmod, within
+from romanesco.envs.vocabulary import both, clip, cos, fmod, jitable, negate, sin, where, within
 
 __all__ = [
     "BroccoliCartPole",
@@ -42,40 +41,37 @@ class BroccoliMountainCarParams(NamedTuple):
     action_cost: float = 0.1
 
 
-@register_jitable
-def mcc_step_one(
-    state: np.ndarray, action: float, p: BroccoliMountainCarParams, out: np.ndarray
-) -> tuple[float, bool]:
+@jitable
+def mcc_transition(state: Any, action: float, p: BroccoliMountainCarParams) -> tuple[Any, Any]:
     """One step of the paper's mountain car."""
     x = state[0]
-    v = state[1] + p.power * action - p.gravity * math.cos(3.0 * x)
-    v = min(max(v, -p.max_speed), p.max_speed)
-    x = x + v
-    x = min(max(x, p.min_position), p.max_position)
-    if x <= p.min_position and v < 0.0:
-        v = 0.0
-    reached = x >= p.goal_position
-    reward = -p.action_cost * (action * action)
-    if reached:
-        reward += p.goal_reward
-    out[0] = x
-    out[1] = v
-    return reward, reached
+    v = state[1] + p.power * action - p.gravity * cos(3.0 * x)
+    v = clip(v, -p.max_speed, p.max_speed)
+    x = clip(x + v, p.min_position, p.max_position)
+    v = where(both(x <= p.min_position, v < 0.0), 0.0, v)
+    return (x, v), x >= p.goal_position
 
 
-@register_jitable
-def mcc_start_one(state: np.ndarray, p: BroccoliMountainCarParams) -> tuple[float, bool]:
+@jitable
+def mcc_reward(
+    state: Any, action: float, following: Any, reached: Any, p: BroccoliMountainCarParams
+) -> Any:
+    """``-0.1 a^2``, plus 100 on the action that reaches the goal."""
+    cost = -p.action_cost * (action * action)
+    return where(reached, cost + p.goal_reward, cost)
+
+
+@jitable
+def mcc_initial(state: Any, p: BroccoliMountainCarParams) -> tuple[Any, Any]:
     """An initial state already at the goal returns the goal reward."""
-    if state[0] >= p.goal_position:
-        return p.goal_reward, True
-    return 0.0, False
+    reached = state[0] >= p.goal_position
+    return where(reached, p.goal_reward, 0.0), reached
 
 
-@register_jitable
-def identity_observe_one(state: np.ndarray, p: object, out: np.ndarray) -> None:
-    """The observation is the state itself."""
-    for i in range(out.shape[0]):
-        out[i] = state[i]
+@jitable
+def observe_pair(state: Any, p: object) -> tuple[Any, Any]:
+    """The observation is the state itself (two variables)."""
+    return state[0], state[1]
 
 
 class BroccoliMountainCar(KernelEnvironment):
@@ -128,9 +124,10 @@ class BroccoliMountainCar(KernelEnvironment):
     )
     params = BroccoliMountainCarParams()
     state_columns = ("position", "velocity")
-    step_one = staticmethod(mcc_step_one)
-    observe_one = staticmethod(identity_observe_one)
-    start_one = staticmethod(mcc_start_one)
+    transition = staticmethod(mcc_transition)
+    reward = staticmethod(mcc_reward)
+    observation = staticmethod(observe_pair)
+    initial = staticmethod(mcc_initial)
     state_bounds = (
         (params.min_position, params.max_position),
         (-params.max_speed, params.max_speed),
@@ -138,14 +135,6 @@ class BroccoliMountainCar(KernelEnvironment):
     observation_dtype = np.float64
     gymnasium_id = "romanesco/broccoli-mcc-v0"
     reach_model = "romanesco.verify.reach_models:broccoli_mountain_car"
-
-    def reward_bound(self, action: float) -> tuple[float, float]:
-        """The rewards themselves: ``-0.1 a^2``, and ``-0.1 a^2 + 100`` on reaching the goal.
-
-        The step computes exactly these floats from the action alone.
-        """
-        cost = -self.params.action_cost * (action * action)
-        return cost, cost + self.params.goal_reward
 
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         return np.array([rng.uniform(low=-0.6, high=-0.4), 0.0])
@@ -168,32 +157,36 @@ class BroccoliPendulumParams(NamedTuple):
     torque_cost: float = 0.01
 
 
-@register_jitable
-def _penc_at_goal(theta: float, w: float, p: BroccoliPendulumParams) -> bool:
-    return within(theta, -p.goal_angle, p.goal_angle) and within(w, -p.goal_speed, p.goal_speed)
+@jitable
+def _penc_at_goal(theta: Any, w: Any, p: BroccoliPendulumParams) -> Any:
+    return both(within(theta, -p.goal_angle, p.goal_angle), within(w, -p.goal_speed, p.goal_speed))
 
 
-@register_jitable
-def penc_step_one(
-    state: np.ndarray, action: float, p: BroccoliPendulumParams, out: np.ndarray
-) -> tuple[float, bool]:
+@jitable
+def penc_transition(state: Any, action: float, p: BroccoliPendulumParams) -> tuple[Any, Any]:
     """One step of the paper's pendulum."""
     theta = state[0]
-    w_next = state[1] + (p.gravity_term * math.sin(theta) + p.torque_term * action) * p.dt
-    w = min(max(w_next, -p.max_speed), p.max_speed)
+    w_next = state[1] + (p.gravity_term * sin(theta) + p.torque_term * action) * p.dt
+    w = clip(w_next, -p.max_speed, p.max_speed)
     # The angle moves with the unclamped velocity, then wraps with C's fmod
     # (the remainder takes the sign of the dividend).
     theta_next = theta + p.dt * w_next
     theta_next = fmod(theta_next + math.pi, 2.0 * math.pi) - math.pi
-    change = theta_next - theta
-    cost = theta_next * theta_next + p.speed_cost * (change * change) + p.torque_cost * action
-    out[0] = theta_next
-    out[1] = w
-    return -cost, _penc_at_goal(theta_next, w, p)
+    return (theta_next, w), _penc_at_goal(theta_next, w, p)
 
 
-@register_jitable
-def penc_start_one(state: np.ndarray, p: BroccoliPendulumParams) -> tuple[float, bool]:
+@jitable
+def penc_reward(
+    state: Any, action: float, following: Any, terminated: Any, p: BroccoliPendulumParams
+) -> Any:
+    """``-(theta'^2 + 0.1 (theta' - theta)^2 + 0.01 u)``."""
+    theta_next = following[0]
+    change = theta_next - state[0]
+    return -(theta_next * theta_next + p.speed_cost * (change * change) + p.torque_cost * action)
+
+
+@jitable
+def penc_initial(state: Any, p: BroccoliPendulumParams) -> tuple[float, Any]:
     """Every episode starts with 10000; an initial state may already be the goal."""
     return p.initial_return, _penc_at_goal(state[0], state[1], p)
 
@@ -250,24 +243,14 @@ class BroccoliPendulum(KernelEnvironment):
     )
     params = BroccoliPendulumParams()
     state_columns = ("theta", "theta_dot")
-    step_one = staticmethod(penc_step_one)
-    observe_one = staticmethod(identity_observe_one)
-    start_one = staticmethod(penc_start_one)
+    transition = staticmethod(penc_transition)
+    reward = staticmethod(penc_reward)
+    observation = staticmethod(observe_pair)
+    initial = staticmethod(penc_initial)
     state_bounds = (None, (-params.max_speed, params.max_speed))
     observation_dtype = np.float64
     gymnasium_id = "romanesco/broccoli-penc-v0"
     reach_model = "romanesco.verify.reach_models:broccoli_pendulum"
-
-    def reward_bound(self, action: float) -> tuple[float, float]:
-        """``-fl(0.01 u)`` for every step.
-
-        The cost is ``fl(fl(A + B) + C)`` with ``A = fl(theta'^2) >= 0``,
-        ``B = fl(0.1 fl(change^2)) >= 0`` and ``C = fl(0.01 u)``; rounding is
-        monotone, so ``fl(A + B) >= 0`` and the cost is ``>= fl(0 + C) = C``
-        (or NaN), and the reward ``-cost <= -C``.
-        """
-        bound = -(self.params.torque_cost * action)
-        return bound, bound
 
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         high = np.array([np.pi, 1.0])
@@ -277,30 +260,40 @@ class BroccoliPendulum(KernelEnvironment):
 # --- broccoli/cpc -----------------------------------------------------------
 
 
-@register_jitable
-def _cpc_inside(state: np.ndarray, p: CartPoleParams) -> bool:
-    return within(state[0], -p.x_threshold, p.x_threshold) and within(
-        state[2], -p.theta_threshold_radians, p.theta_threshold_radians
+@jitable
+def _cpc_inside(state: Any, p: CartPoleParams) -> Any:
+    return both(
+        within(state[0], -p.x_threshold, p.x_threshold),
+        within(state[2], -p.theta_threshold_radians, p.theta_threshold_radians),
     )
 
 
-@register_jitable
-def cpc_step_one(
-    state: np.ndarray, action: float, p: CartPoleParams, out: np.ndarray
-) -> tuple[float, bool]:
-    """One step of the paper's cart-pole; a reward of 1 per surviving state."""
-    cartpole_dynamics(state, p.force_mag * action, p, out)
-    if _cpc_inside(out, p):
-        return 1.0, False
-    return 0.0, True
+@jitable
+def cpc_transition(state: Any, action: float, p: CartPoleParams) -> tuple[Any, Any]:
+    """One step of the paper's cart-pole, the force ``10 a`` unclipped."""
+    following = cartpole_dynamics(state, p.force_mag * action, p)
+    return following, negate(_cpc_inside(following, p))
 
 
-@register_jitable
-def cpc_start_one(state: np.ndarray, p: CartPoleParams) -> tuple[float, bool]:
+@jitable
+def cpc_reward(
+    state: Any, action: float, following: Any, terminated: Any, p: CartPoleParams
+) -> Any:
+    """1 per surviving state: 1 for a step that stays inside, 0 for the one that leaves."""
+    return where(terminated, 0.0, 1.0)
+
+
+@jitable
+def cpc_initial(state: Any, p: CartPoleParams) -> tuple[Any, Any]:
     """The initial state counts as a visited state unless it is already outside."""
-    if _cpc_inside(state, p):
-        return 1.0, False
-    return 0.0, True
+    inside = _cpc_inside(state, p)
+    return where(inside, 1.0, 0.0), negate(inside)
+
+
+@jitable
+def observe_four(state: Any, p: object) -> tuple[Any, Any, Any, Any]:
+    """The observation is the state itself (four variables)."""
+    return state[0], state[1], state[2], state[3]
 
 
 class BroccoliCartPole(KernelEnvironment):
@@ -354,17 +347,14 @@ class BroccoliCartPole(KernelEnvironment):
     )
     params = CartPoleParams()
     state_columns = ("x", "x_dot", "theta", "theta_dot")
-    step_one = staticmethod(cpc_step_one)
-    observe_one = staticmethod(identity_observe_one)
-    start_one = staticmethod(cpc_start_one)
+    transition = staticmethod(cpc_transition)
+    reward = staticmethod(cpc_reward)
+    observation = staticmethod(observe_four)
+    initial = staticmethod(cpc_initial)
     state_bounds = (None, None, None, None)
     observation_dtype = np.float64
     gymnasium_id = "romanesco/broccoli-cpc-v0"
     reach_model = "romanesco.verify.reach_models:broccoli_cartpole"
-
-    def reward_bound(self, action: float) -> tuple[float, float]:
-        """1 for a step that stays inside, 0 for the step that leaves."""
-        return 1.0, 0.0
 
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         return np.asarray(rng.uniform(low=-0.05, high=0.05, size=(4,)), dtype=np.float64)

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from romanesco._jit import register_jitable
 from romanesco.envs._base import EnvSpec, GymnasiumReplay, KernelEnvironment
-from romanesco.envs.kernel import f32
+from romanesco.envs.vocabulary import clip, cos, either, f32, jitable, sin
 
-__all__ = ["CartPoleContinuous", "CartPoleParams", "cartpole_dynamics"]
+__all__ = ["CartPoleContinuous", "CartPoleParams", "cartpole_dynamics", "pole_step"]
 
 
 class CartPoleParams(NamedTuple):
@@ -27,53 +26,58 @@ class CartPoleParams(NamedTuple):
     theta_threshold_radians: float = 12 * 2 * math.pi / 360
 
 
-@register_jitable
-def cartpole_dynamics(state: np.ndarray, force: float, p: CartPoleParams, out: np.ndarray) -> None:
-    """gymnasium's Euler step of the cart-pole, written to ``out``."""
-    x = state[0]
-    x_dot = state[1]
-    theta = state[2]
-    theta_dot = state[3]
+@jitable
+def pole_step(theta: Any, theta_dot: Any, force: Any, p: CartPoleParams) -> tuple[Any, ...]:
+    """gymnasium's Euler step of the pole: ``(theta', theta_dot', xacc, thetaacc)``.
+
+    The pole's accelerations depend on the angle, its velocity and the
+    force only, never on the cart (``verify reach``'s cells rely on it).
+    """
     total_mass = p.masspole + p.masscart
     polemass_length = p.masspole * p.length
-    costheta = math.cos(theta)
-    sintheta = math.sin(theta)
+    costheta = cos(theta)
+    sintheta = sin(theta)
     temp = (force + polemass_length * (theta_dot * theta_dot) * sintheta) / total_mass
     thetaacc = (p.gravity * sintheta - costheta * temp) / (
         p.length * (4.0 / 3.0 - p.masspole * (costheta * costheta) / total_mass)
     )
     xacc = temp - polemass_length * thetaacc * costheta / total_mass
-    out[0] = x + p.tau * x_dot
-    out[1] = x_dot + p.tau * xacc
-    out[2] = theta + p.tau * theta_dot
-    out[3] = theta_dot + p.tau * thetaacc
+    return theta + p.tau * theta_dot, theta_dot + p.tau * thetaacc, xacc, thetaacc
 
 
-@register_jitable
-def step_one(
-    state: np.ndarray, action: float, p: CartPoleParams, out: np.ndarray
-) -> tuple[float, bool]:
+@jitable
+def cartpole_dynamics(state: Any, force: Any, p: CartPoleParams) -> tuple[Any, Any, Any, Any]:
+    """gymnasium's Euler step of the cart-pole."""
+    theta, theta_dot, xacc, _ = pole_step(state[2], state[3], force, p)
+    return state[0] + p.tau * state[1], state[1] + p.tau * xacc, theta, theta_dot
+
+
+@jitable
+def transition(state: Any, action: float, p: CartPoleParams) -> tuple[Any, Any]:
     """One step with force ``10 * clip(action, -1, 1)`` (action as float32)."""
-    force = p.force_mag * min(max(f32(action), -1.0), 1.0)
-    cartpole_dynamics(state, force, p, out)
-    terminated = (
-        out[0] < -p.x_threshold
-        or out[0] > p.x_threshold
-        or out[2] < -p.theta_threshold_radians
-        or out[2] > p.theta_threshold_radians
+    following = cartpole_dynamics(state, p.force_mag * clip(f32(action), -1.0, 1.0), p)
+    limit = p.theta_threshold_radians
+    terminated = either(
+        either(following[0] < -p.x_threshold, following[0] > p.x_threshold),
+        either(following[2] < -limit, following[2] > limit),
     )
-    return 1.0, terminated
+    return following, terminated
 
 
-@register_jitable
-def observe_one(state: np.ndarray, p: CartPoleParams, out: np.ndarray) -> None:
+@jitable
+def reward(state: Any, action: float, following: Any, terminated: Any, p: CartPoleParams) -> float:
+    """1 for every step, the terminating one included."""
+    return 1.0
+
+
+@jitable
+def observation(state: Any, p: CartPoleParams) -> tuple[Any, Any, Any, Any]:
     """The observation is the state as float32."""
-    for i in range(4):
-        out[i] = f32(state[i])
+    return f32(state[0]), f32(state[1]), f32(state[2]), f32(state[3])
 
 
-@register_jitable
-def start_one(state: np.ndarray, p: CartPoleParams) -> tuple[float, bool]:
+@jitable
+def initial(state: Any, p: CartPoleParams) -> tuple[float, bool]:
     """gymnasium never inspects the initial state."""
     return 0.0, False
 
@@ -140,9 +144,10 @@ class CartPoleContinuous(KernelEnvironment):
     )
     params = CartPoleParams()
     state_columns = ("x", "x_dot", "theta", "theta_dot")
-    step_one = staticmethod(step_one)
-    observe_one = staticmethod(observe_one)
-    start_one = staticmethod(start_one)
+    transition = staticmethod(transition)
+    reward = staticmethod(reward)
+    observation = staticmethod(observation)
+    initial = staticmethod(initial)
     state_bounds = (None, None, None, None)
     observation_dtype = np.float32
     gymnasium_id = "romanesco/CartPoleContinuous-v1"
@@ -150,10 +155,6 @@ class CartPoleContinuous(KernelEnvironment):
     gymnasium_replay = GymnasiumReplay("CartPole-v1", discrete_actions=(-1.0, 1.0))
     reach_model = "romanesco.verify.reach_models:cartpole_continuous"
     reach_angle = 2
-
-    def reward_bound(self, action: float) -> tuple[float, float]:
-        """Every step returns 1."""
-        return 1.0, 1.0
 
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         return np.asarray(rng.uniform(low=-0.05, high=0.05, size=(4,)), dtype=np.float64)

@@ -23,6 +23,7 @@ import numpy as np
 
 from romanesco._broccoli import TOLERANCE
 from romanesco._jit import register_jitable
+from romanesco.envs.vocabulary import f32, fmod, pow32, pow64, within
 
 __all__ = [
     "BROCCOLI_TOLERANCE",
@@ -41,57 +42,11 @@ __all__ = [
 BROCCOLI_TOLERANCE = TOLERANCE
 
 
-@register_jitable
-def f32(x: float) -> float:
-    """Round ``x`` to the nearest float32 and return it as a float64."""
-    return np.float64(np.float32(x))
-
-
 # NumPy and Python square a scalar with libm's pow (x ** 2), which is not
 # always the correctly rounded x * x. Kernels pass this exponent in their
 # params, a run-time value, so that numba keeps the pow call instead of
 # folding pow(x, 2.0) into x * x.
 POW_TWO = 2.0
-
-
-@register_jitable
-def pow64(x: float, exponent: float) -> float:
-    """libm ``pow`` in float64, as NumPy's float64 scalar ``**`` (inf on overflow)."""
-    return np.float64(x) ** exponent
-
-
-@register_jitable
-def pow32(x: float, exponent: float) -> float:
-    """libm ``powf`` in float32, as NumPy's float32 scalar ``**``."""
-    return np.float64(np.float32(x) ** np.float32(exponent))
-
-
-@register_jitable
-def fmod(x: float, divisor: float) -> float:
-    """C's ``fmod`` for a positive finite divisor, exactly, with a fast path.
-
-    For ``|x| < 2 * divisor`` the remainder is ``x``, ``x - divisor`` or
-    ``x + divisor``, and each of those is exact (Sterbenz's lemma: the
-    difference of two floats within a factor of two of each other is a
-    float). The sign follows ``x``, as C's ``fmod`` does, ``-0.0`` included.
-    Anything else goes to the library ``fmod``.
-    """
-    if -divisor < x < divisor:
-        return x
-    if divisor <= x < 2.0 * divisor:
-        return x - divisor
-    if -2.0 * divisor < x <= -divisor:
-        remainder = x + divisor
-        return remainder if remainder != 0.0 else -0.0
-    return np.fmod(x, divisor)
-
-
-@register_jitable
-def within(x: float, low: float, high: float) -> bool:
-    """Broccoli's interval test: ``low <= x <= high``, each side with 1e-6 slack."""
-    above = x > low or abs(x - low) < BROCCOLI_TOLERANCE
-    below = x < high or abs(x - high) < BROCCOLI_TOLERANCE
-    return above and below
 
 
 @register_jitable

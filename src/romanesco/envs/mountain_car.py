@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from romanesco._jit import register_jitable
 from romanesco.envs._base import EnvSpec, GymnasiumReplay, KernelEnvironment
-from romanesco.envs.kernel import POW_TWO, f32, pow64
+from romanesco.envs.kernel import POW_TWO
+from romanesco.envs.vocabulary import both, clip, cos, f32, jitable, pow64, where
 
 __all__ = ["MountainCarContinuous", "MountainCarParams"]
 
@@ -31,13 +30,13 @@ class MountainCarParams(NamedTuple):
     action_cost: float = 0.1
 
 
-@register_jitable
-def _velocity_change(a: float, position: float, p: MountainCarParams, stored32: bool) -> float:
+@jitable
+def _velocity_change(a: Any, position: Any, p: MountainCarParams, stored32: bool) -> Any:
     # gymnasium: force * power - 0.0025 * cos(3 * position). An unclipped force
     # is a float32 scalar, so NumPy 2 evaluates the product and the difference
     # in float32; a clipped force is a Python float and both stay float64.
     angle = f32(3.0 * position) if stored32 else 3.0 * position
-    c = p.gravity * math.cos(angle)
+    c = p.gravity * cos(angle)
     if a > p.max_action:
         return p.max_action * p.power - c
     if a < p.min_action:
@@ -45,14 +44,12 @@ def _velocity_change(a: float, position: float, p: MountainCarParams, stored32: 
     return f32(f32(a * f32(p.power)) - f32(c))
 
 
-@register_jitable
-def step_one(
-    state: np.ndarray, action: float, p: MountainCarParams, out: np.ndarray
-) -> tuple[float, bool]:
+@jitable
+def transition(state: Any, action: float, p: MountainCarParams) -> tuple[Any, Any]:
     """One step of gymnasium's ``Continuous_MountainCarEnv.step``."""
     position = state[0]
     velocity = state[1]
-    stored32 = state[2] != 0.0
+    stored32 = state[2] > 0.0
     a = f32(action)
     change = _velocity_change(a, position, p, stored32)
     if stored32:
@@ -61,38 +58,36 @@ def step_one(
         # float32 value of each constant.
         velocity = f32(velocity + f32(change))
         speed = f32(p.max_speed)
-        velocity = min(max(velocity, -speed), speed)
+        velocity = clip(velocity, -speed, speed)
         position = f32(position + velocity)
         low = f32(p.min_position)
-        position = min(max(position, low), f32(p.max_position))
-        if position == low and velocity < 0.0:
-            velocity = 0.0
-        terminated = position >= f32(p.goal_position) and velocity >= p.goal_velocity
-    else:
-        # Right after reset the state is a float64 array.
-        velocity = velocity + change
-        velocity = min(max(velocity, -p.max_speed), p.max_speed)
-        position = position + velocity
-        position = min(max(position, p.min_position), p.max_position)
-        if position == p.min_position and velocity < 0.0:
-            velocity = 0.0
-        terminated = position >= p.goal_position and velocity >= p.goal_velocity
-    reward = (p.goal_reward if terminated else 0.0) - pow64(a, p.pow_two) * p.action_cost
-    out[0] = f32(position)
-    out[1] = f32(velocity)
-    out[2] = 1.0
-    return reward, terminated
+        position = clip(position, low, f32(p.max_position))
+        # gymnasium: position == low and velocity < 0; position >= low after the clip.
+        velocity = where(both(position <= low, velocity < 0.0), 0.0, velocity)
+        terminated = both(position >= f32(p.goal_position), velocity >= p.goal_velocity)
+        return (position, velocity, 1.0), terminated
+    # Right after reset the state is a float64 array.
+    velocity = clip(velocity + change, -p.max_speed, p.max_speed)
+    position = clip(position + velocity, p.min_position, p.max_position)
+    velocity = where(both(position <= p.min_position, velocity < 0.0), 0.0, velocity)
+    terminated = both(position >= p.goal_position, velocity >= p.goal_velocity)
+    return (f32(position), f32(velocity), 1.0), terminated
 
 
-@register_jitable
-def observe_one(state: np.ndarray, p: MountainCarParams, out: np.ndarray) -> None:
+@jitable
+def reward(state: Any, action: float, following: Any, terminated: Any, p: MountainCarParams) -> Any:
+    """100 on the goal step, less ``0.1 * a ** 2`` with the unclipped float32 action."""
+    return where(terminated, p.goal_reward, 0.0) - pow64(f32(action), p.pow_two) * p.action_cost
+
+
+@jitable
+def observation(state: Any, p: MountainCarParams) -> tuple[Any, Any]:
     """The observation is the state as float32."""
-    out[0] = f32(state[0])
-    out[1] = f32(state[1])
+    return f32(state[0]), f32(state[1])
 
 
-@register_jitable
-def start_one(state: np.ndarray, p: MountainCarParams) -> tuple[float, bool]:
+@jitable
+def initial(state: Any, p: MountainCarParams) -> tuple[float, bool]:
     """gymnasium never inspects the initial state."""
     return 0.0, False
 
@@ -161,9 +156,10 @@ class MountainCarContinuous(KernelEnvironment):
     )
     params = MountainCarParams()
     state_columns = ("position", "velocity", "stored_as_float32")
-    step_one = staticmethod(step_one)
-    observe_one = staticmethod(observe_one)
-    start_one = staticmethod(start_one)
+    transition = staticmethod(transition)
+    reward = staticmethod(reward)
+    observation = staticmethod(observation)
+    initial = staticmethod(initial)
     state_bounds = (
         (params.min_position, params.max_position),
         (-params.max_speed, params.max_speed),
@@ -172,14 +168,6 @@ class MountainCarContinuous(KernelEnvironment):
     gymnasium_id = "MountainCarContinuous-v0"
     gymnasium_replay = GymnasiumReplay("MountainCarContinuous-v0")
     reach_model = "romanesco.verify.reach_models:mountain_car_continuous"
-
-    def reward_bound(self, action: float) -> tuple[float, float]:
-        """0, and 100 on the goal step.
-
-        The reward is ``fl(b - fl(fl(a^2) 0.1))`` with ``b`` 0 or 100 and
-        ``pow(a, 2) >= 0`` (or NaN), so at most ``b``.
-        """
-        return 0.0, 100.0
 
     def _complete_state(self, values: np.ndarray) -> np.ndarray:
         return np.array([values[0], values[1], 0.0])

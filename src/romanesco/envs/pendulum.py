@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from romanesco._jit import register_jitable
 from romanesco.envs._base import EnvSpec, GymnasiumReplay, KernelEnvironment
-from romanesco.envs.kernel import POW_TWO, f32, fmod, pow32, pow64
+from romanesco.envs.kernel import POW_TWO
+from romanesco.envs.vocabulary import clip, cos, f32, jitable, mod, pow32, pow64, sin
 
 __all__ = ["Pendulum", "PendulumParams"]
 
@@ -28,49 +28,51 @@ class PendulumParams(NamedTuple):
     torque_cost: float = 0.001
 
 
-@register_jitable
-def angle_normalize(x: float) -> float:
+@jitable
+def angle_normalize(x: Any) -> Any:
     """``((x + pi) % (2 * pi)) - pi`` with NumPy's floor-style remainder."""
-    divisor = 2.0 * math.pi
-    remainder = fmod(x + math.pi, divisor)
-    if remainder != 0.0:
-        if remainder < 0.0:
-            remainder += divisor
-    else:
-        remainder = 0.0  # NumPy returns +0.0 (the sign of the divisor)
-    return remainder - math.pi
+    return mod(x + math.pi, 2.0 * math.pi) - math.pi
 
 
-@register_jitable
-def step_one(
-    state: np.ndarray, action: float, p: PendulumParams, out: np.ndarray
-) -> tuple[float, bool]:
+@jitable
+def _torque(action: float, p: PendulumParams) -> float:
+    return clip(f32(action), -p.max_torque, p.max_torque)
+
+
+@jitable
+def transition(state: Any, action: float, p: PendulumParams) -> tuple[Any, bool]:
     """One step of gymnasium's ``PendulumEnv.step``."""
     th = state[0]
     thdot = state[1]
-    u = min(max(f32(action), -p.max_torque), p.max_torque)
-    # u is a float32 scalar: u ** 2, 0.001 * u ** 2 and 3.0 * u are float32 in NumPy 2.
+    u = _torque(action, p)
+    # u is a float32 scalar: 3.0 * u is float32 in NumPy 2.
+    newthdot = thdot + (3 * p.g / (2 * p.l) * sin(th) + f32(3.0 / (p.m * p.l**2) * u)) * p.dt
+    newthdot = clip(newthdot, -p.max_speed, p.max_speed)
+    return (th + newthdot * p.dt, newthdot), False
+
+
+@jitable
+def reward(state: Any, action: float, following: Any, terminated: Any, p: PendulumParams) -> Any:
+    """``-(normalize(theta)^2 + 0.1 theta_dot^2 + 0.001 u^2)`` of the state before the step."""
+    u = _torque(action, p)
+    # u ** 2 and 0.001 * u ** 2 are float32 in NumPy 2.
     torque_cost = f32(f32(p.torque_cost) * pow32(u, p.pow_two))
     costs = (
-        pow64(angle_normalize(th), p.pow_two) + p.speed_cost * pow64(thdot, p.pow_two) + torque_cost
+        pow64(angle_normalize(state[0]), p.pow_two)
+        + p.speed_cost * pow64(state[1], p.pow_two)
+        + torque_cost
     )
-    newthdot = thdot + (3 * p.g / (2 * p.l) * math.sin(th) + f32(3.0 / (p.m * p.l**2) * u)) * p.dt
-    newthdot = min(max(newthdot, -p.max_speed), p.max_speed)
-    out[0] = th + newthdot * p.dt
-    out[1] = newthdot
-    return -costs, False
+    return -costs
 
 
-@register_jitable
-def observe_one(state: np.ndarray, p: PendulumParams, out: np.ndarray) -> None:
+@jitable
+def observation(state: Any, p: PendulumParams) -> tuple[Any, Any, Any]:
     """``(cos theta, sin theta, theta_dot)`` as float32."""
-    out[0] = f32(math.cos(state[0]))
-    out[1] = f32(math.sin(state[0]))
-    out[2] = f32(state[1])
+    return f32(cos(state[0])), f32(sin(state[0])), f32(state[1])
 
 
-@register_jitable
-def start_one(state: np.ndarray, p: PendulumParams) -> tuple[float, bool]:
+@jitable
+def initial(state: Any, p: PendulumParams) -> tuple[float, bool]:
     """gymnasium never inspects the initial state."""
     return 0.0, False
 
@@ -134,22 +136,16 @@ class Pendulum(KernelEnvironment):
     )
     params = PendulumParams()
     state_columns = ("theta", "theta_dot")
-    step_one = staticmethod(step_one)
-    observe_one = staticmethod(observe_one)
-    start_one = staticmethod(start_one)
+    transition = staticmethod(transition)
+    reward = staticmethod(reward)
+    observation = staticmethod(observation)
+    initial = staticmethod(initial)
     state_bounds = (None, (-params.max_speed, params.max_speed))
     observation_dtype = np.float32
     gymnasium_id = "Pendulum-v1"
     gymnasium_replay = GymnasiumReplay("Pendulum-v1")
     reach_model = "romanesco.verify.reach_models:pendulum"
     reach_angle = 0
-
-    def reward_bound(self, action: float) -> tuple[float, float]:
-        """0: the cost is a rounded sum of rounded squares and a float32 square, all ``>= 0``.
-
-        The episode never terminates, so the second bound is never used.
-        """
-        return 0.0, 0.0
 
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         high = np.array([np.pi, 1.0])
