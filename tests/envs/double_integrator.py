@@ -1,22 +1,21 @@
 """A seventh environment, written the way a user adds one: this module and a registry entry.
 
 A 1-D double integrator: a point mass pushed along a line until it passes
-the target. Everything romanesco needs of it is declared on the class
-(kernels, params, bounds, dtype, gymnasium ID, reach model); the
-environment tests, ``verify replay`` and ``verify reach`` read it from there.
+the target. Its physics is four functions over romanesco's vocabulary, from
+which romanesco makes the kernels, the reach model's sets and the search's
+reward bounds; everything else romanesco needs is declared on the class
+(params, bounds, dtype, gymnasium ID). Only public modules are imported.
 """
 
 from __future__ import annotations
 
-from functools import partial
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
-from numba.extending import register_jitable
 
 from romanesco.envs import EnvSpec, KernelEnvironment
-from romanesco.verify._interval_affine import add, add_const, clip, mul_const
-from romanesco.verify.reach_models import Bounds, ReachModel, State, Tri, at_least
+from romanesco.envs.vocabulary import clip, jitable, where
+from romanesco.verify.reach_models import ReachModel, source_model
 
 __all__ = ["DoubleIntegrator", "DoubleIntegratorParams", "reach_model"]
 
@@ -31,36 +30,34 @@ class DoubleIntegratorParams(NamedTuple):
     action_cost: float = 0.01
 
 
-@register_jitable
-def step_one(
-    state: np.ndarray, action: float, p: DoubleIntegratorParams, out: np.ndarray
-) -> tuple[float, bool]:
+@jitable
+def transition(state: Any, action: float, p: DoubleIntegratorParams) -> tuple[Any, Any]:
     """``v += dt a`` (clamped to the speed limit), ``x += dt v``; the goal is ``x >= target``."""
-    v = state[1] + p.dt * action
-    v = min(max(v, -p.max_speed), p.max_speed)
+    v = clip(state[1] + p.dt * action, -p.max_speed, p.max_speed)
     x = state[0] + p.dt * v
-    reached = x >= p.target
-    reward = -p.action_cost * (action * action)
-    if reached:
-        reward += p.goal_reward
-    out[0] = x
-    out[1] = v
-    return reward, reached
+    return (x, v), x >= p.target
 
 
-@register_jitable
-def observe_one(state: np.ndarray, p: DoubleIntegratorParams, out: np.ndarray) -> None:
+@jitable
+def reward(
+    state: Any, action: float, following: Any, reached: Any, p: DoubleIntegratorParams
+) -> Any:
+    """``-0.01 a^2``, plus 10 on the action that passes the target."""
+    cost = -p.action_cost * (action * action)
+    return where(reached, cost + p.goal_reward, cost)
+
+
+@jitable
+def observation(state: Any, p: DoubleIntegratorParams) -> tuple[Any, Any]:
     """The observation is the state."""
-    out[0] = state[0]
-    out[1] = state[1]
+    return state[0], state[1]
 
 
-@register_jitable
-def start_one(state: np.ndarray, p: DoubleIntegratorParams) -> tuple[float, bool]:
+@jitable
+def initial(state: Any, p: DoubleIntegratorParams) -> tuple[Any, Any]:
     """A state already past the target has reached it."""
-    if state[0] >= p.target:
-        return p.goal_reward, True
-    return 0.0, False
+    reached = state[0] >= p.target
+    return where(reached, p.goal_reward, 0.0), reached
 
 
 class DoubleIntegrator(KernelEnvironment):
@@ -107,54 +104,20 @@ class DoubleIntegrator(KernelEnvironment):
     )
     params = DoubleIntegratorParams()
     state_columns = ("position", "velocity")
-    step_one = staticmethod(step_one)
-    observe_one = staticmethod(observe_one)
-    start_one = staticmethod(start_one)
+    transition = staticmethod(transition)
+    reward = staticmethod(reward)
+    observation = staticmethod(observation)
+    initial = staticmethod(initial)
     state_bounds = (None, (-params.max_speed, params.max_speed))
     observation_dtype = np.float64
     gymnasium_id = "romanesco-test/DoubleIntegrator-v0"
     reach_model = "tests.envs.double_integrator:reach_model"
 
-    def reward_bound(self, action: float) -> tuple[float, float]:
-        """The rewards themselves, which the step computes from the action alone."""
-        cost = -self.params.action_cost * (action * action)
-        return cost, cost + self.params.goal_reward
-
     def sample_state(self, rng: np.random.Generator) -> np.ndarray:
         return np.array([rng.uniform(low=-1.0, high=-0.5), 0.0])
 
 
-# --- the model verify reach runs: the kernel's operations over affine sets ---
-
-
-def _step(p: DoubleIntegratorParams, state: State, action: float) -> tuple[State, Tri]:
-    x, v = state
-    v = clip(add_const(v, p.dt * action), -p.max_speed, p.max_speed)
-    x = add(x, mul_const(v, p.dt))
-    return [x, v], at_least(x, p.target)
-
-
-def _observe(state: State) -> list[Bounds]:
-    return [x.bounds() for x in state]
-
-
-def _start(p: DoubleIntegratorParams, state: State) -> Tri:
-    return at_least(state[0], p.target)
-
-
-def _reward(
-    p: DoubleIntegratorParams, state: State, action: float, after: State
-) -> tuple[Bounds, Bounds]:
-    moving = -p.action_cost * (action * action)
-    reached = moving + p.goal_reward
-    return (moving, moving), (reached, reached)
-
-
 def reach_model(env: KernelEnvironment) -> ReachModel:
-    """The double integrator's model for ``verify reach``, from its params."""
-    p = env.params
+    """The double integrator's model for ``verify reach``: its own functions over sets."""
     scales = tuple(hi - lo for lo, hi in env.spec.ranges)
-    return ReachModel(
-        partial(_step, p), _observe, partial(_start, p), scales, partial(_reward, p),
-        (0.0, p.goal_reward),
-    )  # fmt: skip
+    return source_model(env, scales, (0.0, env.params.goal_reward))
