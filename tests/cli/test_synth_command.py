@@ -224,12 +224,13 @@ def test_the_old_strategy_flags_still_work_and_say_so(
     argv = [*SMALL, "--quiet", "--json", "--no-verify"]
     assert main([*argv, "--out", str(tmp_path / "old"), old]) == 0
     captured = capsys.readouterr()
-    assert captured.err == (
-        f"romanesco synth: warning: {old} is deprecated; use --strategy {strategy}\n"
-    )
+    # Beside the JSON on stdout, stderr has the warning and the files written, nothing else.
+    warning, wrote = captured.err.splitlines()
+    assert warning == f"romanesco synth: warning: {old} is deprecated; use --strategy {strategy}"
+    assert wrote.startswith("wrote ")
     assert main([*argv, "--out", str(tmp_path / "new"), "--strategy", strategy]) == 0
     new = capsys.readouterr()
-    assert new.err == ""
+    assert [line.split(" ")[0] for line in new.err.splitlines()] == ["wrote"]
     old_result, new_result = json.loads(captured.out), json.loads(new.out)
     assert old_result["config"] == new_result["config"]
     assert old_result["stats"]["trees_considered"] == new_result["stats"]["trees_considered"]
@@ -263,4 +264,8 @@ def test_a_searching_discretiser_on_the_block_kernel_writes_no_checkpoint(tmp_pa
     """The default checkpoint is a single search's: cheap-trees with --strategy blocks has none."""
     argv = [*SMALL, "--actions", "cheap-trees:n=2,k=2,m=1", "--strategy", "blocks"]
     assert main([*argv, "--out", str(tmp_path), "--quiet", "--no-verify"]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.json", "tree.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "manifest.json",
+        "result.json",
+        "tree.json",
+    ]

@@ -29,6 +29,7 @@ __all__ = [
     "StdoutError",
     "check_checkpoint",
     "check_folder_of",
+    "check_input_file",
     "check_output_file",
     "folder_problem",
     "lock_directory",
@@ -322,3 +323,28 @@ def check_folder_of(command: str, *paths: str | os.PathLike[str] | None) -> bool
     print(f"FAILED: the result folder is not one unit: {problem}")
     print(f"romanesco {command}: the result folder is not one unit", file=sys.stderr)
     return False
+
+
+def check_input_file(path: str | os.PathLike[str] | None, parameter: str) -> None:
+    """Refuse ``path`` unless it is a regular file this process can read (bad input: exit 2).
+
+    A missing, unreadable or non-regular file (a folder, a FIFO: opening one
+    would block) is the user's argument to fix, not a document that fails
+    its check; :func:`romanesco.cli._common.flagged` turns ``parameter``
+    into the flag.
+    """
+    if path is None:
+        return
+    shown = str(path)
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as error:
+        raise SpecError(
+            f"{parameter} {shown!r} cannot be read: {error.strerror}", parameter=parameter
+        ) from None
+    if not stat.S_ISREG(mode):
+        raise SpecError(f"{parameter} must be a file, got {shown!r}", parameter=parameter)
+    if not os.access(path, os.R_OK):
+        raise SpecError(
+            f"{parameter} {shown!r} cannot be read: permission denied", parameter=parameter
+        )

@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
-from romanesco.cli._out import check_folder_of
+from romanesco.cli._out import check_folder_of, check_input_file
 from romanesco.errors import DocumentError
 from romanesco.verify import (
     IMPLEMENTATIONS,
@@ -50,6 +50,7 @@ def register_replay(checks: Any) -> None:
 
 
 def run_replay(args: argparse.Namespace) -> int:
+    check_input_file(args.trace, "trace")
     if not check_folder_of("verify replay", args.trace):
         return EXIT_FAILED
     try:

@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from romanesco.cli._common import EXIT_FAILED, EXIT_OK
-from romanesco.cli._out import check_folder_of
+from romanesco.cli._out import check_folder_of, check_input_file
 from romanesco.cli._synth import seconds
 from romanesco.errors import DocumentError, TraceDigestError
 from romanesco.search import Result
@@ -51,6 +51,8 @@ def register_result(checks: Any) -> None:
 
 
 def run_result(args: argparse.Namespace) -> int:
+    check_input_file(args.result, "result")
+    check_input_file(args.trace, "trace")
     if not check_folder_of("verify result", args.result, args.trace):
         return EXIT_FAILED
     try:
