@@ -38,6 +38,7 @@ TOUR_PAGES = (
     "verification.md",
     "reach.md",
     "experiments.md",
+    "front-door.md",
 )
 #: A command's expected exit code, when not 0, is in its comment: ``# exits 1: ...``.
 _EXITS = re.compile(r"#.*\bexits (\d+)\b")

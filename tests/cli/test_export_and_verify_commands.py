@@ -96,7 +96,7 @@ def test_export_of_a_missing_or_bad_tree_is_exit_two(
     bad = tmp_path / "bad.json"
     bad.write_text('{"format": "romanesco.tree/1", "features": ["x"], "root": {"action": NaN}}')
     code, _, err = run(capsys, "export", str(bad), "--to", "c")
-    assert code == 2 and "$.root.action: must be a finite number, got nan" in err
+    assert code == 2 and "$.root.action: expected a finite number, got nan" in err
 
 
 def test_a_failed_export_leaves_no_file_at_all(
