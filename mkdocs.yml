@@ -26,6 +26,7 @@ nav:
   - Experiments: experiments.md
   - Speed: speed.md
   - Command line: cli.md
+  - Files, folders and streams: cli-files.md
   - One front door: front-door.md
   - Python API: api.md
   # Formats: one page per JSON format, docs/formats/*.md, listed by docs/hooks/formats_nav.py.
