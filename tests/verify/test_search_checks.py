@@ -192,7 +192,7 @@ def test_command_refuses_bad_arguments(tmp_path: Path, capsys: pytest.CaptureFix
     assert f"--config: result {str(missing)!r} cannot be read" in capsys.readouterr().err
     (tmp_path / "tree.json").write_text('{"format": "romanesco.tree/1"}')
     assert main(["verify", "search", "--config", str(tmp_path / "tree.json")]) == 2
-    assert "$.format: must be 'romanesco.result/1', got 'romanesco.tree/1'" in (
+    assert "$.format: expected 'romanesco.result/1', got 'romanesco.tree/1'" in (
         capsys.readouterr().err
     )
 
