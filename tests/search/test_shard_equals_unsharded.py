@@ -216,7 +216,7 @@ def test_a_checkpoint_of_another_search_is_refused(tmp_path: Path) -> None:
         Checkpoint.read(tmp_path / "nothing")
     (tmp_path / "checkpoint").write_text('{"format": "romanesco.result/1"}')
     with pytest.raises(
-        SpecError, match=r"checkpoint '.*': \$\.format: must be 'romanesco\.checkpoint/1', got "
+        SpecError, match=r"checkpoint '.*': \$\.format: expected 'romanesco\.checkpoint/1', got "
     ):
         Checkpoint.read(tmp_path)
 
