@@ -71,7 +71,9 @@ REACH_DOCUMENT = Document(
                     {"method": Text()},
                 )
             ),
-        }
+        },
+        # The pole's and the pendulum's cells resolution (--cells); reports before it have none.
+        {"cells_resolution": _or_null(Integer(minimum=0), "an integer >= 0 or null")},
     ),
     "What verify reach found: the tree, the box of initial states and the property (reach "
     "the goal, or stay in the safe set, within horizon actions, perhaps with a least "

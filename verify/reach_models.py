@@ -42,6 +42,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
+import numpy as np
+
 from romanesco.envs import ENVIRONMENTS, Environment, KernelEnvironment
 from romanesco.envs.cartpole import CartPoleParams
 from romanesco.envs.vocabulary import undecided
@@ -140,8 +142,10 @@ def _tri(value: object) -> Tri:
     return None if undecided(value) else bool(value)
 
 
+# A number or a set, told apart by duck type: under a doctest this module may be loaded
+# twice (romanesco.verify and verify), each with its own Affine and Values classes.
 def _form(x: Affine | float) -> Affine:
-    return x if isinstance(x, Affine) else Affine.constant(float(x))
+    return Affine.constant(float(x)) if isinstance(x, int | float | np.floating) else x
 
 
 def _values(state: State) -> tuple[Values, ...]:
@@ -149,7 +153,7 @@ def _values(state: State) -> tuple[Values, ...]:
 
 
 def _bounds(x: Values | float) -> Bounds:
-    return (x.lo, x.hi) if isinstance(x, Values) else (float(x), float(x))
+    return (float(x), float(x)) if isinstance(x, int | float | np.floating) else (x.lo, x.hi)
 
 
 def _source_step(env: KernelEnvironment, state: State, action: float) -> tuple[State, Tri]:
