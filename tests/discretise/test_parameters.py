@@ -161,7 +161,7 @@ def test_synthesise_refuses_naming_the_parameter_or_runs_a_valid_problem(
 ) -> None:
     if parameter == "workers" and _whole(value, minimum=2):
         value = 1  # sharding starts processes: other tests run it
-    if parameter == "executor" and value == "ray":
+    if parameter == "executor" and isinstance(value, str) and value == "ray":
         value = "process"  # a Ray cluster takes a minute to start: other tests run it
     arguments = {**VALID, parameter: value}
     env = arguments.pop("env", "broccoli/mcc")
